@@ -1,0 +1,19 @@
+# Every dependency comes from Debian 12's packages (scripts/install-deps.sh); the CMake names are
+# those measured in ../shared/DEPENDENCIES.md. Layers find only what they use, so that the
+# formats-only sanitizer and fuzz builds stay light.
+find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+find_package(OpenMesh REQUIRED CONFIG)
+find_package(Threads REQUIRED)
+if(HAIR_BUILD_TESTS)
+  find_package(GTest REQUIRED CONFIG)
+  include(GoogleTest)
+endif()
+if(NOT HAIR_FORMATS_ONLY)
+  find_package(CLI11 REQUIRED CONFIG)
+  if(HAIR_BUILD_BENCHMARKS)
+    find_package(benchmark REQUIRED CONFIG)
+  endif()
+endif()
+
+# Tests that use the third-party data in ../shared/data find it here; they skip when it is absent.
+set(HAIR_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Third-party test data (../shared/data)")

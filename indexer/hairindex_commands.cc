@@ -1,0 +1,75 @@
+#include "indexer/hairindex_commands.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "formats/cli_parse.h"
+#include "formats/errors.h"
+#include "formats/example_model.h"
+#include "formats/file_io.h"
+#include "indexer/convert.h"
+
+namespace hair {
+
+int RunConvert(int argc, char** argv) {
+  CLI::App app("Convert a strand file to another format (chosen by the output's extension).", argv[0]);
+  ConvertOptions options;
+  std::string format;
+  app.add_option("input", options.input, "Input strand file (.data .hair .ply .obj .tfx .bin .usda; detected by content)")->required();
+  app.add_option("output", options.output, "Output file (.data .hair .ply .obj .usda); written atomically")->required();
+  app.add_option("--scale", options.scale, "Multiply positions and thickness, e.g. 0.001 for mm -> m")->capture_default_str();
+  app.add_option("--format", format, "Output format overriding the extension: data, hair, ply, obj, usda");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  if (!format.empty()) options.output_format = StrandFormatFromExtension("x." + format);
+  const ConvertSummary summary = ConvertStrandFile(options);
+  std::printf("%s (%.*s) -> %s (%.*s): %zu strands, %zu points\n", options.input.c_str(),
+              int(StrandFormatName(summary.input_format).size()), StrandFormatName(summary.input_format).data(),
+              options.output.c_str(), int(StrandFormatName(summary.output_format).size()),
+              StrandFormatName(summary.output_format).data(), summary.num_strands, summary.num_points);
+  return kExitOk;
+}
+
+int RunStats(int argc, char** argv) {
+  CLI::App app("Print strand, point, bounding-box and length statistics of a strand file.", argv[0]);
+  std::string input;
+  bool json = false;
+  app.add_option("file", input, "Strand file (any supported format; detected by content)")->required();
+  app.add_flag("--json", json, "Print JSON instead of text");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const auto bytes = ReadFileBytes(input);
+  const StrandFormat format = DetectStrandFormat(bytes, input);
+  const HairModel model = ReadStrands(bytes, format, input);
+  std::fputs(FormatHairStats(ComputeHairStats(model), input, StrandFormatName(format), json).c_str(), stdout);
+  return kExitOk;
+}
+
+int RunExample(int argc, char** argv) {
+  CLI::App app("Write a small analytic hair model (strands on a head-sized sphere) for trying the tools.", argv[0]);
+  ExampleModelOptions options;
+  std::string output;
+  app.add_option("output", output, "Output strand file (.data .hair .ply .obj .usda)")->required();
+  app.add_option("--strands", options.num_strands, "Number of strands")->capture_default_str();
+  app.add_option("--vertices", options.vertices_per_strand, "Vertices per strand")->capture_default_str();
+  app.add_option("--length", options.length, "Strand length, metres")->capture_default_str();
+  app.add_option("--seed", options.seed, "Random seed")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const StrandFormat format = StrandFormatFromExtension(output);
+  const HairModel model = MakeExampleHairModel(options);
+  WriteHairModel(model, output, format);
+  std::printf("%s: %zu strands, %zu points\n", output.c_str(), model.num_strands(), model.num_points());
+  return kExitOk;
+}
+
+std::span<const Command> HairindexCommands() {
+  static const Command commands[] = {
+      {"convert", "Convert a strand file between formats (with a unit scale)", &RunConvert},
+      {"stats", "Strand, point, bounding-box and length statistics of a strand file", &RunStats},
+      {"example", "Write a small analytic hair model", &RunExample},
+  };
+  return commands;
+}
+
+}  // namespace hair

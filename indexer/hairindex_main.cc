@@ -1,0 +1,7 @@
+// hairindex: the offline side -- strand files, procedural databases and their indexes.
+#include "indexer/hairindex_commands.h"
+
+int main(int argc, char** argv) {
+  return hair::RunCommandTable("hairindex", "hairstyle database tools (formats, statistics, indexing)",
+                               hair::HairindexCommands(), argc, argv);
+}

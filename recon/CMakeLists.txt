@@ -1,0 +1,14 @@
+add_library(hair_recon STATIC
+  camera_summary.cc camera_summary.h
+  hairrecon_commands.cc hairrecon_commands.h)
+target_link_libraries(hair_recon PUBLIC hair_retrieval PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(hairrecon hairrecon_main.cc)
+target_link_libraries(hairrecon PRIVATE hair_recon)
+install(TARGETS hairrecon RUNTIME DESTINATION bin)
+
+if(HAIR_BUILD_TESTS)
+  add_executable(hair_recon_tests camera_summary_test.cc)
+  target_link_libraries(hair_recon_tests PRIVATE hair_recon GTest::gtest_main)
+  gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,15 @@
+// The subcommands of `hairrecon`. Each Run* parses its arguments and calls a library function.
+#pragma once
+
+#include <span>
+
+#include "formats/command_table.h"
+
+namespace hair {
+
+int RunCameras(int argc, char** argv);
+
+/// The table `hairrecon` dispatches on.
+std::span<const Command> HairreconCommands();
+
+}  // namespace hair

@@ -1,0 +1,6 @@
+// hairrecon: the online side -- video in, hair model out.
+#include "recon/hairrecon_commands.h"
+
+int main(int argc, char** argv) {
+  return hair::RunCommandTable("hairrecon", "video to 3D hair model", hair::HairreconCommands(), argc, argv);
+}
