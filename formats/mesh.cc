@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string_view>
 
 #include "formats/errors.h"
 #include "formats/file_io.h"
@@ -39,6 +41,62 @@ void SilenceOpenMesh() {
   (void)silenced;
 }
 
+// Vertex and face counts that an OFF or PLY header announces (OBJ has none). OpenMesh accepts a
+// file that ends early and invents vertices for it, so the reader compares against these.
+struct AnnouncedCounts {
+  bool known = false;
+  std::uint64_t vertices = 0, faces = 0;
+};
+
+AnnouncedCounts ReadAnnouncedCounts(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
+  AnnouncedCounts counts;
+  const std::string ext = LowerExtension(path);
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), std::min<std::size_t>(bytes.size(), 1 << 16));
+  auto fail = [&](const std::string& what) { throw FormatError(path.string() + ": byte 0: " + what); };
+  if (ext == ".off") {
+    std::size_t pos = 0;
+    std::vector<std::uint64_t> numbers;
+    bool magic = false;
+    while (pos < text.size() && numbers.size() < 2) {
+      std::size_t end = text.find('\n', pos);
+      if (end == std::string_view::npos) end = text.size();
+      std::string line(text.substr(pos, end - pos));
+      pos = end + 1;
+      if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+      std::size_t at = 0;
+      if (!magic) {
+        at = line.find("OFF");
+        if (at == std::string::npos) {
+          if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+          fail("expected the OFF header");
+        }
+        magic = true;
+        at += 3;
+      }
+      const char* cursor = line.c_str() + at;
+      char* next = nullptr;
+      while (numbers.size() < 2) {
+        const unsigned long long value = std::strtoull(cursor, &next, 10);
+        if (next == cursor) break;
+        numbers.push_back(value);
+        cursor = next;
+      }
+    }
+    if (numbers.size() < 2) fail("the OFF header has no vertex and face counts");
+    counts = {true, numbers[0], numbers[1]};
+  } else if (ext == ".ply") {
+    const std::size_t end = text.find("end_header");
+    if (end == std::string_view::npos) fail("the PLY header has no end_header");
+    auto element_count = [&](std::string_view name) -> std::uint64_t {
+      const std::string key = "element " + std::string(name) + " ";
+      const std::size_t at = text.substr(0, end).find(key);
+      return at == std::string_view::npos ? 0 : std::strtoull(text.data() + at + key.size(), nullptr, 10);
+    };
+    counts = {true, element_count("vertex"), element_count("face")};
+  }
+  return counts;
+}
+
 }  // namespace
 
 void TriangleMesh::Validate(const std::string& source_name) const {
@@ -68,6 +126,12 @@ TriangleMesh ReadTriangleMesh(const std::filesystem::path& path) {
   options += OpenMesh::IO::Options::VertexTexCoord;
   if (!OpenMesh::IO::read_mesh(om, path.string(), options)) {
     throw FormatError(path.string() + ": byte 0: OpenMesh could not parse it as a " + LowerExtension(path).substr(1) + " mesh");
+  }
+  const AnnouncedCounts announced = ReadAnnouncedCounts(path, ReadFileBytes(path));
+  if (announced.known && (om.n_vertices() != announced.vertices || om.n_faces() < announced.faces)) {
+    throw FormatError(path.string() + ": the header announces " + std::to_string(announced.vertices) + " vertices and " +
+                      std::to_string(announced.faces) + " faces, but " + std::to_string(om.n_vertices()) + " vertices and " +
+                      std::to_string(om.n_faces()) + " faces could be read (truncated, or faces that are not manifold)");
   }
   TriangleMesh mesh;
   mesh.vertices.reserve(3 * om.n_vertices());

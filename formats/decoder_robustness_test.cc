@@ -1,0 +1,245 @@
+// Decoder robustness, named as sentences (meshoptimizer's style): every truncation of a valid
+// file is rejected with a FormatError, negative and huge counts are rejected before anything is
+// allocated, and NaN is rejected.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "formats/byte_reader.h"
+#include "formats/errors.h"
+#include "formats/strand_formats.h"
+#include "formats/test_support.h"
+
+namespace hair {
+namespace {
+
+using testing::AsBytes;
+using testing::MakeSmallModel;
+
+using Reader = HairModel (*)(std::span<const std::uint8_t>, const std::string&);
+
+// Binary layouts need every byte: each shorter prefix must fail with a FormatError.
+void ExpectEveryTruncationRejected(const std::string& bytes, Reader reader, const char* what) {
+  for (std::size_t length = 0; length < bytes.size(); ++length) {
+    const std::span<const std::uint8_t> prefix(reinterpret_cast<const std::uint8_t*>(bytes.data()), length);
+    try {
+      reader(prefix, "cut");
+      ADD_FAILURE() << what << ": truncation to " << length << " of " << bytes.size() << " bytes was accepted";
+      return;
+    } catch (const FormatError&) {
+    }
+  }
+}
+
+// Text layouts can be valid when cut at a line end: each prefix either fails with a FormatError
+// or reads as a valid model with no more vertices than the whole file.
+void ExpectEveryTruncationRejectedOrValid(const std::string& bytes, Reader reader, std::size_t full_points) {
+  for (std::size_t length = 0; length < bytes.size(); ++length) {
+    const std::span<const std::uint8_t> prefix(reinterpret_cast<const std::uint8_t*>(bytes.data()), length);
+    try {
+      const HairModel model = reader(prefix, "cut");
+      EXPECT_NO_THROW(model.Validate("cut"));
+      EXPECT_LE(model.num_points(), full_points);
+    } catch (const FormatError&) {
+    }
+  }
+}
+
+template <typename T>
+void Poke(std::string& bytes, std::size_t offset, T value) {
+  std::memcpy(bytes.data() + offset, &value, sizeof(T));
+}
+
+TEST(DecoderRobustness, ReadUscDataRejectsEveryTruncation) {
+  ExpectEveryTruncationRejected(WriteUscData(MakeSmallModel()), &ReadUscData, "data");
+}
+
+TEST(DecoderRobustness, ReadUscDataRejectsNegativeStrandCount) {
+  std::string bytes = WriteUscData(MakeSmallModel());
+  Poke<std::int32_t>(bytes, 0, -1);
+  EXPECT_THROW(ReadUscData(AsBytes(bytes), "neg.data"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadUscDataRejectsHugeCountsBeforeAllocating) {
+  std::string bytes = WriteUscData(MakeSmallModel());
+  Poke<std::int32_t>(bytes, 0, std::numeric_limits<std::int32_t>::max());
+  EXPECT_THROW(ReadUscData(AsBytes(bytes), "huge.data"), FormatError);
+  bytes = WriteUscData(MakeSmallModel());
+  Poke<std::int32_t>(bytes, 4, std::numeric_limits<std::int32_t>::max());
+  EXPECT_THROW(ReadUscData(AsBytes(bytes), "huge.data"), FormatError);
+  Poke<std::int32_t>(bytes, 4, -7);
+  EXPECT_THROW(ReadUscData(AsBytes(bytes), "neg.data"), FormatError);
+  Poke<std::int32_t>(bytes, 4, 0);
+  EXPECT_THROW(ReadUscData(AsBytes(bytes), "zero.data"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadUscDataRejectsNaNAndInfinity) {
+  for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    std::string bytes = WriteUscData(MakeSmallModel());
+    Poke<float>(bytes, 8 + 4, bad);
+    try {
+      ReadUscData(AsBytes(bytes), "nan.data");
+      ADD_FAILURE() << "non-finite value accepted";
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("nan.data: byte 12"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(DecoderRobustness, ReadCemYukselHairRejectsEveryTruncation) {
+  ExpectEveryTruncationRejected(WriteCemYukselHair(MakeSmallModel()), &ReadCemYukselHair, "hair");
+}
+
+TEST(DecoderRobustness, ReadCemYukselHairRejectsHugeCountsUnknownBitsAndMissingPoints) {
+  const std::string good = WriteCemYukselHair(MakeSmallModel());
+  std::string bytes = good;
+  Poke<std::uint32_t>(bytes, 8, std::numeric_limits<std::uint32_t>::max());
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "huge.hair"), FormatError);
+  bytes = good;
+  Poke<std::uint32_t>(bytes, 4, std::numeric_limits<std::uint32_t>::max());
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "huge.hair"), FormatError);
+  bytes = good;
+  Poke<std::uint32_t>(bytes, 12, 0x21);
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "bits.hair"), FormatError);
+  bytes = good;
+  Poke<std::uint32_t>(bytes, 12, 0x1);
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "nopoints.hair"), FormatError);
+  bytes = good;
+  Poke<std::uint32_t>(bytes, 8, 5);  // Point count disagrees with the segments.
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "count.hair"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadCemYukselHairRejectsNaNInPointsAndDefaults) {
+  std::string bytes = WriteCemYukselHair(MakeSmallModel());
+  Poke<float>(bytes, 20, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "nan.hair"), FormatError);
+  bytes = WriteCemYukselHair(MakeSmallModel());
+  Poke<float>(bytes, 128 + 2 * 12 + 4, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "nan.hair"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadPlyStrandsRejectsEveryTruncationOfBinary) {
+  ExpectEveryTruncationRejected(WritePlyStrands(MakeSmallModel()), &ReadPlyStrands, "ply");
+}
+
+TEST(DecoderRobustness, ReadPlyStrandsRejectsHugeElementCounts) {
+  const std::string text = "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\nproperty float x\n"
+                           "property float y\nproperty float z\nelement strand 1\nproperty uint nsegs\nend_header\n";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(text), "huge.ply"), FormatError);
+  const std::string list = "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element strand 1\nproperty list uint int vertex_indices\nend_header\n\xff\xff\xff\x7f";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(list), "list.ply"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadPlyStrandsRejectsNaNAndNegativeSegmentCounts) {
+  const std::string nan = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                          "element strand 1\nproperty int nsegs\nend_header\n0 0 nan\n0 0 1\n1\n";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(nan), "nan.ply"), FormatError);
+  const std::string negative = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                               "element strand 1\nproperty int nsegs\nend_header\n0 0 0\n0 0 1\n-1\n";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(negative), "neg.ply"), FormatError);
+  const std::string mismatch = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                               "element strand 1\nproperty int nsegs\nend_header\n0 0 0\n0 0 1\n5\n";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(mismatch), "mismatch.ply"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadObjStrandsRejectsOrSurvivesEveryTruncation) {
+  const HairModel model = MakeSmallModel();
+  ExpectEveryTruncationRejectedOrValid(WriteObjStrands(model), &ReadObjStrands, model.num_points());
+}
+
+TEST(DecoderRobustness, ReadObjStrandsRejectsNaNAndZeroIndex) {
+  EXPECT_THROW(ReadObjStrands(AsBytes("v 0 nan 0\nv 0 0 0\nl 1 2\n"), "nan.obj"), FormatError);
+  EXPECT_THROW(ReadObjStrands(AsBytes("v 0 0 0\nv 0 0 0\nl 0 1\n"), "zero.obj"), FormatError);
+  EXPECT_THROW(ReadObjStrands(AsBytes("v 0 0 0\nv 0 0 0\nl -3 1\n"), "neg.obj"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadUsdaCurvesRejectsOrSurvivesEveryTruncation) {
+  const HairModel model = MakeSmallModel();
+  ExpectEveryTruncationRejectedOrValid(WriteUsdaCurves(model), &ReadUsdaCurves, model.num_points());
+}
+
+TEST(DecoderRobustness, ReadUsdaCurvesRejectsNaNAndNonPositiveCounts) {
+  const std::string nan = "#usda 1.0\ndef BasisCurves \"c\"\n{\n int[] curveVertexCounts = [1]\n point3f[] points = [(nan, 0, 0)]\n}\n";
+  EXPECT_THROW(ReadUsdaCurves(AsBytes(nan), "nan.usda"), FormatError);
+  const std::string zero = "#usda 1.0\ndef BasisCurves \"c\"\n{\n int[] curveVertexCounts = [0]\n point3f[] points = []\n}\n";
+  EXPECT_THROW(ReadUsdaCurves(AsBytes(zero), "zero.usda"), FormatError);
+}
+
+std::string SmallTressFx() {
+  ByteWriter writer;
+  writer.Write<float>(4.0f);
+  writer.Write<std::uint32_t>(2);
+  writer.Write<std::uint32_t>(3);
+  writer.Write<std::uint32_t>(16);
+  for (int i = 0; i < 24; ++i) writer.Write<float>(float(i));
+  return std::move(writer.bytes());
+}
+
+TEST(DecoderRobustness, ReadTressFxRejectsEveryTruncation) {
+  ExpectEveryTruncationRejected(SmallTressFx(), &ReadTressFx, "tfx");
+}
+
+TEST(DecoderRobustness, ReadTressFxRejectsHugeCountsBadVersionAndOffsetsInsideTheHeader) {
+  std::string bytes = SmallTressFx();
+  Poke<std::uint32_t>(bytes, 4, 0x7fffffff);
+  EXPECT_THROW(ReadTressFx(AsBytes(bytes), "huge.tfx"), FormatError);
+  bytes = SmallTressFx();
+  Poke<float>(bytes, 0, 5.0f);
+  EXPECT_THROW(ReadTressFx(AsBytes(bytes), "v5.tfx"), FormatError);
+  bytes = SmallTressFx();
+  Poke<std::uint32_t>(bytes, 12, 4);
+  EXPECT_THROW(ReadTressFx(AsBytes(bytes), "offset.tfx"), FormatError);
+  bytes = SmallTressFx();
+  Poke<float>(bytes, 16 + 4, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(ReadTressFx(AsBytes(bytes), "nan.tfx"), FormatError);
+}
+
+std::string SmallCt2HairBin() {
+  ByteWriter writer;
+  writer.Write<std::int32_t>(2);
+  for (int s = 0; s < 2; ++s) {
+    writer.Write<std::int32_t>(2);
+    for (int i = 0; i < 14; ++i) writer.Write<float>(float(i));
+  }
+  return std::move(writer.bytes());
+}
+
+TEST(DecoderRobustness, ReadCt2HairBinRejectsEveryTruncation) {
+  ExpectEveryTruncationRejected(SmallCt2HairBin(), &ReadCt2HairBin, "bin");
+}
+
+TEST(DecoderRobustness, ReadCt2HairBinRejectsNegativeHugeCountsAndNaN) {
+  std::string bytes = SmallCt2HairBin();
+  Poke<std::int32_t>(bytes, 0, -2);
+  EXPECT_THROW(ReadCt2HairBin(AsBytes(bytes), "neg.bin"), FormatError);
+  bytes = SmallCt2HairBin();
+  Poke<std::int32_t>(bytes, 4, 1 << 30);
+  EXPECT_THROW(ReadCt2HairBin(AsBytes(bytes), "huge.bin"), FormatError);
+  bytes = SmallCt2HairBin();
+  Poke<float>(bytes, 8 + 16, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(ReadCt2HairBin(AsBytes(bytes), "nan.bin"), FormatError);
+}
+
+TEST(DecoderRobustness, ReadNumpyStrandsRejectsBadHeadersAndHugeShapes) {
+  auto make = [](const std::string& dict, std::size_t payload) {
+    std::string bytes = "\x93NUMPY\x01";
+    bytes.push_back('\0');
+    const std::uint16_t length = static_cast<std::uint16_t>(dict.size());
+    bytes.append(reinterpret_cast<const char*>(&length), 2);
+    bytes += dict;
+    bytes.append(payload, '\0');
+    return bytes;
+  };
+  const std::string good = make("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 3), }\n", 24);
+  EXPECT_NO_THROW(ReadNumpyStrands(AsBytes(good), "ok.npy"));
+  ExpectEveryTruncationRejected(good, &ReadNumpyStrands, "npy");
+  EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999, 99999, 3), }\n", 24)), "h.npy"), FormatError);
+  EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<i4', 'fortran_order': False, 'shape': (1, 2, 3), }\n", 24)), "i.npy"), FormatError);
+  EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 4), }\n", 32)), "s.npy"), FormatError);
+}
+
+}  // namespace
+}  // namespace hair
