@@ -15,6 +15,10 @@
 
 namespace hair {
 
+/// True when `value` is finite and stays finite as a float32 (text and float64 inputs are
+/// narrowed to float32, and 1e39 would become infinity).
+inline bool IsFiniteAsFloat32(double value) { return std::isfinite(value) && std::abs(value) <= 3.4028234663852886e38; }
+
 class ByteReader {
  public:
   /// @param bytes        the whole file; must outlive the reader.
@@ -53,7 +57,7 @@ class ByteReader {
   double ReadFiniteFloat64(const char* field) {
     const std::size_t at = offset_;
     const double value = Read<double>(field);
-    if (!std::isfinite(value) || std::abs(value) > 3.4e38) Fail(at, std::string(field) + " is not a finite float32-range number");
+    if (!IsFiniteAsFloat32(value)) Fail(at, std::string(field) + " is not a finite float32-range number");
     return value;
   }
 
@@ -72,6 +76,7 @@ class ByteReader {
   template <typename T>
   void ReadArray(T* out, std::size_t count, const char* what, bool finite_check) {
     RequireElements(count, sizeof(T), what);
+    if (count == 0) return;  // memcpy must not see the null pointer of an empty vector.
     const std::size_t start = offset_;
     std::memcpy(out, bytes_.data() + offset_, count * sizeof(T));
     if (big_endian_ != (std::endian::native == std::endian::big)) {

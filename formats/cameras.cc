@@ -64,6 +64,9 @@ CameraRig ParseCamerasJson(std::string_view text, const std::string& source_name
     root = json::parse(text);
   } catch (const json::parse_error& e) {
     throw FormatError(source_name + ": byte " + std::to_string(e.byte) + ": not valid JSON (" + e.what() + ")");
+  } catch (const json::exception& e) {
+    // For example a number too large for a double ("2e664").
+    throw FormatError(source_name + ": not valid JSON (" + e.what() + ")");
   }
   if (!root.is_object()) Fail(source_name, "top level", "expected an object");
   CameraRig rig;

@@ -63,6 +63,8 @@ TEST(Cameras, RejectsMissingFieldsWithTheirPlace) {
 TEST(Cameras, RejectsMalformedJsonNonRotationsAndBadIntrinsics) {
   EXPECT_THROW(ParseCamerasJson("{\"width\": ", "c.json"), FormatError);
   EXPECT_THROW(ParseCamerasJson("[]", "c.json"), FormatError);
+  // Found by fuzz_cameras_json: nlohmann::json reports number overflow as out_of_range.
+  EXPECT_THROW(ParseCamerasJson(R"({"width": 4, "height": 4, "fx": 2e664})", "c.json"), FormatError);
   std::string text = CamerasToJson(SampleRig());
   const std::string scaled = [&] {
     CameraRig rig = SampleRig();

@@ -66,6 +66,13 @@ HairModel ReadCemYukselHair(std::span<const std::uint8_t> bytes, const std::stri
                                  " bytes follow the header");
   }
 
+  if (!(flags & kHasSegments) && std::uint64_t(num_strands) * (std::uint64_t(default_segments) + 1) != num_points) {
+    // Without a segment array the strand count is bounded by nothing but this product: check
+    // it before allocating one offset per strand.
+    reader.Fail(8, "point count is " + std::to_string(num_points) + " but " + std::to_string(num_strands) + " strands of " +
+                       std::to_string(default_segments) + " default segments need " +
+                       std::to_string(std::uint64_t(num_strands) * (std::uint64_t(default_segments) + 1)));
+  }
   model.strand_offsets.resize(static_cast<std::size_t>(num_strands) + 1);
   std::uint64_t total = 0;
   if (flags & kHasSegments) {

@@ -111,6 +111,21 @@ TEST(DecoderRobustness, ReadCemYukselHairRejectsHugeCountsUnknownBitsAndMissingP
   EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "count.hair"), FormatError);
 }
 
+// Found by fuzz_detect_and_read: without a segment array nothing but the point count bounds the
+// strand count, and 2^32 strand offsets were allocated before the counts were compared.
+TEST(DecoderRobustness, ReadCemYukselHairRejectsHugeStrandCountWithoutSegmentArray) {
+  ExampleModelOptions options;
+  options.num_strands = 3;
+  options.vertices_per_strand = 4;
+  options.with_attributes = false;
+  std::string bytes = WriteCemYukselHair(MakeExampleHairModel(options));
+  std::uint32_t flags;
+  std::memcpy(&flags, bytes.data() + 12, 4);
+  ASSERT_EQ(flags & 1u, 0u);
+  Poke<std::uint32_t>(bytes, 4, std::numeric_limits<std::uint32_t>::max());
+  EXPECT_THROW(ReadCemYukselHair(AsBytes(bytes), "many.hair"), FormatError);
+}
+
 TEST(DecoderRobustness, ReadCemYukselHairRejectsNaNInPointsAndDefaults) {
   std::string bytes = WriteCemYukselHair(MakeSmallModel());
   Poke<float>(bytes, 20, std::numeric_limits<float>::quiet_NaN());
@@ -154,6 +169,30 @@ TEST(DecoderRobustness, ReadObjStrandsRejectsNaNAndZeroIndex) {
   EXPECT_THROW(ReadObjStrands(AsBytes("v 0 nan 0\nv 0 0 0\nl 1 2\n"), "nan.obj"), FormatError);
   EXPECT_THROW(ReadObjStrands(AsBytes("v 0 0 0\nv 0 0 0\nl 0 1\n"), "zero.obj"), FormatError);
   EXPECT_THROW(ReadObjStrands(AsBytes("v 0 0 0\nv 0 0 0\nl -3 1\n"), "neg.obj"), FormatError);
+}
+
+// Found by fuzz_obj_strands: a finite double such as 1e76 overflows to infinity as float32.
+TEST(DecoderRobustness, TextReadersRejectNumbersThatOverflowFloat32) {
+  EXPECT_THROW(ReadObjStrands(AsBytes("v 0 -0.17E76 0\nv 0 0 0\nl 1 2\n"), "big.obj"), FormatError);
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\n"
+                          "element strand 1\nproperty int nsegs\nend_header\n0 0 1e39\n0 0 1\n1\n";
+  EXPECT_THROW(ReadPlyStrands(AsBytes(ply), "big.ply"), FormatError);
+  const std::string usda = "#usda 1.0\ndef BasisCurves \"c\"\n{\n int[] curveVertexCounts = [1]\n point3f[] points = [(1e39, 0, 0)]\n}\n";
+  EXPECT_THROW(ReadUsdaCurves(AsBytes(usda), "big.usda"), FormatError);
+}
+
+// Found by fuzz_tressfx: zero strands meant a memcpy from an empty vector's null pointer.
+TEST(DecoderRobustness, ReadersAcceptFilesWithNoStrands) {
+  std::string bytes(16, '\0');
+  const float version = 4.0f;
+  const std::uint32_t per_strand = 1, offset = 16;
+  std::memcpy(bytes.data(), &version, 4);
+  std::memcpy(bytes.data() + 8, &per_strand, 4);
+  std::memcpy(bytes.data() + 12, &offset, 4);
+  EXPECT_EQ(ReadTressFx(AsBytes(bytes), "empty.tfx").num_strands(), 0u);
+  EXPECT_EQ(ReadUsdaCurves(AsBytes(WriteUsdaCurves(HairModel())), "empty.usda").num_strands(), 0u);
+  EXPECT_EQ(ReadCemYukselHair(AsBytes(WriteCemYukselHair(HairModel())), "empty.hair").num_strands(), 0u);
+  EXPECT_EQ(ReadUscData(AsBytes(WriteUscData(HairModel())), "empty.data").num_strands(), 0u);
 }
 
 TEST(DecoderRobustness, ReadUsdaCurvesRejectsOrSurvivesEveryTruncation) {

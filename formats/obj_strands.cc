@@ -8,6 +8,7 @@
 #include <limits>
 #include <string_view>
 
+#include "formats/byte_reader.h"
 #include "formats/errors.h"
 #include "formats/strand_formats.h"
 
@@ -51,7 +52,7 @@ HairModel ReadObjStrands(std::span<const std::uint8_t> bytes, const std::string&
       for (std::string_view word = NextWord(line, at); !word.empty(); word = NextWord(line, at)) {
         if (count == 6) ThrowFormatErrorAtLine(name, line_number, "a vertex has more than 6 values (x y z r g b)");
         const auto result = std::from_chars(word.data(), word.data() + word.size(), values[count]);
-        if (result.ec != std::errc() || result.ptr != word.data() + word.size() || !std::isfinite(values[count])) {
+        if (result.ec != std::errc() || result.ptr != word.data() + word.size() || !IsFiniteAsFloat32(values[count])) {
           ThrowFormatErrorAtLine(name, line_number, "vertex value \"" + std::string(word) + "\" is not a finite number");
         }
         ++count;

@@ -299,7 +299,7 @@ HairModel ReadPlyStrands(std::span<const std::uint8_t> bytes, const std::string&
       if (is_vertex) {
         const std::size_t at = source.offset();
         for (int axis : {px, py, pz}) {
-          if (!std::isfinite(values[axis])) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a non-finite coordinate");
+          if (!IsFiniteAsFloat32(values[axis])) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a non-finite coordinate");
           points.push_back(static_cast<float>(values[axis]));
         }
         if (has_color) {
@@ -308,13 +308,13 @@ HairModel ReadPlyStrands(std::span<const std::uint8_t> bytes, const std::string&
             double c = values[channel];
             if (type == PlyType::kUint8) c /= 255.0;
             else if (type == PlyType::kUint16) c /= 65535.0;
-            if (!std::isfinite(c)) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a non-finite colour");
+            if (!IsFiniteAsFloat32(c)) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a non-finite colour");
             colors.push_back(static_cast<float>(c));
           }
         }
         if (pt >= 0 || pradius >= 0) {
           const double t = pt >= 0 ? values[pt] : 2.0 * values[pradius];
-          if (!std::isfinite(t) || t < 0) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a negative or non-finite thickness");
+          if (!IsFiniteAsFloat32(t) || t < 0) ThrowFormatErrorAt(name, at, "vertex " + std::to_string(r) + " has a negative or non-finite thickness");
           thickness.push_back(static_cast<float>(t));
         }
       } else if (is_strand && nsegs >= 0) {

@@ -10,6 +10,7 @@
 #include <limits>
 #include <string_view>
 
+#include "formats/byte_reader.h"
 #include "formats/errors.h"
 #include "formats/strand_formats.h"
 
@@ -58,7 +59,7 @@ class UsdaScanner {
     double value = 0;
     const auto result = std::from_chars(text_.data() + pos_, text_.data() + text_.size(), value);
     if (result.ec != std::errc()) Fail("expected a number");
-    if (!std::isfinite(value)) Fail("a value is not a finite number");
+    if (!IsFiniteAsFloat32(value)) Fail("a value is not a finite float32 number");
     pos_ = static_cast<std::size_t>(result.ptr - text_.data());
     return value;
   }
