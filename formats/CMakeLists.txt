@@ -13,6 +13,7 @@ add_library(hair_formats STATIC
   obj_strands.cc
   ply_strands.cc
   strand_formats.cc strand_formats.h
+  text_numbers.h
   tressfx.cc
   usc_data.cc
   usda_curves.cc)
@@ -31,5 +32,5 @@ if(HAIR_BUILD_TESTS)
     test_support.h)
   target_link_libraries(hair_formats_tests PRIVATE hair_formats GTest::gtest_main)
   target_compile_definitions(hair_formats_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
-  gtest_discover_tests(hair_formats_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(hair_formats_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

@@ -13,7 +13,9 @@ namespace {
 
 // The value of 'key' in the header dict, as raw text up to the next top-level comma or brace.
 std::string_view DictValue(std::string_view dict, std::string_view key) {
-  const std::string quoted = "'" + std::string(key) + "'";
+  std::string quoted;  // Built by appends: GCC 12 warns (-Wrestrict, falsely) on "'" + key + "'".
+  quoted.reserve(key.size() + 2);
+  quoted.append(1, '\'').append(key).append(1, '\'');
   const std::size_t at = dict.find(quoted);
   if (at == std::string_view::npos) return {};
   std::size_t pos = dict.find(':', at + quoted.size());

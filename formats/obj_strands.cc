@@ -4,13 +4,13 @@
 // Faces, normals, groups and materials are ignored.
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string_view>
 
 #include "formats/byte_reader.h"
 #include "formats/errors.h"
 #include "formats/strand_formats.h"
+#include "formats/text_numbers.h"
 
 namespace hair {
 namespace {
@@ -109,23 +109,30 @@ HairModel ReadObjStrands(std::span<const std::uint8_t> bytes, const std::string&
 
 std::string WriteObjStrands(const HairModel& model) {
   std::string out;
-  out.reserve(model.num_points() * 48 + model.num_strands() * 16);
-  out += "# hair-toolkit strands: " + std::to_string(model.num_strands()) + " polylines\n";
-  char buffer[128];
+  out.reserve(model.num_points() * (model.has_colors() ? 64 : 40) + model.num_strands() * 16);
+  out += "# hair-toolkit strands: ";
+  AppendUnsigned(out, model.num_strands());
+  out += " polylines\n";
   for (std::size_t v = 0; v < model.num_points(); ++v) {
     const float* p = model.point(v);
-    // %.9g round-trips every float32 exactly.
-    int n = model.has_colors()
-                ? std::snprintf(buffer, sizeof(buffer), "v %.9g %.9g %.9g %.6g %.6g %.6g\n", p[0], p[1], p[2], model.colors[3 * v],
-                                model.colors[3 * v + 1], model.colors[3 * v + 2])
-                : std::snprintf(buffer, sizeof(buffer), "v %.9g %.9g %.9g\n", p[0], p[1], p[2]);
-    out.append(buffer, static_cast<std::size_t>(n));
+    out += 'v';
+    for (int k = 0; k < 3; ++k) {
+      out += ' ';
+      AppendFloat(out, p[k]);
+    }
+    if (model.has_colors()) {
+      for (int k = 0; k < 3; ++k) {
+        out += ' ';
+        AppendFloat(out, model.colors[3 * v + k]);
+      }
+    }
+    out += '\n';
   }
   for (std::size_t s = 0; s < model.num_strands(); ++s) {
     out += 'l';
     for (std::uint32_t v = model.strand_begin(s); v < model.strand_offsets[s + 1]; ++v) {
       out += ' ';
-      out += std::to_string(v + 1);
+      AppendUnsigned(out, v + 1);
     }
     out += '\n';
   }

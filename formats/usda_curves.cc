@@ -6,13 +6,13 @@
 // not applied.
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string_view>
 
 #include "formats/byte_reader.h"
 #include "formats/errors.h"
 #include "formats/strand_formats.h"
+#include "formats/text_numbers.h"
 
 namespace hair {
 namespace {
@@ -304,30 +304,27 @@ std::string WriteUsdaCurves(const HairModel& model) {
   out += "    int[] curveVertexCounts = [";
   for (std::size_t s = 0; s < model.num_strands(); ++s) {
     if (s) out += ", ";
-    out += std::to_string(model.strand_size(s));
+    AppendUnsigned(out, model.strand_size(s));
   }
   out += "]\n    point3f[] points = [";
-  char buffer[96];
   for (std::size_t v = 0; v < model.num_points(); ++v) {
-    const float* p = model.point(v);
-    const int n = std::snprintf(buffer, sizeof(buffer), "%s(%.9g, %.9g, %.9g)", v ? ", " : "", p[0], p[1], p[2]);
-    out.append(buffer, static_cast<std::size_t>(n));
+    if (v) out += ", ";
+    AppendTuple3(out, model.point(v));
   }
   out += "]\n";
   if (model.has_thickness()) {
     out += "    float[] widths = [";
     for (std::size_t v = 0; v < model.num_points(); ++v) {
-      const int n = std::snprintf(buffer, sizeof(buffer), "%s%.9g", v ? ", " : "", model.thickness[v]);
-      out.append(buffer, static_cast<std::size_t>(n));
+      if (v) out += ", ";
+      AppendFloat(out, model.thickness[v]);
     }
     out += "] (\n        interpolation = \"vertex\"\n    )\n";
   }
   if (model.has_colors()) {
     out += "    color3f[] primvars:displayColor = [";
     for (std::size_t v = 0; v < model.num_points(); ++v) {
-      const float* c = model.colors.data() + 3 * v;
-      const int n = std::snprintf(buffer, sizeof(buffer), "%s(%.9g, %.9g, %.9g)", v ? ", " : "", c[0], c[1], c[2]);
-      out.append(buffer, static_cast<std::size_t>(n));
+      if (v) out += ", ";
+      AppendTuple3(out, model.colors.data() + 3 * v);
     }
     out += "] (\n        interpolation = \"vertex\"\n    )\n";
   }

@@ -1,1 +1,8 @@
-
+# End-to-end tests of the command-line tools: they run the real binaries on small procedural data.
+add_executable(hair_cli_tests cli_test.cc)
+target_link_libraries(hair_cli_tests PRIVATE hair_formats nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(hair_cli_tests PRIVATE
+  HAIRINDEX_BINARY="$<TARGET_FILE:hairindex>"
+  HAIRRECON_BINARY="$<TARGET_FILE:hairrecon>")
+add_dependencies(hair_cli_tests hairindex hairrecon)
+gtest_discover_tests(hair_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The main job on its embedded default. Installs what is missing and builds, then:
+#   1. makes a hair model (hairindex example: 2,000 strands of 32 vertices on a head-sized sphere),
+#   2. writes it in every writable format (.data .hair .ply .obj .usda),
+#   3. reads each file back and checks its strands, points and bounding box against the original,
+#   4. writes a report (report.txt) beside the outputs.
+# Later stages (database, index, video, reconstruction) extend this script as they land.
+# Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=${1:-$root/demo-out}
+build=${HAIR_BUILD_DIR:-$root/build}
+"$root/scripts/build.sh"
+hairindex="$build/indexer/hairindex"
+mkdir -p "$out"
+report="$out/report.txt"
+tmp_report=$(mktemp "$out/.report.XXXXXX")
+trap 'rm -f "$tmp_report"' EXIT
+
+start=$(date +%s.%N)
+"$hairindex" example "$out/model.hair" --strands 2000 --vertices 32 --seed 7 >/dev/null
+reference=$("$hairindex" stats --json "$out/model.hair")
+{
+  echo "hair-toolkit demo: one hair model, every writable format, read back"
+  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)   machine: $(nproc) cores, $(uname -m)"
+  echo
+  printf '%-12s %-6s %8s %8s %10s  %s\n' file format strands points kB "read back"
+} >"$tmp_report"
+status=0
+for ext in hair data ply obj usda; do
+  file="$out/model.$ext"
+  [ "$ext" = hair ] || "$hairindex" convert "$out/model.hair" "$file" >/dev/null
+  stats=$("$hairindex" stats --json "$file")
+  verdict=$(python3 - "$reference" "$stats" <<'PY'
+import json, sys
+ref, got = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+same = ref["strands"] == got["strands"] and ref["points"] == got["points"] and all(
+    abs(a - b) < 1e-6 for k in ("min", "max") for a, b in zip(ref["bounding_box"][k], got["bounding_box"][k]))
+print(("same geometry" if same else "DIFFERS") + " %s %s %s" % (got["format"], got["strands"], got["points"]))
+PY
+)
+  read -r word1 word2 format strands points <<<"$verdict"
+  [ "$word1 $word2" = "same geometry" ] || status=1
+  printf '%-12s %-6s %8s %8s %10s  %s\n' "model.$ext" "$format" "$strands" "$points" \
+    "$(( $(stat -c %s "$file") / 1000 ))" "$word1 $word2" >>"$tmp_report"
+done
+end=$(date +%s.%N)
+{
+  echo
+  echo "statistics of model.hair:"
+  "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
+  echo
+  python3 -c "print('total time: %.2f s' % ($end - $start))"
+  echo "open model.usda in Blender (File > Import > Universal Scene Description) or usdview."
+} >>"$tmp_report"
+mv "$tmp_report" "$report"
+trap - EXIT
+cat "$report"
+echo
+echo "outputs in $out"
+exit $status

@@ -1,0 +1,147 @@
+// hairindex and hairrecon as a user runs them: exit codes, outputs, and no partial files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "formats/cameras.h"
+#include "formats/errors.h"
+#include "formats/strand_formats.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together.
+};
+
+Result RunShell(const std::string& command) {
+  Result result;
+  std::FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  std::size_t got;
+  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), got);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hair_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  Result Hairindex(const std::string& args) const { return RunShell(std::string(HAIRINDEX_BINARY) + " " + args); }
+  Result Hairrecon(const std::string& args) const { return RunShell(std::string(HAIRRECON_BINARY) + " " + args); }
+  std::size_t FileCount() const { return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator())); }
+  fs::path dir_;
+};
+
+TEST_F(Cli, UsageErrorsExitWithTwoAndHelpWithZero) {
+  EXPECT_EQ(Hairindex("").exit_code, kExitUsage);
+  EXPECT_EQ(Hairindex("no-such-command").exit_code, kExitUsage);
+  EXPECT_EQ(Hairindex("convert").exit_code, kExitUsage);
+  EXPECT_EQ(Hairindex("stats --no-such-flag x").exit_code, kExitUsage);
+  const Result help = Hairindex("help");
+  EXPECT_EQ(help.exit_code, kExitOk);
+  EXPECT_NE(help.output.find("convert"), std::string::npos);
+  EXPECT_EQ(Hairindex("convert --help").exit_code, kExitOk);
+  EXPECT_EQ(Hairrecon("").exit_code, kExitUsage);
+  EXPECT_EQ(Hairrecon("help").exit_code, kExitOk);
+}
+
+TEST_F(Cli, ExampleConvertsToEveryWritableFormatAndStatsAgree) {
+  ASSERT_EQ(Hairindex("example " + Path("model.hair") + " --strands 300 --vertices 20").exit_code, kExitOk);
+  for (const char* ext : {"data", "hair", "ply", "obj", "usda"}) {
+    const std::string out = Path(std::string("copy.") + ext);
+    const Result convert = Hairindex("convert " + Path("model.hair") + " " + out);
+    ASSERT_EQ(convert.exit_code, kExitOk) << convert.output;
+    const Result stats = Hairindex("stats --json " + out);
+    ASSERT_EQ(stats.exit_code, kExitOk) << stats.output;
+    const auto json = nlohmann::json::parse(stats.output);
+    EXPECT_EQ(json["strands"], 300) << ext;
+    EXPECT_EQ(json["points"], 300 * 20) << ext;
+    EXPECT_EQ(json["format"], ext);
+    EXPECT_GT(json["strand_length"]["mean"].get<double>(), 0.1);
+  }
+  std::string why;
+  EXPECT_TRUE(SameGeometry(ReadHairModel(Path("model.hair")), ReadHairModel(Path("copy.usda")), 0.0f, &why)) << why;
+}
+
+TEST_F(Cli, ConvertScalesUnits) {
+  ASSERT_EQ(Hairindex("example " + Path("m.data") + " --strands 10").exit_code, kExitOk);
+  ASSERT_EQ(Hairindex("convert --scale 1000 " + Path("m.data") + " " + Path("mm.data")).exit_code, kExitOk);
+  const HairModel metres = ReadHairModel(Path("m.data"));
+  const HairModel millimetres = ReadHairModel(Path("mm.data"));
+  ASSERT_EQ(metres.points.size(), millimetres.points.size());
+  EXPECT_NEAR(millimetres.points[1], 1000.0f * metres.points[1], 1e-2f);
+}
+
+TEST_F(Cli, BadInputMapsToDocumentedExitCodesAndLeavesNoOutput) {
+  EXPECT_EQ(Hairindex("stats " + Path("absent.hair")).exit_code, kExitIoError);
+  {
+    std::ofstream garbage(Path("garbage.hair"), std::ios::binary);
+    garbage << "HAIR\x05";  // A header cut short inside the strand count.
+  }
+  const Result bad = Hairindex("convert " + Path("garbage.hair") + " " + Path("out.data"));
+  EXPECT_EQ(bad.exit_code, kExitFormatError);
+  EXPECT_NE(bad.output.find("garbage.hair: byte 4: expected strand count"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(Path("out.data")));
+  ASSERT_EQ(Hairindex("example " + Path("m.data") + " --strands 5").exit_code, kExitOk);
+  EXPECT_EQ(Hairindex("convert " + Path("m.data") + " " + Path("out.xyz")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairindex("convert " + Path("m.data") + " " + Path("out.tfx")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairindex("convert --scale -1 " + Path("m.data") + " " + Path("out.data")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairindex("convert " + Path("m.data") + " " + Path("no-folder/out.data")).exit_code, kExitIoError);
+  // Only the inputs remain: no partial outputs, no temporaries.
+  EXPECT_EQ(FileCount(), 2u);
+}
+
+TEST_F(Cli, ConvertNeverReplacesAnExistingOutputWithAPartialOne) {
+  ASSERT_EQ(Hairindex("example " + Path("m.data") + " --strands 5").exit_code, kExitOk);
+  ASSERT_EQ(Hairindex("convert " + Path("m.data") + " " + Path("out.hair")).exit_code, kExitOk);
+  const auto before = fs::file_size(Path("out.hair"));
+  {
+    std::ofstream garbage(Path("bad.data"), std::ios::binary);
+    garbage << "\x02\x00\x00\x00\x01\x00\x00\x00";
+  }
+  EXPECT_EQ(Hairindex("convert " + Path("bad.data") + " " + Path("out.hair")).exit_code, kExitFormatError);
+  EXPECT_EQ(fs::file_size(Path("out.hair")), before);
+}
+
+TEST_F(Cli, HairreconChecksCamerasJson) {
+  CameraRig rig;
+  rig.intrinsics = {640, 480, 500, 500, 319.5, 239.5};
+  CameraFrame frame;
+  frame.file = "f.png";
+  frame.world_to_camera = {-1, 0, 0, 0, 0, 1, 0, -1.72, 0, 0, -1, 1, 0, 0, 0, 1};
+  rig.frames.push_back(frame);
+  WriteCamerasJson(rig, Path("cameras.json"));
+  const Result ok = Hairrecon("cameras --json " + Path("cameras.json"));
+  ASSERT_EQ(ok.exit_code, kExitOk) << ok.output;
+  const auto json = nlohmann::json::parse(ok.output);
+  EXPECT_EQ(json["frames"], 1);
+  EXPECT_NEAR(json["distance_m"]["min"].get<double>(), 1.0, 1e-9);
+  {
+    std::ofstream broken(Path("broken.json"));
+    broken << R"({"width": 640})";
+  }
+  EXPECT_EQ(Hairrecon("cameras " + Path("broken.json")).exit_code, kExitFormatError);
+}
+
+}  // namespace
+}  // namespace hair
