@@ -17,6 +17,11 @@ option(HAIR_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clan
 set(HAIR_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
 
 add_compile_options(-Wall -Wextra)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports -Wrestrict on `"literal" + std::string` inside libstdc++ at -O2 and above, a
+  # known false positive (GCC bug 105651, fixed in GCC 13).
+  add_compile_options(-Wno-restrict)
+endif()
 if(HAIR_SANITIZE)
   add_compile_options(-fsanitize=${HAIR_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${HAIR_SANITIZE})

@@ -11,6 +11,9 @@ add_library(hair_formats STATIC
   mesh.cc mesh.h
   numpy_strands.cc
   obj_strands.cc
+  progress.h
+  progress_bar.cc progress_bar.h
+  checksum.h
   ply_strands.cc
   strand_formats.cc strand_formats.h
   text_numbers.h

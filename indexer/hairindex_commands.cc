@@ -7,7 +7,10 @@
 #include "formats/errors.h"
 #include "formats/example_model.h"
 #include "formats/file_io.h"
+#include "formats/progress_bar.h"
+#include "indexer/contact_sheet.h"
 #include "indexer/convert.h"
+#include "indexer/synth.h"
 
 namespace hair {
 
@@ -63,11 +66,52 @@ int RunExample(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunSynth(int argc, char** argv) {
+  CLI::App app("Make a procedural hairstyle database: the head, one .hair file per style and a manifest.", argv[0]);
+  SynthOptions options;
+  app.add_option("-o,--output", options.output, "Database folder (created; a rerun keeps valid style files)")->required();
+  app.add_option("--count", options.count, "Number of styles")->capture_default_str();
+  app.add_option("--strands", options.strands, "Strands per style (one per scalp root)")->capture_default_str();
+  app.add_option("--vertices", options.vertices, "Vertices per strand")->capture_default_str();
+  app.add_option("--seed", options.seed, "Database seed: style i depends only on (seed, i)")->capture_default_str();
+  app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  ProgressBar bar("synth");
+  const SynthReport report = SynthesizeDatabase(options, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  std::printf("%s: %d styles (%d generated, %d kept from an earlier run), %.1f MB, %.1f s (%.2f styles/s)\n", options.output.c_str(),
+              report.generated + report.kept, report.generated, report.kept, report.bytes / 1e6, report.seconds,
+              report.generated / std::max(report.seconds, 1e-9));
+  return report.interrupted ? kExitPartial : kExitOk;
+}
+
+int RunSheet(int argc, char** argv) {
+  CLI::App app("Render a contact sheet (a grid of thumbnails) of a synth database to PNG.", argv[0]);
+  std::string database, output;
+  ContactSheetOptions options;
+  app.add_option("database", database, "Database folder written by hairindex synth")->required();
+  app.add_option("-o,--output", output, "PNG file")->required();
+  app.add_option("--grid", options.grid, "Thumbnails per row and column")->capture_default_str();
+  app.add_option("--size", options.thumbnail, "Thumbnail size, pixels")->capture_default_str();
+  app.add_option("--yaw", options.yaw_degrees, "View yaw from the front, degrees")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  WriteDatabaseContactSheet(database, output, options);
+  std::printf("%s: %d x %d contact sheet\n", output.c_str(), options.grid, options.grid);
+  return kExitOk;
+}
+
 std::span<const Command> HairindexCommands() {
   static const Command commands[] = {
       {"convert", "Convert a strand file between formats (with a unit scale)", &RunConvert},
       {"stats", "Strand, point, bounding-box and length statistics of a strand file", &RunStats},
       {"example", "Write a small analytic hair model", &RunExample},
+      {"synth", "Make a procedural hairstyle database (head, styles, manifest)", &RunSynth},
+      {"sheet", "Render a contact sheet of a database to PNG", &RunSheet},
   };
   return commands;
 }

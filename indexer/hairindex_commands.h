@@ -11,6 +11,8 @@ namespace hair {
 int RunConvert(int argc, char** argv);
 int RunStats(int argc, char** argv);
 int RunExample(int argc, char** argv);
+int RunSynth(int argc, char** argv);
+int RunSheet(int argc, char** argv);
 
 /// The table `hairindex` dispatches on.
 std::span<const Command> HairindexCommands();
