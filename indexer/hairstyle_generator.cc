@@ -64,6 +64,25 @@ struct Collider {
                 Distance(p + Vec3{0, 0, h}) - Distance(p - Vec3{0, 0, h})}
         .Normalized(away);
   }
+  // A vertex that follows `previous` (outside) and must not be inside: pushed out along the
+  // gradient when it is near the surface; when it is deep inside, where the level set has no
+  // gradient, the outside part of the segment from `previous` is kept (bisection).
+  Vec3 Settle(const Vec3& previous, Vec3 point, double skin, double deep) const {
+    double d = Distance(point);
+    if (d >= skin) return point;
+    if (d > deep) {
+      point = PushOut(point, skin);
+      d = Distance(point);
+      if (d >= skin * 0.5) return point;
+    }
+    double outside = 0, inside = 1;
+    const Vec3 segment = point - previous;
+    for (int i = 0; i < 24; ++i) {
+      const double mid = 0.5 * (outside + inside);
+      (Distance(previous + segment * mid) >= skin ? outside : inside) = mid;
+    }
+    return PushOut(previous + segment * outside, skin);
+  }
   // Moves p out to at least `margin` from the body (a few Newton steps along the gradient).
   Vec3 PushOut(Vec3 p, double margin) const {
     for (int i = 0; i < 4; ++i) {
@@ -388,9 +407,13 @@ HairModel GrowHairstyle(const ProceduralHead& head, const HairstyleParameters& s
     }
   }
 
-  // Frizz, then the last word on collision: no vertex inside the body.
+  // Frizz, then the last word on collision: no vertex inside the body. Curls, waves, clumping
+  // (a blend of two strands can cut across the head) and frizz may each have moved a vertex in.
+  constexpr double kSkin = 0.0008;
+  const double deep = -0.9 * head.distance->band_width();
   for (std::size_t r = 0; r < num_roots; ++r) {
     SplitMix64 random(s.seed ^ (0xd1b54a32d192ed03ull * (r + 1)));
+    Vec3 previous = Load(&model.points[3 * r * vertices]);
     for (int v = 1; v < vertices; ++v) {
       float* p = &model.points[3 * (r * vertices + v)];
       Vec3 point = Load(p);
@@ -398,10 +421,27 @@ HairModel GrowHairstyle(const ProceduralHead& head, const HairstyleParameters& s
         const double amount = s.frizz * std::pow(double(v) / (vertices - 1), 2);
         point += Vec3{random.Uniform(-1, 1), random.Uniform(-1, 1), random.Uniform(-1, 1)} * amount;
       }
-      if (collider.Distance(point) < 0.0005) point = collider.PushOut(point, 0.0008);
+      point = collider.Settle(previous, point, kSkin, deep);
       p[0] = float(point.x);
       p[1] = float(point.y);
       p[2] = float(point.z);
+      previous = point;
+    }
+    // Clumping and collision moved vertices unevenly: resample to uniform arc length again. A
+    // chord between two outside vertices can graze a convex surface by a fraction of a
+    // millimetre; nudge such vertices back out.
+    std::vector<Vec3> path(vertices);
+    for (int v = 0; v < vertices; ++v) path[v] = Load(&model.points[3 * (r * vertices + v)]);
+    float* strand = &model.points[3 * r * vertices];
+    Resample(path, vertices, strand);
+    for (int v = 1; v < vertices; ++v) {
+      const Vec3 point = Load(strand + 3 * v);
+      if (collider.Distance(point) < 0.0) {
+        const Vec3 out = collider.Settle(Load(strand + 3 * (v - 1)), point, 0.0002, deep);
+        strand[3 * v] = float(out.x);
+        strand[3 * v + 1] = float(out.y);
+        strand[3 * v + 2] = float(out.z);
+      }
     }
   }
   return model;
