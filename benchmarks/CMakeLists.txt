@@ -1,3 +1,8 @@
 # Google Benchmark programs; results and commands are recorded in benchmarks/RESULTS.md.
 add_executable(formats_benchmark formats_benchmark.cc)
 target_link_libraries(formats_benchmark PRIVATE hair_formats benchmark::benchmark)
+
+# Measurements of the procedural head and database: `synth_measure` prints them (RESULTS.md).
+add_executable(synth_measure synth_measure.cc)
+target_link_libraries(synth_measure PRIVATE hair_retrieval hair_indexer OpenVDB::openvdb)
+target_compile_definitions(synth_measure PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")

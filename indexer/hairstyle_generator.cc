@@ -302,8 +302,8 @@ HairstyleParameters DefaultDatabaseStyle(std::uint64_t seed, std::uint64_t index
   s.category = kCategories[index % 8];
   auto uniform = [&](double lo, double hi) { return random.Uniform(lo, hi); };
   double base = 0.25;
-  if (s.category == "buzz") base = uniform(0.004, 0.012);
-  else if (s.category == "crop") base = uniform(0.025, 0.06);
+  if (s.category == "buzz") base = uniform(0.003, 0.016);
+  else if (s.category == "crop") base = uniform(0.02, 0.07);
   else if (s.category == "bob") base = uniform(0.12, 0.2);
   else if (s.category == "shoulder") base = uniform(0.22, 0.32);
   else if (s.category == "long") base = uniform(0.34, 0.5);
