@@ -148,6 +148,11 @@ std::string RenderContactSheetPng(const TriangleMesh& head, const std::vector<Ha
       cv::putText(sheet, captions[i], cv::Point(x + 4, y + options.thumbnail + 12), cv::FONT_HERSHEY_SIMPLEX, 0.36, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
     }
   }
+  // 32 levels per channel: invisible on these flat-shaded thumbnails, and the PNG is a third
+  // smaller (small enough to sit in a README).
+  sheet.forEach<cv::Vec3b>([](cv::Vec3b& pixel, const int*) {
+    for (int c = 0; c < 3; ++c) pixel[c] = static_cast<uchar>(pixel[c] & 0xf8);
+  });
   std::vector<uchar> png;
   cv::imencode(".png", sheet, png, {cv::IMWRITE_PNG_COMPRESSION, 9});
   return std::string(png.begin(), png.end());

@@ -316,6 +316,8 @@ HairstyleParameters DefaultDatabaseStyle(std::uint64_t seed, std::uint64_t index
   s.length_front = base * (is_short ? uniform(0.9, 1.4) : uniform(0.7, 1.05));
   s.length_sides = base * (is_short ? uniform(0.5, 0.9) : uniform(0.85, 1.05));
   s.length_back = base * (is_short ? uniform(0.6, 1.0) : uniform(0.95, 1.2));
+  // The shortest regions of the shortest cuts stay above HairstyleParameters' 2 mm minimum.
+  for (double* length : {&s.length_top, &s.length_crown, &s.length_front, &s.length_sides, &s.length_back}) *length = std::max(*length, 0.003);
   s.length_jitter = uniform(0.03, 0.15);
   const double parting = random.Uniform();
   s.parting = parting < 0.35 ? Parting::kNone : parting < 0.6 ? Parting::kCentre : Parting::kSide;

@@ -15,6 +15,10 @@
 
 namespace hair {
 
+/// Bumped whenever the generator's output changes for the same inputs: databases record it, and
+/// `hairindex synth` resumes only into a database of the same version.
+constexpr int kHairstyleGeneratorVersion = 1;
+
 enum class Parting { kNone, kCentre, kSide };
 enum class HairTie { kNone, kPonytail, kBun };
 

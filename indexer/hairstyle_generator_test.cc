@@ -168,6 +168,13 @@ TEST(HairstyleGenerator, DefaultDatabaseCoversEveryCategoryAndTexture) {
   EXPECT_GT(fringe, 2);
 }
 
+// Found by a 35,000-style run: a buzz cut's sides came out under the 2 mm minimum length.
+TEST(HairstyleGenerator, EveryDefaultStyleOfALargeDatabaseHasValidParameters) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    for (std::uint64_t i = 0; i < 40000; ++i) ASSERT_NO_THROW(DefaultDatabaseStyle(seed, i).Check()) << "seed " << seed << " style " << i;
+  }
+}
+
 TEST(HairstyleGenerator, CheckRejectsOutOfRangeParameters) {
   HairstyleParameters s;
   s.volume = 0.05;

@@ -76,6 +76,21 @@ SynthReport SynthesizeDatabase(const SynthOptions& options, const ProgressCallba
   fs::create_directories(options.output / "head", ec);
   if (ec) throw IoError((options.output / "head").string() + ": cannot create: " + ec.message());
 
+  // What the style files depend on. A rerun resumes only into a folder made with the same;
+  // anything else would mix styles from two generators or two settings.
+  const std::string identity = nlohmann::json{{"generator_version", kHairstyleGeneratorVersion}, {"seed", options.seed},
+                                              {"strands", options.strands}, {"vertices", options.vertices}}.dump() + "\n";
+  const fs::path identity_path = options.output / "synth.json";
+  if (fs::exists(identity_path, ec)) {
+    const auto existing = ReadFileBytes(identity_path);
+    if (std::string(existing.begin(), existing.end()) != identity) {
+      throw ValueError(options.output.string() + ": this folder holds a database made with other settings (" + identity_path.string() +
+                       " says " + std::string(existing.begin(), existing.end()).substr(0, 200) + "); use another folder or delete it");
+    }
+  } else {
+    WriteFileAtomically(identity_path, identity);
+  }
+
   ProceduralHeadOptions head_options;
   head_options.num_roots = options.strands;
   const ProceduralHead head = BuildProceduralHead(head_options);

@@ -2,6 +2,7 @@
 //   head/head.obj, head/roots.obj, head/head.json   the procedural head all styles grow on
 //   styles/style-NNNNNN.hair                         one file per style (Cem Yuksel .hair)
 //   manifest.json                                    per style: id, parameters, file, checksum
+//   synth.json                                       generator version, seed, strands, vertices
 // Styles are generated in parallel (TBB) in batches, so memory stays bounded for any count; a
 // rerun keeps every existing style file that is valid for the same options (resume).
 #pragma once

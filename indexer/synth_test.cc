@@ -125,6 +125,19 @@ TEST_F(Synth, ContactSheetShowsEveryStyle) {
   }
 }
 
+TEST_F(Synth, RefusesToResumeIntoADatabaseMadeWithOtherSettings) {
+  SynthesizeDatabase(Small(dir_));
+  SynthOptions other = Small(dir_);
+  other.vertices = 13;
+  EXPECT_THROW(SynthesizeDatabase(other), ValueError);
+  other = Small(dir_);
+  other.seed = 10;
+  EXPECT_THROW(SynthesizeDatabase(other), ValueError);
+  SynthOptions more = Small(dir_);
+  more.count = 8;  // More styles of the same settings: a resume.
+  EXPECT_EQ(SynthesizeDatabase(more).kept, 6);
+}
+
 TEST_F(Synth, RejectsBadOptions) {
   SynthOptions options = Small(dir_);
   options.vertices = 1;

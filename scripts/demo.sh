@@ -3,7 +3,9 @@
 #   1. makes a hair model (hairindex example: 2,000 strands of 32 vertices on a head-sized sphere),
 #   2. writes it in every writable format (.data .hair .ply .obj .usda),
 #   3. reads each file back and checks its strands, points and bounding box against the original,
-#   4. writes a report (report.txt) beside the outputs.
+#   4. makes a small procedural hairstyle database (hairindex synth: 24 styles of 2,000 strands on
+#      the procedural head) and its contact sheet (db/contact-sheet.png),
+#   5. writes a report (report.txt) beside the outputs.
 # Later stages (database, index, video, reconstruction) extend this script as they land.
 # Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
 set -euo pipefail
@@ -44,8 +46,14 @@ PY
   printf '%-12s %-6s %8s %8s %10s  %s\n' "model.$ext" "$format" "$strands" "$points" \
     "$(( $(stat -c %s "$file") / 1000 ))" "$word1 $word2" >>"$tmp_report"
 done
+synth_line=$("$hairindex" synth -o "$out/db" --count 24 --strands 2000 --vertices 32 --seed 1 2>/dev/null)
+"$hairindex" sheet "$out/db" -o "$out/db/contact-sheet.png" --grid 4 --size 160 >/dev/null
 end=$(date +%s.%N)
 {
+  echo
+  echo "procedural database: $synth_line"
+  echo "  head: db/head/head.obj (with roots.obj, head.json: 66 landmarks), manifest: db/manifest.json"
+  echo "  contact sheet: db/contact-sheet.png"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
