@@ -11,6 +11,7 @@ add_library(hair_formats STATIC
   mesh.cc mesh.h
   numpy_strands.cc
   obj_strands.cc
+  oriented_points.cc oriented_points.h
   progress.h
   progress_bar.cc progress_bar.h
   checksum.h
@@ -30,6 +31,7 @@ if(HAIR_BUILD_TESTS)
     decoder_robustness_test.cc
     hair_model_test.cc
     mesh_test.cc
+    oriented_points_test.cc
     real_data_test.cc
     round_trip_test.cc
     test_support.h)

@@ -6,27 +6,6 @@
 
 namespace hair {
 
-OrientedPoints StrandOrientedPoints(const HairModel& model) {
-  OrientedPoints out;
-  out.positions.reserve(model.points.size());
-  out.tangents.reserve(model.points.size());
-  for (std::size_t s = 0; s < model.num_strands(); ++s) {
-    const std::uint32_t begin = model.strand_begin(s), end = model.strand_offsets[s + 1];
-    if (end - begin < 2) continue;
-    for (std::uint32_t v = begin; v < end; ++v) {
-      const float* a = model.point(v > begin ? v - 1 : v);
-      const float* b = model.point(v + 1 < end ? v + 1 : v);
-      float t[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-      const float n = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-      if (n <= 0) continue;
-      const float* p = model.point(v);
-      out.positions.insert(out.positions.end(), p, p + 3);
-      out.tangents.insert(out.tangents.end(), {t[0] / n, t[1] / n, t[2] / n});
-    }
-  }
-  return out;
-}
-
 OrientedPointGrid::OrientedPointGrid(OrientedPoints points, float cell_size) : points_(std::move(points)), cell_size_(cell_size) {
   float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   for (std::size_t i = 0; i < points_.size(); ++i) {

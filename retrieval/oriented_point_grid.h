@@ -7,19 +7,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "formats/hair_model.h"
+#include "formats/oriented_points.h"
 
 namespace hair {
-
-struct OrientedPoints {
-  std::vector<float> positions;  // #P by 3, metres.
-  std::vector<float> tangents;   // #P by 3, unit, pointing from root to tip.
-  std::size_t size() const { return positions.size() / 3; }
-};
-
-/// Points and tangents of every strand vertex (tangent: central difference; one-sided at the
-/// ends); strands of one vertex are skipped.
-OrientedPoints StrandOrientedPoints(const HairModel& model);
 
 class OrientedPointGrid {
  public:
