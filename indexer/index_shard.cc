@@ -1,0 +1,244 @@
+// HDF5's C++ API is included here only.
+#include "indexer/index_shard.h"
+
+#include <H5Cpp.h>
+
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+
+#include "formats/errors.h"
+#include "formats/file_io.h"
+
+namespace hair {
+namespace {
+
+template <typename T>
+const H5::PredType& TypeOf() {
+  if constexpr (std::is_same_v<T, float>) return H5::PredType::NATIVE_FLOAT;
+  else if constexpr (std::is_same_v<T, std::uint32_t>) return H5::PredType::NATIVE_UINT32;
+  else if constexpr (std::is_same_v<T, std::uint64_t>) return H5::PredType::NATIVE_UINT64;
+  else return H5::PredType::NATIVE_UINT8;
+}
+
+template <typename T>
+void WriteColumn(H5::H5File& file, const char* name, const std::vector<T>& values, hsize_t columns) {
+  const hsize_t rows = columns > 0 ? values.size() / columns : 0;
+  const hsize_t dims[2] = {rows, columns};
+  H5::DataSpace space(columns == 1 ? 1 : 2, dims);
+  H5::DSetCreatPropList plist;
+  // No modification times: the same shard must give the same bytes (resume, checksums).
+  H5Pset_obj_track_times(plist.getId(), 0);
+  if (rows > 0) {
+    const hsize_t chunk[2] = {std::min<hsize_t>(rows, std::max<hsize_t>(1, 16384 / columns)), columns};
+    plist.setChunk(columns == 1 ? 1 : 2, chunk);
+    plist.setShuffle();
+    plist.setDeflate(4);
+  }
+  H5::DataSet dataset = file.createDataSet(name, TypeOf<T>(), space, plist);
+  if (rows > 0) dataset.write(values.data(), TypeOf<T>());
+}
+
+void WriteStringAttribute(H5::H5File& file, const char* name, const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
+  H5::Attribute attribute = file.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+  attribute.write(type, value.empty() ? std::string(1, '\0') : value);
+}
+
+std::string ReadStringAttribute(const H5::H5File& file, const char* name, const std::string& path) {
+  if (!file.attrExists(name)) throw FormatError(path + ": attribute \"" + name + "\" is missing");
+  H5::Attribute attribute = file.openAttribute(name);
+  H5::StrType type = attribute.getStrType();
+  if (type.getSize() > (64u << 20)) throw FormatError(path + ": attribute \"" + name + "\" is implausibly large");
+  std::string value;
+  attribute.read(type, value);
+  return value.c_str();  // Drop padding NULs.
+}
+
+template <typename T>
+std::vector<T> ReadColumn(const H5::H5File& file, const char* name, hsize_t columns, const std::string& path) {
+  if (!file.nameExists(name)) throw FormatError(path + ": dataset \"" + std::string(name) + "\" is missing");
+  H5::DataSet dataset = file.openDataSet(name);
+  H5::DataSpace space = dataset.getSpace();
+  const int rank = space.getSimpleExtentNdims();
+  hsize_t dims[2] = {0, 1};
+  if (rank < 1 || rank > 2) throw FormatError(path + ": dataset \"" + std::string(name) + "\" has rank " + std::to_string(rank));
+  space.getSimpleExtentDims(dims);
+  if ((rank == 1 && columns != 1) || (rank == 2 && dims[1] != columns)) {
+    throw FormatError(path + ": dataset \"" + std::string(name) + "\" has " + std::to_string(rank == 2 ? dims[1] : 1) + " columns; expected " +
+                      std::to_string(columns));
+  }
+  if (dims[0] > (std::uint64_t(1) << 34) / columns) throw FormatError(path + ": dataset \"" + std::string(name) + "\" is implausibly large");
+  std::vector<T> values(dims[0] * columns);
+  if (!values.empty()) dataset.read(values.data(), TypeOf<T>());
+  return values;
+}
+
+void CheckOffsets(const std::vector<std::uint64_t>& offsets, std::size_t styles, std::size_t rows, const char* name, const std::string& path) {
+  if (offsets.size() != styles + 1 || offsets.front() != 0 || offsets.back() != rows) {
+    throw FormatError(path + ": dataset \"" + std::string(name) + "\" does not delimit " + std::to_string(styles) + " styles over " +
+                      std::to_string(rows) + " rows");
+  }
+  for (std::size_t i = 0; i < styles; ++i) {
+    if (offsets[i + 1] < offsets[i]) throw FormatError(path + ": dataset \"" + std::string(name) + "\" decreases at style " + std::to_string(i));
+  }
+}
+
+void CheckFinite(const std::vector<float>& values, const char* name, const std::string& path) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) throw FormatError(path + ": dataset \"" + std::string(name) + "\" value " + std::to_string(i) + " is not finite");
+  }
+}
+
+IndexShard ReadHeader(const H5::H5File& file, const std::string& path) {
+  IndexShard shard;
+  if (ReadStringAttribute(file, "magic", path) != kIndexShardMagic) throw FormatError(path + ": not an index shard (wrong magic)");
+  if (!file.attrExists("format_version")) throw FormatError(path + ": attribute \"format_version\" is missing");
+  file.openAttribute("format_version").read(H5::PredType::NATIVE_UINT32, &shard.version);
+  if (shard.version != kIndexShardVersion1) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (1)");
+  shard.build_parameters = ReadStringAttribute(file, "build_parameters", path);
+  shard.inputs_signature = ReadStringAttribute(file, "inputs_signature", path);
+  shard.skipped = ReadStringAttribute(file, "skipped", path);
+  return shard;
+}
+
+H5::H5File OpenShard(const std::filesystem::path& path) {
+  H5::Exception::dontPrint();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path.string() + ": no such shard file");
+  try {
+    return H5::H5File(path.string(), H5F_ACC_RDONLY);
+  } catch (const H5::Exception& e) {
+    throw FormatError(path.string() + ": not a readable HDF5 file (" + e.getDetailMsg() + ")");
+  }
+}
+
+}  // namespace
+
+void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard) {
+  H5::Exception::dontPrint();
+  const std::size_t n = shard.records.size();
+  std::vector<std::uint64_t> ids, hashes, path_offsets{0}, vertex_offsets{0}, face_offsets{0}, sample_offsets{0};
+  std::vector<std::uint8_t> paths;
+  std::vector<float> mesh_bounds, strand_bounds, areas, lengths, vertices, sample_positions, sample_tangents;
+  std::vector<std::uint32_t> strand_counts, faces;
+  for (const StyleRecord& r : shard.records) {
+    ids.push_back(r.style_id);
+    hashes.push_back(r.content_hash);
+    paths.insert(paths.end(), r.source_path.begin(), r.source_path.end());
+    path_offsets.push_back(paths.size());
+    mesh_bounds.insert(mesh_bounds.end(), r.mesh_bounds.begin(), r.mesh_bounds.end());
+    strand_bounds.insert(strand_bounds.end(), r.strand_bounds.begin(), r.strand_bounds.end());
+    areas.push_back(r.mesh_area);
+    lengths.push_back(r.total_length);
+    strand_counts.push_back(r.strand_count);
+    vertices.insert(vertices.end(), r.rough_mesh.vertices.begin(), r.rough_mesh.vertices.end());
+    vertex_offsets.push_back(vertices.size() / 3);
+    faces.insert(faces.end(), r.rough_mesh.faces.begin(), r.rough_mesh.faces.end());
+    face_offsets.push_back(faces.size() / 3);
+    sample_positions.insert(sample_positions.end(), r.samples.positions.begin(), r.samples.positions.end());
+    sample_tangents.insert(sample_tangents.end(), r.samples.tangents.begin(), r.samples.tangents.end());
+    sample_offsets.push_back(sample_positions.size() / 3);
+  }
+  AtomicOutputPath output(path);
+  try {
+    H5::FileCreatPropList create;
+    H5::H5File file(output.temporary_path().string(), H5F_ACC_TRUNC, create);
+    WriteStringAttribute(file, "magic", kIndexShardMagic);
+    const std::uint32_t version = shard.version;
+    file.createAttribute("format_version", H5::PredType::NATIVE_UINT32, H5::DataSpace(H5S_SCALAR)).write(H5::PredType::NATIVE_UINT32, &version);
+    WriteStringAttribute(file, "build_parameters", shard.build_parameters);
+    WriteStringAttribute(file, "inputs_signature", shard.inputs_signature);
+    WriteStringAttribute(file, "skipped", shard.skipped);
+    WriteColumn(file, "style_id", ids, 1);
+    WriteColumn(file, "content_hash", hashes, 1);
+    WriteColumn(file, "source_path", paths, 1);
+    WriteColumn(file, "source_path_offsets", path_offsets, 1);
+    WriteColumn(file, "mesh_bounds", mesh_bounds, 6);
+    WriteColumn(file, "strand_bounds", strand_bounds, 6);
+    WriteColumn(file, "mesh_area", areas, 1);
+    WriteColumn(file, "total_length", lengths, 1);
+    WriteColumn(file, "strand_count", strand_counts, 1);
+    WriteColumn(file, "mesh_vertices", vertices, 3);
+    WriteColumn(file, "mesh_vertex_offsets", vertex_offsets, 1);
+    WriteColumn(file, "mesh_faces", faces, 3);
+    WriteColumn(file, "mesh_face_offsets", face_offsets, 1);
+    WriteColumn(file, "sample_positions", sample_positions, 3);
+    WriteColumn(file, "sample_tangents", sample_tangents, 3);
+    WriteColumn(file, "sample_offsets", sample_offsets, 1);
+    file.close();
+  } catch (const H5::Exception& e) {
+    throw IoError(path.string() + ": HDF5 could not write the shard (" + e.getDetailMsg() + ")");
+  }
+  (void)n;
+  output.Commit();
+}
+
+IndexShard ReadIndexShardHeader(const std::filesystem::path& path) {
+  H5::H5File file = OpenShard(path);
+  try {
+    return ReadHeader(file, path.string());
+  } catch (const H5::Exception& e) {
+    throw FormatError(path.string() + ": " + e.getDetailMsg());
+  }
+}
+
+IndexShard ReadIndexShard(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  H5::H5File file = OpenShard(path);
+  try {
+    IndexShard shard = ReadHeader(file, name);
+    const auto ids = ReadColumn<std::uint64_t>(file, "style_id", 1, name);
+    const std::size_t n = ids.size();
+    const auto hashes = ReadColumn<std::uint64_t>(file, "content_hash", 1, name);
+    const auto paths = ReadColumn<std::uint8_t>(file, "source_path", 1, name);
+    const auto path_offsets = ReadColumn<std::uint64_t>(file, "source_path_offsets", 1, name);
+    const auto mesh_bounds = ReadColumn<float>(file, "mesh_bounds", 6, name);
+    const auto strand_bounds = ReadColumn<float>(file, "strand_bounds", 6, name);
+    const auto areas = ReadColumn<float>(file, "mesh_area", 1, name);
+    const auto lengths = ReadColumn<float>(file, "total_length", 1, name);
+    const auto strand_counts = ReadColumn<std::uint32_t>(file, "strand_count", 1, name);
+    const auto vertices = ReadColumn<float>(file, "mesh_vertices", 3, name);
+    const auto vertex_offsets = ReadColumn<std::uint64_t>(file, "mesh_vertex_offsets", 1, name);
+    const auto faces = ReadColumn<std::uint32_t>(file, "mesh_faces", 3, name);
+    const auto face_offsets = ReadColumn<std::uint64_t>(file, "mesh_face_offsets", 1, name);
+    const auto positions = ReadColumn<float>(file, "sample_positions", 3, name);
+    const auto tangents = ReadColumn<float>(file, "sample_tangents", 3, name);
+    const auto sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
+    if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || lengths.size() != n ||
+        strand_counts.size() != n) {
+      throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
+    }
+    if (tangents.size() != positions.size()) throw FormatError(name + ": sample_tangents and sample_positions differ in length");
+    CheckOffsets(path_offsets, n, paths.size(), "source_path_offsets", name);
+    CheckOffsets(vertex_offsets, n, vertices.size() / 3, "mesh_vertex_offsets", name);
+    CheckOffsets(face_offsets, n, faces.size() / 3, "mesh_face_offsets", name);
+    CheckOffsets(sample_offsets, n, positions.size() / 3, "sample_offsets", name);
+    for (const auto* column : {&mesh_bounds, &strand_bounds, &areas, &lengths, &vertices, &positions, &tangents}) CheckFinite(*column, "float", name);
+    shard.records.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      StyleRecord& r = shard.records[i];
+      r.style_id = ids[i];
+      r.content_hash = hashes[i];
+      r.source_path.assign(paths.begin() + path_offsets[i], paths.begin() + path_offsets[i + 1]);
+      std::copy(mesh_bounds.begin() + 6 * i, mesh_bounds.begin() + 6 * i + 6, r.mesh_bounds.begin());
+      std::copy(strand_bounds.begin() + 6 * i, strand_bounds.begin() + 6 * i + 6, r.strand_bounds.begin());
+      r.mesh_area = areas[i];
+      r.total_length = lengths[i];
+      r.strand_count = strand_counts[i];
+      r.rough_mesh.vertices.assign(vertices.begin() + 3 * vertex_offsets[i], vertices.begin() + 3 * vertex_offsets[i + 1]);
+      r.rough_mesh.faces.assign(faces.begin() + 3 * face_offsets[i], faces.begin() + 3 * face_offsets[i + 1]);
+      const std::uint64_t style_vertices = vertex_offsets[i + 1] - vertex_offsets[i];
+      for (std::uint32_t f : r.rough_mesh.faces) {
+        if (f >= style_vertices) throw FormatError(name + ": style " + std::to_string(r.style_id) + ": a rough-mesh face refers to vertex " + std::to_string(f) + " of " + std::to_string(style_vertices));
+      }
+      r.samples.positions.assign(positions.begin() + 3 * sample_offsets[i], positions.begin() + 3 * sample_offsets[i + 1]);
+      r.samples.tangents.assign(tangents.begin() + 3 * sample_offsets[i], tangents.begin() + 3 * sample_offsets[i + 1]);
+    }
+    return shard;
+  } catch (const H5::Exception& e) {
+    throw FormatError(name + ": " + e.getDetailMsg());
+  }
+}
+
+}  // namespace hair

@@ -1,0 +1,93 @@
+#include "indexer/index_shard.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "formats/errors.h"
+#include "formats/file_io.h"
+#include "indexer/hairstyle_generator.h"
+#include "indexer/test_head.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Shard : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hair_shard_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static IndexShard SmallShard() {
+    IndexShard shard;
+    shard.build_parameters = R"({"voxel_size": 0.006})";
+    shard.inputs_signature = "abc";
+    shard.skipped = "[]";
+    HairGrowthOptions growth;
+    growth.vertices_per_strand = 12;
+    for (std::uint64_t i = 0; i < 3; ++i) {
+      StyleRecord record = ComputeStyleRecord(GrowHairstyle(testing::TestHead(), DefaultDatabaseStyle(1, i + 2), growth), StyleRecordOptions());
+      record.style_id = 100 + i;
+      record.source_path = "styles/style-" + std::to_string(i) + ".hair";
+      record.content_hash = 0x1234567890abcdefull + i;
+      shard.records.push_back(std::move(record));
+    }
+    return shard;
+  }
+  fs::path dir_;
+};
+
+TEST_F(Shard, RoundTripKeepsEveryField) {
+  const IndexShard shard = SmallShard();
+  ASSERT_GT(shard.records[0].rough_mesh.num_faces(), 100u);
+  ASSERT_GT(shard.records[0].samples.size(), 100u);
+  WriteIndexShard(dir_ / "shard-00000.h5", shard);
+  const IndexShard back = ReadIndexShard(dir_ / "shard-00000.h5");
+  EXPECT_EQ(back.version, kIndexShardVersion1);
+  EXPECT_EQ(back.build_parameters, shard.build_parameters);
+  EXPECT_EQ(back.inputs_signature, "abc");
+  ASSERT_EQ(back.records.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const StyleRecord& a = shard.records[i];
+    const StyleRecord& b = back.records[i];
+    EXPECT_EQ(b.style_id, a.style_id);
+    EXPECT_EQ(b.source_path, a.source_path);
+    EXPECT_EQ(b.content_hash, a.content_hash);
+    EXPECT_EQ(b.mesh_bounds, a.mesh_bounds);
+    EXPECT_EQ(b.strand_bounds, a.strand_bounds);
+    EXPECT_EQ(b.mesh_area, a.mesh_area);
+    EXPECT_EQ(b.strand_count, a.strand_count);
+    EXPECT_EQ(b.rough_mesh.vertices, a.rough_mesh.vertices);
+    EXPECT_EQ(b.rough_mesh.faces, a.rough_mesh.faces);
+    EXPECT_EQ(b.samples.positions, a.samples.positions);
+    EXPECT_EQ(b.samples.tangents, a.samples.tangents);
+  }
+}
+
+TEST_F(Shard, TheSameShardGivesTheSameBytes) {
+  const IndexShard shard = SmallShard();
+  WriteIndexShard(dir_ / "a.h5", shard);
+  WriteIndexShard(dir_ / "b.h5", shard);
+  EXPECT_EQ(ReadFileBytes(dir_ / "a.h5"), ReadFileBytes(dir_ / "b.h5"));
+}
+
+TEST_F(Shard, BadFilesAreRejectedWithTheirPath) {
+  EXPECT_THROW(ReadIndexShard(dir_ / "absent.h5"), IoError);
+  WriteFileAtomically(dir_ / "text.h5", "not hdf5 at all");
+  EXPECT_THROW(ReadIndexShard(dir_ / "text.h5"), FormatError);
+  WriteIndexShard(dir_ / "whole.h5", SmallShard());
+  const auto bytes = ReadFileBytes(dir_ / "whole.h5");
+  for (std::size_t cut : {bytes.size() / 2, bytes.size() - 100, std::size_t(600)}) {
+    WriteFileAtomically(dir_ / "cut.h5", std::string_view(reinterpret_cast<const char*>(bytes.data()), cut));
+    EXPECT_THROW(ReadIndexShard(dir_ / "cut.h5"), FormatError) << "cut at " << cut;
+  }
+}
+
+}  // namespace
+}  // namespace hair

@@ -1,0 +1,41 @@
+// What the index holds for one style H_i (the paper, section D): the rough mesh M_i and the
+// metadata the retrieval engine prunes with (x- and y-range, surface area), plus the strand
+// samples with tangents that the strand distance (Eq. 1) searches.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "formats/hair_model.h"
+#include "formats/mesh.h"
+#include "formats/oriented_points.h"
+#include "indexer/rough_mesh.h"
+
+namespace hair {
+
+struct StyleRecord {
+  std::uint64_t style_id = 0;        // Stable identifier (the database's numbering).
+  std::string source_path;           // Relative to the database folder.
+  std::uint64_t content_hash = 0;    // Checksum64 of the source file's bytes.
+  std::array<float, 6> mesh_bounds{};    // Rough mesh min xyz, max xyz, metres (strands' when the mesh is empty).
+  std::array<float, 6> strand_bounds{};  // Strands' min xyz, max xyz, metres.
+  float mesh_area = 0;               // Surface area of M_i, square metres.
+  std::uint32_t strand_count = 0;    // Strands of two or more vertices.
+  float total_length = 0;            // Sum of strand lengths, metres.
+  TriangleMesh rough_mesh;           // M_i (positions and faces only).
+  OrientedPoints samples;            // Arc-length samples with unit tangents.
+};
+
+struct StyleRecordOptions {
+  RoughMeshOptions rough_mesh;
+  /// Arc-length spacing of the strand samples, metres.
+  double sample_spacing = 0.005;
+
+  void Check() const;
+};
+
+/// Computes the record of one style. `source_path` and `content_hash` are filled by the caller.
+StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options);
+
+}  // namespace hair
