@@ -3,6 +3,7 @@ add_library(hair_indexer STATIC
   convert.cc convert.h
   hairindex_commands.cc hairindex_commands.h
   hairstyle_generator.cc hairstyle_generator.h
+  index_build.cc index_build.h
   index_shard.cc index_shard.h
   procedural_head.cc procedural_head.h
   rough_mesh.cc rough_mesh.h
@@ -17,7 +18,7 @@ target_link_libraries(hairindex PRIVATE hair_indexer)
 install(TARGETS hairindex RUNTIME DESTINATION bin)
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_indexer_tests procedural_head_test.cc hairstyle_generator_test.cc synth_test.cc rough_mesh_test.cc index_shard_test.cc test_head.h)
+  add_executable(hair_indexer_tests procedural_head_test.cc hairstyle_generator_test.cc synth_test.cc rough_mesh_test.cc index_shard_test.cc index_build_test.cc test_head.h)
   target_link_libraries(hair_indexer_tests PRIVATE hair_indexer opencv_imgcodecs GTest::gtest_main)
   target_compile_definitions(hair_indexer_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   target_include_directories(hair_indexer_tests PRIVATE ${HAIR_SOURCE_ROOT})

@@ -10,6 +10,7 @@
 #include "formats/progress_bar.h"
 #include "indexer/contact_sheet.h"
 #include "indexer/convert.h"
+#include "indexer/index_build.h"
 #include "indexer/synth.h"
 
 namespace hair {
@@ -105,6 +106,66 @@ int RunSheet(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunBuild(int argc, char** argv) {
+  CLI::App app("Index a hairstyle database: rough meshes, metadata and strand samples into HDF5 shards.", argv[0]);
+  IndexBuildOptions options;
+  app.add_option("database", options.database, "Database folder (a synth database, or any folder of strand files)")->required();
+  app.add_option("-o,--output", options.output, "Index folder (created; a rerun keeps finished shards)")->required();
+  app.add_option("--styles-per-shard", options.styles_per_shard, "Styles per HDF5 shard")->capture_default_str();
+  app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
+  app.add_option("--voxel-size", options.features.rough_mesh.voxel_size, "Rough-mesh voxel edge, metres")->capture_default_str();
+  app.add_option("--sample-spacing", options.features.sample_spacing, "Arc-length spacing of strand samples, metres")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  ProgressBar bar("build");
+  const IndexBuildReport report = BuildIndex(options, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  std::printf("%s: %zu styles indexed, %zu left out, %d shards built, %d kept, %.1f s\n", options.output.c_str(), report.styles_indexed,
+              report.skipped.size(), report.shards_built, report.shards_kept, report.seconds);
+  for (const SkippedStyle& s : report.skipped) std::fprintf(stderr, "left out: %s: %s\n", s.path.c_str(), s.reason.c_str());
+  if (report.interrupted) return kExitPartial;
+  return report.skipped.empty() ? kExitOk : kExitPartial;
+}
+
+int RunInfo(int argc, char** argv) {
+  CLI::App app("Print an index's styles, shards, size and build parameters.", argv[0]);
+  std::string index;
+  bool json = false;
+  app.add_option("index", index, "Index folder (with index.json)")->required();
+  app.add_flag("--json", json, "Print JSON");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const IndexSummary s = ReadIndexSummary(index);
+  if (json) {
+    std::printf("{\"version\": %u, \"styles\": %zu, \"skipped\": %zu, \"shards\": %zu, \"bytes\": %llu, \"build_parameters\": %s}\n", s.format_version, s.styles,
+                s.skipped, s.shards, static_cast<unsigned long long>(s.bytes), s.build_parameters.c_str());
+  } else {
+    std::printf("index            %s (format version %u)\nstyles           %zu (%zu left out)\nshards           %zu, %.1f MB (%.1f kB per style)\nbuild parameters %s\n",
+                index.c_str(), s.format_version, s.styles, s.skipped, s.shards, s.bytes / 1e6, s.styles ? s.bytes / 1e3 / s.styles : 0.0,
+                s.build_parameters.c_str());
+  }
+  return kExitOk;
+}
+
+int RunVerify(int argc, char** argv) {
+  CLI::App app("Check an index: every shard's checksum, schema and datasets.", argv[0]);
+  std::string index;
+  app.add_option("index", index, "Index folder (with index.json)")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const std::vector<std::string> problems = VerifyIndex(index);
+  for (const std::string& p : problems) std::fprintf(stderr, "%s\n", p.c_str());
+  if (!problems.empty()) {
+    std::fprintf(stderr, "%s: %zu problem(s)\n", index.c_str(), problems.size());
+    return kExitFormatError;
+  }
+  std::printf("%s: ok\n", index.c_str());
+  return kExitOk;
+}
+
 std::span<const Command> HairindexCommands() {
   static const Command commands[] = {
       {"convert", "Convert a strand file between formats (with a unit scale)", &RunConvert},
@@ -112,6 +173,9 @@ std::span<const Command> HairindexCommands() {
       {"example", "Write a small analytic hair model", &RunExample},
       {"synth", "Make a procedural hairstyle database (head, styles, manifest)", &RunSynth},
       {"sheet", "Render a contact sheet of a database to PNG", &RunSheet},
+      {"build", "Index a database into HDF5 shards (resumable)", &RunBuild},
+      {"info", "Styles, shards, size and build parameters of an index", &RunInfo},
+      {"verify", "Check an index's checksums, schema and datasets", &RunVerify},
   };
   return commands;
 }

@@ -13,6 +13,9 @@ int RunStats(int argc, char** argv);
 int RunExample(int argc, char** argv);
 int RunSynth(int argc, char** argv);
 int RunSheet(int argc, char** argv);
+int RunBuild(int argc, char** argv);
+int RunInfo(int argc, char** argv);
+int RunVerify(int argc, char** argv);
 
 /// The table `hairindex` dispatches on.
 std::span<const Command> HairindexCommands();

@@ -1,0 +1,273 @@
+#include "indexer/index_build.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <optional>
+#include <nlohmann/json.hpp>
+
+#include "formats/checksum.h"
+#include "formats/errors.h"
+#include "formats/file_io.h"
+#include "formats/strand_formats.h"
+#include "indexer/index_shard.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr std::uint32_t kIndexFormatVersion = 1;
+
+struct SourceStyle {
+  std::uint64_t style_id;
+  std::string path;  // Relative to the database folder.
+};
+
+std::vector<SourceStyle> ListStyles(const fs::path& database) {
+  std::vector<SourceStyle> styles;
+  const fs::path manifest_path = database / "manifest.json";
+  std::error_code ec;
+  if (fs::exists(manifest_path, ec)) {
+    const auto bytes = ReadFileBytes(manifest_path);
+    json manifest;
+    try {
+      manifest = json::parse(bytes.begin(), bytes.end());
+    } catch (const json::exception& e) {
+      throw FormatError(manifest_path.string() + ": not valid JSON (" + e.what() + ")");
+    }
+    if (!manifest.contains("styles") || !manifest["styles"].is_array()) throw FormatError(manifest_path.string() + ": expected a \"styles\" array");
+    for (std::size_t i = 0; i < manifest["styles"].size(); ++i) {
+      const json& row = manifest["styles"][i];
+      if (!row.is_object() || !row.contains("file") || !row["file"].is_string() || !row.contains("id") || !row["id"].is_number_unsigned()) {
+        throw FormatError(manifest_path.string() + ": styles[" + std::to_string(i) + "]: expected \"id\" (an unsigned integer) and \"file\" (a string)");
+      }
+      styles.push_back({row["id"].get<std::uint64_t>(), row["file"].get<std::string>()});
+    }
+    return styles;
+  }
+  if (!fs::is_directory(database, ec)) throw IoError(database.string() + ": no such database folder");
+  std::vector<std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(database)) {
+    if (!entry.is_regular_file()) continue;
+    try {
+      StrandFormatFromExtension(entry.path());
+    } catch (const ValueError&) {
+      continue;  // Not a strand file by name: licences, readmes, meshes of other extensions.
+    }
+    files.push_back(fs::relative(entry.path(), database).generic_string());
+  }
+  std::sort(files.begin(), files.end());
+  for (std::size_t i = 0; i < files.size(); ++i) styles.push_back({i, files[i]});
+  return styles;
+}
+
+json BuildParametersJson(const IndexBuildOptions& options) {
+  const RoughMeshOptions& m = options.features.rough_mesh;
+  return json{{"styles_per_shard", options.styles_per_shard},
+              {"sample_spacing", options.features.sample_spacing},
+              {"rough_mesh", {{"voxel_size", m.voxel_size}, {"dilation", m.dilation}, {"closing_steps", m.closing_steps},
+                              {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"centre", m.centre}}}};
+}
+
+std::string ShardName(std::size_t k) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "shard-%05zu.h5", k);
+  return name;
+}
+
+json ParseIndexJson(const fs::path& index) {
+  const fs::path path = index / "index.json";
+  const auto bytes = ReadFileBytes(path);
+  json root;
+  try {
+    root = json::parse(bytes.begin(), bytes.end());
+  } catch (const json::exception& e) {
+    throw FormatError(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!root.is_object() || root.value("format", "") != "hair-toolkit index") throw FormatError(path.string() + ": not a hair-toolkit index.json");
+  if (root.value("version", 0u) != kIndexFormatVersion) throw FormatError(path.string() + ": index version is not 1");
+  if (!root.contains("shards") || !root["shards"].is_array()) throw FormatError(path.string() + ": expected a \"shards\" array");
+  for (std::size_t i = 0; i < root["shards"].size(); ++i) {
+    const json& row = root["shards"][i];
+    if (!row.is_object() || !row.contains("file") || !row["file"].is_string() || !row.contains("checksum") || !row["checksum"].is_string() ||
+        !row.contains("styles") || !row["styles"].is_number_unsigned()) {
+      throw FormatError(path.string() + ": shards[" + std::to_string(i) + "]: expected \"file\", \"checksum\" and \"styles\"");
+    }
+    const std::string file = row["file"].get<std::string>();
+    if (file.find('/') != std::string::npos || file.find("..") != std::string::npos) {
+      throw FormatError(path.string() + ": shards[" + std::to_string(i) + "]: shard file names must not leave the index folder");
+    }
+  }
+  return root;
+}
+
+}  // namespace
+
+void IndexBuildOptions::Check() const {
+  features.Check();
+  if (database.empty()) throw ValueError("build: a database folder is required");
+  if (output.empty()) throw ValueError("build: an output folder (-o) is required");
+  if (styles_per_shard < 1 || styles_per_shard > 100'000) throw ValueError("build: --styles-per-shard must be in [1, 10^5]");
+  if (jobs < 0 || jobs > 1024) throw ValueError("build: --jobs must be in [0, 1024]");
+}
+
+IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<SourceStyle> styles = ListStyles(options.database);
+  std::error_code ec;
+  fs::create_directories(options.output, ec);
+  if (ec) throw IoError(options.output.string() + ": cannot create the index folder: " + ec.message());
+  const std::string parameters = BuildParametersJson(options).dump();
+  const std::size_t per_shard = static_cast<std::size_t>(options.styles_per_shard);
+  const std::size_t num_shards = (styles.size() + per_shard - 1) / per_shard;
+
+  IndexBuildReport report;
+  std::atomic<std::size_t> done{0};
+  std::atomic<bool> stop{false};
+  std::mutex mutex;
+  json shard_rows = json::array();
+  tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
+  for (std::size_t k = 0; k < num_shards && !stop; ++k) {
+    const std::size_t first = k * per_shard, last = std::min(styles.size(), first + per_shard);
+    // Read every source of the slice: its bytes give the content hashes the signature is made of.
+    std::vector<std::vector<std::uint8_t>> bytes(last - first);
+    std::vector<std::string> read_errors(last - first);
+    std::string signature = parameters;
+    for (std::size_t i = first; i < last; ++i) {
+      try {
+        bytes[i - first] = ReadFileBytes(options.database / styles[i].path);
+      } catch (const IoError& e) {
+        read_errors[i - first] = e.what();
+      }
+      signature += "\n" + std::to_string(styles[i].style_id) + " " + styles[i].path + " " + ChecksumHex(Checksum64(bytes[i - first]));
+    }
+    signature = ChecksumHex(Checksum64(std::span(reinterpret_cast<const std::uint8_t*>(signature.data()), signature.size())));
+    const fs::path shard_path = options.output / ShardName(k);
+    bool kept = false;
+    if (fs::exists(shard_path, ec)) {
+      try {
+        kept = ReadIndexShardHeader(shard_path).inputs_signature == signature;
+      } catch (const std::exception&) {
+        kept = false;  // Unreadable: rebuilt.
+      }
+    }
+    IndexShard shard;
+    if (!kept) {
+      std::vector<std::optional<StyleRecord>> records(last - first);
+      arena.execute([&] {
+        tbb::parallel_for(std::size_t(first), last, [&](std::size_t i) {
+          if (stop) return;
+          const std::size_t j = i - first;
+          if (read_errors[j].empty()) {
+            try {
+              const std::string name = (options.database / styles[i].path).string();
+              const HairModel model = ReadStrands(bytes[j], DetectStrandFormat(bytes[j], name), name);
+              StyleRecord record = ComputeStyleRecord(model, options.features);
+              record.style_id = styles[i].style_id;
+              record.source_path = styles[i].path;
+              record.content_hash = Checksum64(bytes[j]);
+              records[j] = std::move(record);
+            } catch (const FormatError& e) {
+              read_errors[j] = e.what();
+            } catch (const ValueError& e) {
+              read_errors[j] = e.what();
+            }
+          }
+          const std::size_t finished = ++done;
+          if (progress) {
+            std::lock_guard lock(mutex);
+            if (!progress(finished, styles.size())) stop = true;
+          }
+        });
+      });
+      if (stop) break;
+      json skipped = json::array();
+      for (std::size_t j = 0; j < records.size(); ++j) {
+        if (records[j]) shard.records.push_back(std::move(*records[j]));
+        else skipped.push_back({{"path", styles[first + j].path}, {"reason", read_errors[j]}});
+      }
+      shard.build_parameters = parameters;
+      shard.inputs_signature = signature;
+      shard.skipped = skipped.dump();
+      WriteIndexShard(shard_path, shard);
+      ++report.shards_built;
+    } else {
+      shard = ReadIndexShardHeader(shard_path);
+      done += last - first;
+      if (progress) progress(done, styles.size());
+      ++report.shards_kept;
+    }
+    const json skipped = json::parse(shard.skipped.empty() ? "[]" : shard.skipped);
+    for (const json& s : skipped) report.skipped.push_back({s.value("path", ""), s.value("reason", "")});
+    const std::size_t indexed = (last - first) - skipped.size();
+    report.styles_indexed += indexed;
+    const auto shard_bytes = ReadFileBytes(shard_path);
+    shard_rows.push_back({{"file", ShardName(k)}, {"first_style", first}, {"styles", indexed}, {"bytes", shard_bytes.size()},
+                          {"checksum", ChecksumHex(Checksum64(shard_bytes))}});
+  }
+  report.interrupted = stop.load();
+  if (!report.interrupted) {
+    json skipped = json::array();
+    for (const SkippedStyle& s : report.skipped) skipped.push_back({{"path", s.path}, {"reason", s.reason}});
+    const json index{{"format", "hair-toolkit index"},
+                     {"version", kIndexFormatVersion},
+                     {"shard_format_version", kIndexShardVersion1},
+                     {"database", options.database.string()},
+                     {"build_parameters", json::parse(parameters)},
+                     {"styles", report.styles_indexed},
+                     {"shards", shard_rows},
+                     {"skipped", skipped}};
+    WriteFileAtomically(options.output / "index.json", index.dump(1) + "\n");
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+IndexSummary ReadIndexSummary(const fs::path& index) {
+  const json root = ParseIndexJson(index);
+  IndexSummary summary;
+  summary.format_version = root.value("version", 0u);
+  summary.styles = root.value("styles", std::size_t(0));
+  summary.shards = root["shards"].size();
+  summary.skipped = root.contains("skipped") && root["skipped"].is_array() ? root["skipped"].size() : 0;
+  for (const json& row : root["shards"]) summary.bytes += row.value("bytes", std::uint64_t(0));
+  summary.build_parameters = root.contains("build_parameters") ? root["build_parameters"].dump() : "{}";
+  return summary;
+}
+
+std::vector<std::string> VerifyIndex(const fs::path& index) {
+  const json root = ParseIndexJson(index);
+  std::vector<std::string> problems;
+  std::size_t styles = 0;
+  for (const json& row : root["shards"]) {
+    const fs::path path = index / row["file"].get<std::string>();
+    try {
+      const auto bytes = ReadFileBytes(path);
+      const std::string checksum = ChecksumHex(Checksum64(bytes));
+      if (checksum != row["checksum"].get<std::string>()) {
+        problems.push_back(path.string() + ": checksum " + checksum + " differs from index.json's " + row["checksum"].get<std::string>());
+        continue;
+      }
+      const IndexShard shard = ReadIndexShard(path);
+      if (shard.records.size() != row["styles"].get<std::size_t>()) {
+        problems.push_back(path.string() + ": holds " + std::to_string(shard.records.size()) + " styles; index.json says " + std::to_string(row["styles"].get<std::size_t>()));
+      }
+      styles += shard.records.size();
+    } catch (const std::exception& e) {
+      problems.push_back(e.what());
+    }
+  }
+  if (problems.empty() && styles != root.value("styles", std::size_t(0))) {
+    problems.push_back((index / "index.json").string() + ": lists " + std::to_string(root.value("styles", 0)) + " styles but the shards hold " + std::to_string(styles));
+  }
+  return problems;
+}
+
+}  // namespace hair

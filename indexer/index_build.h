@@ -1,0 +1,64 @@
+// `hairindex build`, `info` and `verify`: a database folder of strand files becomes an index
+// folder of HDF5 shards (index_shard.h) and an index.json that lists them with their checksums.
+//
+// Resumable: shard k holds styles [k S, (k + 1) S); a shard file whose inputs signature (build
+// parameters and every source file's content hash) matches is kept, so a build killed at any
+// point and rerun gives the same index as an uninterrupted one. A source file that cannot be read
+// is left out with its path and reason (index.json "skipped"); the rest of the build goes on.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "formats/progress.h"
+#include "indexer/style_record.h"
+
+namespace hair {
+
+struct IndexBuildOptions {
+  /// Database folder: a `hairindex synth` database (its manifest.json lists the styles) or any
+  /// folder of strand files (every readable strand file below it, sorted by path).
+  std::filesystem::path database;
+  /// Index folder (created).
+  std::filesystem::path output;
+  /// Styles per shard.
+  int styles_per_shard = 1000;
+  /// Worker threads; 0 uses every core.
+  int jobs = 0;
+  StyleRecordOptions features;
+
+  void Check() const;
+};
+
+struct SkippedStyle {
+  std::string path;    // Relative to the database folder.
+  std::string reason;  // The reader's error.
+};
+
+struct IndexBuildReport {
+  std::size_t styles_indexed = 0;
+  std::vector<SkippedStyle> skipped;
+  int shards_built = 0, shards_kept = 0;
+  bool interrupted = false;
+  double seconds = 0;
+};
+
+IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCallback& progress = {});
+
+struct IndexSummary {
+  std::uint32_t format_version = 0;
+  std::size_t styles = 0, skipped = 0, shards = 0;
+  std::uint64_t bytes = 0;
+  std::string build_parameters;  // JSON text.
+};
+
+/// Reads index.json (checked: schema, shard rows). Throws IoError / FormatError.
+IndexSummary ReadIndexSummary(const std::filesystem::path& index);
+
+/// Checks every shard: its checksum against index.json, its schema and every dataset (sizes,
+/// offsets, index ranges, finite values). Returns one line per problem; empty when all is well.
+std::vector<std::string> VerifyIndex(const std::filesystem::path& index);
+
+}  // namespace hair
