@@ -84,9 +84,10 @@ int RunSynth(int argc, char** argv) {
     return true;
   });
   bar.Finish();
-  std::printf("%s: %d styles (%d generated, %d kept from an earlier run), %.1f MB, %.1f s (%.2f styles/s)\n", options.output.c_str(),
-              report.generated + report.kept, report.generated, report.kept, report.bytes / 1e6, report.seconds,
-              report.generated / std::max(report.seconds, 1e-9));
+  std::printf("%s: %d styles (%d generated, %d kept from an earlier run), %.1f MB, %.1f s", options.output.c_str(), report.generated + report.kept,
+              report.generated, report.kept, report.bytes / 1e6, report.seconds);
+  if (report.generated > 0) std::printf(" (%.2f styles/s)", report.generated / std::max(report.seconds, 1e-9));
+  std::printf("\n");
   return report.interrupted ? kExitPartial : kExitOk;
 }
 

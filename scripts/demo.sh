@@ -5,7 +5,9 @@
 #   3. reads each file back and checks its strands, points and bounding box against the original,
 #   4. makes a small procedural hairstyle database (hairindex synth: 24 styles of 2,000 strands on
 #      the procedural head) and its contact sheet (db/contact-sheet.png),
-#   5. writes a report (report.txt) beside the outputs.
+#   5. indexes it (hairindex build: rough meshes, metadata and strand samples in HDF5 shards) and
+#      verifies the index,
+#   6. writes a report (report.txt) beside the outputs.
 # Later stages (database, index, video, reconstruction) extend this script as they land.
 # Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
 set -euo pipefail
@@ -48,12 +50,17 @@ PY
 done
 synth_line=$("$hairindex" synth -o "$out/db" --count 24 --strands 2000 --vertices 32 --seed 1 2>/dev/null)
 "$hairindex" sheet "$out/db" -o "$out/db/contact-sheet.png" --grid 4 --size 160 >/dev/null
+build_line=$("$hairindex" build "$out/db" -o "$out/index" --styles-per-shard 12 2>/dev/null)
+verify_line=$("$hairindex" verify "$out/index")
 end=$(date +%s.%N)
 {
   echo
   echo "procedural database: $synth_line"
   echo "  head: db/head/head.obj (with roots.obj, head.json: 66 landmarks), manifest: db/manifest.json"
   echo "  contact sheet: db/contact-sheet.png"
+  echo "index: $build_line"
+  echo "  $verify_line"
+  "$hairindex" info "$out/index" | sed 's/^/  /'
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'

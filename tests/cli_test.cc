@@ -123,6 +123,36 @@ TEST_F(Cli, ConvertNeverReplacesAnExistingOutputWithAPartialOne) {
   EXPECT_EQ(fs::file_size(Path("out.hair")), before);
 }
 
+TEST_F(Cli, SynthBuildVerifyAndTheirExitCodes) {
+  ASSERT_EQ(Hairindex("synth -o " + Path("db") + " --count 3 --strands 200 --vertices 10").exit_code, kExitOk);
+  ASSERT_EQ(Hairindex("build " + Path("db") + " -o " + Path("index")).exit_code, kExitOk);
+  EXPECT_EQ(Hairindex("verify " + Path("index")).exit_code, kExitOk);
+  const Result info = Hairindex("info --json " + Path("index"));
+  ASSERT_EQ(info.exit_code, kExitOk) << info.output;
+  EXPECT_EQ(nlohmann::json::parse(info.output)["styles"], 3);
+  // A folder with one broken style: the others are indexed and the exit code says some were left out.
+  fs::create_directories(dir_ / "loose");
+  fs::copy_file(dir_ / "db/styles/style-000000.hair", dir_ / "loose/a.hair");
+  {
+    std::ofstream broken(Path("loose/b.data"), std::ios::binary);
+    broken << "\x05";
+  }
+  const Result partial = Hairindex("build " + Path("loose") + " -o " + Path("loose-index"));
+  EXPECT_EQ(partial.exit_code, kExitPartial) << partial.output;
+  EXPECT_NE(partial.output.find("left out: b.data"), std::string::npos) << partial.output;
+  // A flipped byte in a shard: verify fails with a format error.
+  const fs::path shard = dir_ / "index/shard-00000.h5";
+  std::fstream file(shard, std::ios::in | std::ios::out | std::ios::binary);
+  file.seekg(200);
+  char byte = 0;
+  file.read(&byte, 1);
+  file.seekp(200);
+  byte = static_cast<char>(byte ^ 1);
+  file.write(&byte, 1);
+  file.close();
+  EXPECT_EQ(Hairindex("verify " + Path("index")).exit_code, kExitFormatError);
+}
+
 TEST_F(Cli, HairreconChecksCamerasJson) {
   CameraRig rig;
   rig.intrinsics = {640, 480, 500, 500, 319.5, 239.5};
