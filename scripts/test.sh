@@ -30,7 +30,7 @@ echo "== build (Release) =="
 "$root/scripts/build.sh" || { echo "tests: 0 passed, 1 failed"; exit 1; }
 
 echo "== tests (Release) =="
-ctest --test-dir "$build" --output-on-failure -j "${HAIR_JOBS:-$(nproc)}" 2>&1 | tee "$build/ctest.log" | grep -E "tests passed|Failed|\*\*\*|Skipped|skip" || true
+ctest --test-dir "$build" --output-on-failure -j "${HAIR_JOBS:-$(nproc)}" 2>&1 | tee "$build/ctest.log" | grep -E "tests passed|\*\*\*|\(Skipped\)|\(Failed\)" || true
 ctest_counts "$build/ctest.log"
 
 echo "== tests (formats under AddressSanitizer + UndefinedBehaviorSanitizer) =="
@@ -39,7 +39,7 @@ if CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$sanitize_build" -DCMAKE_BUIL
      -DHAIR_BUILD_FUZZERS=ON -DHAIR_SANITIZE=address,undefined >"$sanitize_log" 2>&1 &&
    cmake --build "$sanitize_build" -j "${HAIR_JOBS:-$(nproc)}" >>"$sanitize_log" 2>&1; then
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$sanitize_build" --output-on-failure -j "${HAIR_JOBS:-$(nproc)}" 2>&1 | tee "$sanitize_build/ctest.log" | grep -E "tests passed|Failed|\*\*\*|Skipped|runtime error|AddressSanitizer" || true
+    ctest --test-dir "$sanitize_build" --output-on-failure -j "${HAIR_JOBS:-$(nproc)}" 2>&1 | tee "$sanitize_build/ctest.log" | grep -E "tests passed|\*\*\*|\(Skipped\)|\(Failed\)|runtime error|AddressSanitizer" || true
   ctest_counts "$sanitize_build/ctest.log"
   echo "== fuzzing (${fuzz_seconds} s per reader) =="
   fuzz_log="$sanitize_build/fuzz.log"
