@@ -116,8 +116,13 @@ int RunBuild(int argc, char** argv) {
   app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
   app.add_option("--voxel-size", options.features.rough_mesh.voxel_size, "Rough-mesh voxel edge, metres")->capture_default_str();
   app.add_option("--sample-spacing", options.features.sample_spacing, "Arc-length spacing of strand samples, metres")->capture_default_str();
+  std::string slice;
+  app.add_option("--shard", slice, "Build slice K of N (K from 1), then join the slices with hairindex merge");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  if (!slice.empty()) {
+    if (std::sscanf(slice.c_str(), "%d/%d", &options.slice, &options.slices) != 2) throw ValueError("build: --shard expects K/N, e.g. 3/16");
+  }
   ProgressBar bar("build");
   const IndexBuildReport report = BuildIndex(options, [&](std::size_t done, std::size_t total) {
     bar.Update(done, total);
@@ -129,6 +134,18 @@ int RunBuild(int argc, char** argv) {
   for (const SkippedStyle& s : report.skipped) std::fprintf(stderr, "left out: %s: %s\n", s.path.c_str(), s.reason.c_str());
   if (report.interrupted) return kExitPartial;
   return report.skipped.empty() ? kExitOk : kExitPartial;
+}
+
+int RunMerge(int argc, char** argv) {
+  CLI::App app("Join the slices of a sliced build (hairindex build --shard K/N) into one index.", argv[0]);
+  std::string index;
+  app.add_option("index", index, "Index folder holding the shards and slice-K-of-N.json files")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  MergeIndexSlices(index);
+  const IndexSummary s = ReadIndexSummary(index);
+  std::printf("%s: merged %zu shards, %zu styles\n", index.c_str(), s.shards, s.styles);
+  return kExitOk;
 }
 
 int RunInfo(int argc, char** argv) {
@@ -175,6 +192,7 @@ std::span<const Command> HairindexCommands() {
       {"synth", "Make a procedural hairstyle database (head, styles, manifest)", &RunSynth},
       {"sheet", "Render a contact sheet of a database to PNG", &RunSheet},
       {"build", "Index a database into HDF5 shards (resumable)", &RunBuild},
+      {"merge", "Join the slices of a build made with --shard K/N", &RunMerge},
       {"info", "Styles, shards, size and build parameters of an index", &RunInfo},
       {"verify", "Check an index's checksums, schema and datasets", &RunVerify},
   };

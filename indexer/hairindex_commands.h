@@ -14,6 +14,7 @@ int RunExample(int argc, char** argv);
 int RunSynth(int argc, char** argv);
 int RunSheet(int argc, char** argv);
 int RunBuild(int argc, char** argv);
+int RunMerge(int argc, char** argv);
 int RunInfo(int argc, char** argv);
 int RunVerify(int argc, char** argv);
 

@@ -81,8 +81,9 @@ std::string ShardName(std::size_t k) {
   return name;
 }
 
-json ParseIndexJson(const fs::path& index) {
-  const fs::path path = index / "index.json";
+std::string SliceName(int slice, int slices) { return "slice-" + std::to_string(slice) + "-of-" + std::to_string(slices) + ".json"; }
+
+json ParseIndexFile(const fs::path& path) {
   const auto bytes = ReadFileBytes(path);
   json root;
   try {
@@ -107,7 +108,59 @@ json ParseIndexJson(const fs::path& index) {
   return root;
 }
 
+json ParseIndexJson(const fs::path& index) { return ParseIndexFile(index / "index.json"); }
+
 }  // namespace
+
+void MergeIndexSlices(const fs::path& index) {
+  std::vector<json> slices;
+  std::error_code ec;
+  if (!fs::is_directory(index, ec)) throw IoError(index.string() + ": no such index folder");
+  for (const auto& entry : fs::directory_iterator(index)) {
+    const std::string name = entry.path().filename().string();
+    if (name.starts_with("slice-") && name.ends_with(".json")) slices.push_back(ParseIndexFile(entry.path()));
+  }
+  if (slices.empty()) throw FormatError(index.string() + ": no slice-K-of-N.json files to merge");
+  const int count = slices.front().value("slices", 0);
+  const json parameters = slices.front()["build_parameters"];
+  const std::size_t total_shards = slices.front().value("total_shards", std::size_t(0));
+  std::vector<int> seen(std::size_t(std::max(count, 1)) + 1, 0);
+  std::vector<json> rows(total_shards);
+  json skipped = json::array();
+  std::size_t styles = 0;
+  for (const json& slice : slices) {
+    const int k = slice.value("slice", 0);
+    if (slice.value("slices", 0) != count || k < 1 || k > count) throw FormatError(index.string() + ": slice files disagree on the number of slices");
+    if (slice["build_parameters"] != parameters || slice.value("total_shards", std::size_t(0)) != total_shards) {
+      throw FormatError(index.string() + ": slice " + std::to_string(k) + " was built with other parameters");
+    }
+    ++seen[k];
+    for (const json& row : slice["shards"]) {
+      const std::string file = row["file"].get<std::string>();
+      const std::size_t shard = std::strtoull(file.c_str() + 6, nullptr, 10);  // "shard-NNNNN.h5"
+      if (shard >= total_shards || !rows[shard].is_null()) throw FormatError(index.string() + ": shard " + file + " is listed twice or out of range");
+      rows[shard] = row;
+    }
+    styles += slice.value("styles", std::size_t(0));
+    for (const json& s : slice["skipped"]) skipped.push_back(s);
+  }
+  for (int k = 1; k <= count; ++k) {
+    if (seen[k] != 1) throw FormatError(index.string() + ": slice " + std::to_string(k) + " of " + std::to_string(count) + " is missing or repeated");
+  }
+  json shard_rows = json::array();
+  for (std::size_t k = 0; k < total_shards; ++k) {
+    if (rows[k].is_null()) throw FormatError(index.string() + ": shard " + ShardName(k) + " is in no slice");
+    shard_rows.push_back(rows[k]);
+  }
+  json merged = slices.front();
+  merged.erase("slice");
+  merged.erase("slices");
+  merged.erase("total_shards");
+  merged["styles"] = styles;
+  merged["shards"] = shard_rows;
+  merged["skipped"] = skipped;
+  WriteFileAtomically(index / "index.json", merged.dump(1) + "\n");
+}
 
 void IndexBuildOptions::Check() const {
   features.Check();
@@ -115,6 +168,7 @@ void IndexBuildOptions::Check() const {
   if (output.empty()) throw ValueError("build: an output folder (-o) is required");
   if (styles_per_shard < 1 || styles_per_shard > 100'000) throw ValueError("build: --styles-per-shard must be in [1, 10^5]");
   if (jobs < 0 || jobs > 1024) throw ValueError("build: --jobs must be in [0, 1024]");
+  if (slices < 1 || slices > 100'000 || slice < 1 || slice > slices) throw ValueError("build: --shard K/N needs 1 <= K <= N");
 }
 
 IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCallback& progress) {
@@ -134,7 +188,12 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
   std::mutex mutex;
   json shard_rows = json::array();
   tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
+  std::size_t slice_styles = 0;
+  for (std::size_t k = 0; k < num_shards; ++k) {
+    if (k % options.slices == std::size_t(options.slice - 1)) slice_styles += std::min(styles.size(), (k + 1) * per_shard) - k * per_shard;
+  }
   for (std::size_t k = 0; k < num_shards && !stop; ++k) {
+    if (k % options.slices != std::size_t(options.slice - 1)) continue;
     const std::size_t first = k * per_shard, last = std::min(styles.size(), first + per_shard);
     // Read every source of the slice: its bytes give the content hashes the signature is made of.
     std::vector<std::vector<std::uint8_t>> bytes(last - first);
@@ -183,7 +242,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
           const std::size_t finished = ++done;
           if (progress) {
             std::lock_guard lock(mutex);
-            if (!progress(finished, styles.size())) stop = true;
+            if (!progress(finished, slice_styles)) stop = true;
           }
         });
       });
@@ -201,7 +260,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     } else {
       shard = ReadIndexShardHeader(shard_path);
       done += last - first;
-      if (progress) progress(done, styles.size());
+      if (progress) progress(done, slice_styles);
       ++report.shards_kept;
     }
     const json skipped = json::parse(shard.skipped.empty() ? "[]" : shard.skipped);
@@ -216,15 +275,22 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
   if (!report.interrupted) {
     json skipped = json::array();
     for (const SkippedStyle& s : report.skipped) skipped.push_back({{"path", s.path}, {"reason", s.reason}});
-    const json index{{"format", "hair-toolkit index"},
-                     {"version", kIndexFormatVersion},
-                     {"shard_format_version", kIndexShardVersion1},
-                     {"database", options.database.string()},
-                     {"build_parameters", json::parse(parameters)},
-                     {"styles", report.styles_indexed},
-                     {"shards", shard_rows},
-                     {"skipped", skipped}};
-    WriteFileAtomically(options.output / "index.json", index.dump(1) + "\n");
+    json index{{"format", "hair-toolkit index"},
+               {"version", kIndexFormatVersion},
+               {"shard_format_version", kIndexShardVersion1},
+               {"database", options.database.string()},
+               {"build_parameters", json::parse(parameters)},
+               {"styles", report.styles_indexed},
+               {"shards", shard_rows},
+               {"skipped", skipped}};
+    if (options.slices == 1) {
+      WriteFileAtomically(options.output / "index.json", index.dump(1) + "\n");
+    } else {
+      index["slice"] = options.slice;
+      index["slices"] = options.slices;
+      index["total_shards"] = num_shards;
+      WriteFileAtomically(options.output / SliceName(options.slice, options.slices), index.dump(1) + "\n");
+    }
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -27,6 +27,10 @@ struct IndexBuildOptions {
   int styles_per_shard = 1000;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
+  /// Build only slice `slice` (1-based) of `slices`: shards k with k mod slices == slice - 1,
+  /// listed in slice-K-of-N.json instead of index.json; `hairindex merge` joins the slices. For
+  /// cluster schedulers (a Slurm array job runs one slice per task).
+  int slice = 1, slices = 1;
   StyleRecordOptions features;
 
   void Check() const;
@@ -46,6 +50,11 @@ struct IndexBuildReport {
 };
 
 IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCallback& progress = {});
+
+/// Joins the slice-K-of-N.json files of a sliced build in `index` into index.json, after
+/// checking that all N slices are there, were built with the same parameters and cover every
+/// shard once. Throws FormatError / IoError naming what is missing.
+void MergeIndexSlices(const std::filesystem::path& index);
 
 struct IndexSummary {
   std::uint32_t format_version = 0;

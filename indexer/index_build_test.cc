@@ -128,10 +128,39 @@ TEST_F(IndexBuild, RealUscGuideStylesIndex) {
   }
 }
 
+TEST_F(IndexBuild, SlicesBuiltSeparatelyMergeIntoTheSameIndex) {
+  BuildIndex(Options(database_, dir_ / "whole"));
+  for (int k = 1; k <= 2; ++k) {
+    IndexBuildOptions options = Options(database_, dir_ / "sliced");
+    options.slice = k;
+    options.slices = 2;
+    BuildIndex(options);
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "sliced" / "index.json"));
+  EXPECT_THROW(ReadIndexSummary(dir_ / "sliced"), IoError);
+  MergeIndexSlices(dir_ / "sliced");
+  for (const char* f : {"index.json", "shard-00000.h5", "shard-00001.h5", "shard-00002.h5"}) {
+    EXPECT_EQ(Bytes(dir_ / "whole" / f), Bytes(dir_ / "sliced" / f)) << f;
+  }
+  EXPECT_TRUE(VerifyIndex(dir_ / "sliced").empty());
+  // A missing slice is named.
+  fs::remove(dir_ / "sliced" / "slice-2-of-2.json");
+  try {
+    MergeIndexSlices(dir_ / "sliced");
+    FAIL() << "expected a FormatError";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("slice 2 of 2"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(IndexBuild, RejectsBadOptionsAndMissingDatabases) {
   IndexBuildOptions options = Options(dir_ / "absent", dir_ / "out");
   EXPECT_THROW(BuildIndex(options), IoError);
   options.styles_per_shard = 0;
+  EXPECT_THROW(BuildIndex(options), ValueError);
+  options = Options(database_, dir_ / "out");
+  options.slice = 3;
+  options.slices = 2;
   EXPECT_THROW(BuildIndex(options), ValueError);
   EXPECT_THROW(ReadIndexSummary(dir_ / "absent"), IoError);
 }
