@@ -72,7 +72,8 @@ json BuildParametersJson(const IndexBuildOptions& options) {
   return json{{"styles_per_shard", options.styles_per_shard},
               {"sample_spacing", options.features.sample_spacing},
               {"rough_mesh", {{"voxel_size", m.voxel_size}, {"dilation", m.dilation}, {"closing_steps", m.closing_steps},
-                              {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"centre", m.centre}}}};
+                              {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"max_vertices", m.max_vertices},
+                              {"centre", m.centre}}}};
 }
 
 std::string ShardName(std::size_t k) {

@@ -120,7 +120,7 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
   const std::size_t n = shard.records.size();
   std::vector<std::uint64_t> ids, hashes, path_offsets{0}, vertex_offsets{0}, face_offsets{0}, sample_offsets{0};
   std::vector<std::uint8_t> paths;
-  std::vector<float> mesh_bounds, strand_bounds, areas, lengths, vertices, sample_positions, sample_tangents;
+  std::vector<float> mesh_bounds, strand_bounds, areas, voxel_sizes, lengths, vertices, sample_positions, sample_tangents;
   std::vector<std::uint32_t> strand_counts, faces;
   for (const StyleRecord& r : shard.records) {
     ids.push_back(r.style_id);
@@ -130,6 +130,7 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     mesh_bounds.insert(mesh_bounds.end(), r.mesh_bounds.begin(), r.mesh_bounds.end());
     strand_bounds.insert(strand_bounds.end(), r.strand_bounds.begin(), r.strand_bounds.end());
     areas.push_back(r.mesh_area);
+    voxel_sizes.push_back(r.mesh_voxel_size);
     lengths.push_back(r.total_length);
     strand_counts.push_back(r.strand_count);
     vertices.insert(vertices.end(), r.rough_mesh.vertices.begin(), r.rough_mesh.vertices.end());
@@ -157,6 +158,7 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteColumn(file, "mesh_bounds", mesh_bounds, 6);
     WriteColumn(file, "strand_bounds", strand_bounds, 6);
     WriteColumn(file, "mesh_area", areas, 1);
+    WriteColumn(file, "mesh_voxel_size", voxel_sizes, 1);
     WriteColumn(file, "total_length", lengths, 1);
     WriteColumn(file, "strand_count", strand_counts, 1);
     WriteColumn(file, "mesh_vertices", vertices, 3);
@@ -196,6 +198,7 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
     const auto mesh_bounds = ReadColumn<float>(file, "mesh_bounds", 6, name);
     const auto strand_bounds = ReadColumn<float>(file, "strand_bounds", 6, name);
     const auto areas = ReadColumn<float>(file, "mesh_area", 1, name);
+    const auto voxel_sizes = ReadColumn<float>(file, "mesh_voxel_size", 1, name);
     const auto lengths = ReadColumn<float>(file, "total_length", 1, name);
     const auto strand_counts = ReadColumn<std::uint32_t>(file, "strand_count", 1, name);
     const auto vertices = ReadColumn<float>(file, "mesh_vertices", 3, name);
@@ -205,7 +208,7 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
     const auto positions = ReadColumn<float>(file, "sample_positions", 3, name);
     const auto tangents = ReadColumn<float>(file, "sample_tangents", 3, name);
     const auto sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
-    if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || lengths.size() != n ||
+    if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || voxel_sizes.size() != n || lengths.size() != n ||
         strand_counts.size() != n) {
       throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
     }
@@ -214,7 +217,7 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
     CheckOffsets(vertex_offsets, n, vertices.size() / 3, "mesh_vertex_offsets", name);
     CheckOffsets(face_offsets, n, faces.size() / 3, "mesh_face_offsets", name);
     CheckOffsets(sample_offsets, n, positions.size() / 3, "sample_offsets", name);
-    for (const auto* column : {&mesh_bounds, &strand_bounds, &areas, &lengths, &vertices, &positions, &tangents}) CheckFinite(*column, "float", name);
+    for (const auto* column : {&mesh_bounds, &strand_bounds, &areas, &voxel_sizes, &lengths, &vertices, &positions, &tangents}) CheckFinite(*column, "float", name);
     shard.records.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       StyleRecord& r = shard.records[i];
@@ -224,6 +227,7 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
       std::copy(mesh_bounds.begin() + 6 * i, mesh_bounds.begin() + 6 * i + 6, r.mesh_bounds.begin());
       std::copy(strand_bounds.begin() + 6 * i, strand_bounds.begin() + 6 * i + 6, r.strand_bounds.begin());
       r.mesh_area = areas[i];
+      r.mesh_voxel_size = voxel_sizes[i];
       r.total_length = lengths[i];
       r.strand_count = strand_counts[i];
       r.rough_mesh.vertices.assign(vertices.begin() + 3 * vertex_offsets[i], vertices.begin() + 3 * vertex_offsets[i + 1]);

@@ -62,6 +62,7 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
     EXPECT_EQ(b.mesh_bounds, a.mesh_bounds);
     EXPECT_EQ(b.strand_bounds, a.strand_bounds);
     EXPECT_EQ(b.mesh_area, a.mesh_area);
+    EXPECT_EQ(b.mesh_voxel_size, a.mesh_voxel_size);
     EXPECT_EQ(b.strand_count, a.strand_count);
     EXPECT_EQ(b.rough_mesh.vertices, a.rough_mesh.vertices);
     EXPECT_EQ(b.rough_mesh.faces, a.rough_mesh.faces);

@@ -104,10 +104,32 @@ void RoughMeshOptions::Check() const {
   if (dilation < 0 || dilation > 8) throw ValueError("rough mesh: dilation must be in [0, 8] voxels");
   if (closing_steps < 0 || closing_steps > 8) throw ValueError("rough mesh: closing steps must be in [0, 8]");
   if (smoothing_iterations < 0 || smoothing_iterations > 1000) throw ValueError("rough mesh: smoothing iterations must be in [0, 1000]");
+  if (max_vertices < 0) throw ValueError("rough mesh: max vertices must be 0 (no limit) or positive");
 }
+
+namespace {
+
+TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report);
+
+}  // namespace
 
 TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report) {
   options.Check();
+  RoughMeshReport local;
+  TriangleMesh mesh = BuildAtVoxelSize(strands, options, &local);
+  RoughMeshOptions coarser = options;
+  for (int attempt = 0; attempt < 3 && options.max_vertices > 0 && mesh.num_vertices() > std::size_t(options.max_vertices); ++attempt) {
+    // Aim a little under the limit: the count does not scale exactly with the voxel area.
+    coarser.voxel_size = std::min(0.05, coarser.voxel_size * std::sqrt(double(mesh.num_vertices()) / (0.85 * options.max_vertices)));
+    mesh = BuildAtVoxelSize(strands, coarser, &local);
+  }
+  if (report) *report = local;
+  return mesh;
+}
+
+namespace {
+
+TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report) {
   openvdb::initialize();
   TriangleMesh mesh;
   if (strands.num_points() == 0) return mesh;
@@ -142,7 +164,8 @@ TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions
   for (const auto& fh : om.faces()) {
     for (const auto& vh : om.fv_range(fh)) mesh.faces.push_back(static_cast<std::uint32_t>(vh.idx()));
   }
-  if (report) report->vertices_before_removal = mesh.num_vertices();
+  report->voxel_size = options.voxel_size;
+  report->vertices_before_removal = mesh.num_vertices();
   if (!options.remove_inner_layer || mesh.num_faces() == 0) return mesh;
 
   // Remove the inner layer and every face touching it, then compact.
@@ -160,8 +183,10 @@ TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions
     if (a == UINT32_MAX || b == UINT32_MAX || c == UINT32_MAX) continue;
     outer.faces.insert(outer.faces.end(), {a, b, c});
   }
-  if (report) report->inner_vertices_removed = mesh.num_vertices() - outer.num_vertices();
+  report->inner_vertices_removed = mesh.num_vertices() - outer.num_vertices();
   return outer;
 }
+
+}  // namespace
 
 }  // namespace hair

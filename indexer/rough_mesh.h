@@ -13,10 +13,13 @@
 namespace hair {
 
 struct RoughMeshOptions {
-  /// Voxel edge, metres. At 6 mm, procedural styles of 10,000 strands give 6,000 (tied) to
-  /// 33,000 (waist-long) vertices; the paper's 5,000 to 7,000 needs coarser voxels or
-  /// decimation for long hair (the indexer chooses, see issue 4).
+  /// Voxel edge, metres: the finest used. At 6 mm, procedural styles of 10,000 strands give
+  /// 6,000 (tied) to 33,000 (waist-long) vertices.
   double voxel_size = 0.006;
+  /// Most vertices wanted (the paper's rough meshes have 5,000 to 7,000): a mesh with more is
+  /// rebuilt (up to three times) with coarser voxels, scaled by the square root of the excess (vertex counts go
+  /// as the inverse square of the voxel size). 0 keeps `voxel_size` whatever the count.
+  int max_vertices = 7000;
   /// Extra voxels around each strand vertex (0 marks just the voxels the strands pass through).
   int dilation = 1;
   /// Morphological closing steps that fill gaps between strands, voxels.
@@ -32,6 +35,7 @@ struct RoughMeshOptions {
 };
 
 struct RoughMeshReport {
+  double voxel_size = 0;  // The voxel size the mesh was built with, metres.
   std::size_t vertices_before_removal = 0;
   std::size_t inner_vertices_removed = 0;
 };

@@ -40,6 +40,7 @@ RoughMeshOptions FineOptions() {
   RoughMeshOptions options;
   options.voxel_size = 0.003;
   options.dilation = 0;
+  options.max_vertices = 0;  // Keep the fine voxels: these tests measure geometry.
   return options;
 }
 
@@ -69,6 +70,21 @@ TEST(RoughMesh, ConcentricShellsKeepOnlyTheOuterSurface) {
     const double r = std::sqrt(p[0] * p[0] + (p[1] - 1.72) * (p[1] - 1.72) + p[2] * p[2]);
     ASSERT_GT(r, outer_radius - 0.003) << "vertex " << v << " at radius " << r;
   }
+}
+
+TEST(RoughMesh, TooManyVerticesAreRebuiltWithCoarserVoxelsNearTheLimit) {
+  RoughMeshOptions options;
+  options.voxel_size = 0.003;
+  options.dilation = 0;
+  options.max_vertices = 3000;
+  RoughMeshReport report;
+  const TriangleMesh mesh = BuildRoughHairMesh(SphereShell(0.15, 0.002), options, &report);
+  EXPECT_GT(report.voxel_size, 0.003);
+  EXPECT_LE(mesh.num_vertices(), 3000u * 1.1);
+  EXPECT_GE(mesh.num_vertices(), 3000u / 2);
+  // The boundary of the voxels a thin shell marks lies half a voxel outside it.
+  const double outer = 0.15 + 0.5 * report.voxel_size;
+  EXPECT_NEAR(SurfaceArea(mesh) / (4 * kPi * outer * outer), 1.0, 0.05) << "voxel " << report.voxel_size;
 }
 
 TEST(RoughMesh, EmptyInputGivesAnEmptyMeshAndBadOptionsAreRejected) {

@@ -24,7 +24,9 @@ StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions&
     ++record.strand_count;
     record.total_length += static_cast<float>(StrandLength(model, s));
   }
-  record.rough_mesh = BuildRoughHairMesh(model, options.rough_mesh);
+  RoughMeshReport report;
+  record.rough_mesh = BuildRoughHairMesh(model, options.rough_mesh, &report);
+  record.mesh_voxel_size = static_cast<float>(report.voxel_size);
   record.mesh_area = static_cast<float>(SurfaceArea(record.rough_mesh));
   record.mesh_bounds = record.strand_bounds;
   if (record.rough_mesh.num_vertices() > 0) {

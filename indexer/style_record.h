@@ -21,6 +21,7 @@ struct StyleRecord {
   std::array<float, 6> mesh_bounds{};    // Rough mesh min xyz, max xyz, metres (strands' when the mesh is empty).
   std::array<float, 6> strand_bounds{};  // Strands' min xyz, max xyz, metres.
   float mesh_area = 0;               // Surface area of M_i, square metres.
+  float mesh_voxel_size = 0;         // Voxel size M_i was built with, metres.
   std::uint32_t strand_count = 0;    // Strands of two or more vertices.
   float total_length = 0;            // Sum of strand lengths, metres.
   TriangleMesh rough_mesh;           // M_i (positions and faces only).
