@@ -28,17 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
-std::array<float, 6> Bounds(const TriangleMesh& m) {
-  std::array<float, 6> b{1e9f, 1e9f, 1e9f, -1e9f, -1e9f, -1e9f};
-  for (std::size_t v = 0; v < m.num_vertices(); ++v) {
-    for (int k = 0; k < 3; ++k) {
-      b[k] = std::min(b[k], m.vertices[3 * v + k]);
-      b[3 + k] = std::max(b[3 + k], m.vertices[3 * v + k]);
-    }
-  }
-  return b;
-}
-
 // Area-uniform samples on a mesh.
 std::vector<openvdb::Vec3d> SampleSurface(const TriangleMesh& m, int count, std::uint64_t seed) {
   std::vector<double> cumulative;
@@ -92,7 +81,7 @@ void MeasureHead(const ProceduralHead& head) {
     return;
   }
   const TriangleMesh usc = ReadTriangleMesh(usc_path);
-  const auto a = Bounds(head.mesh), b = Bounds(usc);
+  const auto a = MeshBounds(head.mesh), b = MeshBounds(usc);
   const char* axis = "xyz";
   for (int k = 0; k < 3; ++k) {
     std::printf("bounding box %c: ours [%.4f, %.4f] (%.4f m), USC [%.4f, %.4f] (%.4f m), ratio %.3f\n", axis[k], a[k], a[3 + k], a[3 + k] - a[k], b[k],

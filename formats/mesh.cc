@@ -202,6 +202,18 @@ void WriteTriangleMesh(const TriangleMesh& mesh, const std::filesystem::path& pa
   output.Commit();
 }
 
+std::array<float, 6> MeshBounds(const TriangleMesh& mesh) {
+  std::array<float, 6> bounds{};
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) {
+    for (int k = 0; k < 3; ++k) {
+      const float x = mesh.vertices[3 * v + k];
+      bounds[k] = v == 0 ? x : std::min(bounds[k], x);
+      bounds[3 + k] = v == 0 ? x : std::max(bounds[3 + k], x);
+    }
+  }
+  return bounds;
+}
+
 double SurfaceArea(const TriangleMesh& mesh) {
   double area = 0;
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {

@@ -2,6 +2,7 @@
 // written through OpenMesh.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <vector>
@@ -31,6 +32,9 @@ TriangleMesh ReadTriangleMesh(const std::filesystem::path& path);
 
 /// Writes .obj, .ply (binary) or .off atomically.
 void WriteTriangleMesh(const TriangleMesh& mesh, const std::filesystem::path& path);
+
+/// Min xyz then max xyz of the vertices, metres; all zero for an empty mesh.
+std::array<float, 6> MeshBounds(const TriangleMesh& mesh);
 
 /// Surface area, in square metres.
 double SurfaceArea(const TriangleMesh& mesh);

@@ -30,6 +30,11 @@ class MeshFiles : public ::testing::Test {
 
 TEST(Mesh, CubeAreaIsSix) { EXPECT_DOUBLE_EQ(SurfaceArea(UnitCube()), 6.0); }
 
+TEST(Mesh, BoundsOfACubeAndOfNothing) {
+  EXPECT_EQ(MeshBounds(UnitCube()), (std::array<float, 6>{0, 0, 0, 1, 1, 1}));
+  EXPECT_EQ(MeshBounds(TriangleMesh()), (std::array<float, 6>{}));
+}
+
 TEST_F(MeshFiles, ObjPlyAndOffRoundTripThroughOpenMesh) {
   const TriangleMesh cube = UnitCube();
   for (const char* name : {"cube.obj", "cube.ply", "cube.off"}) {

@@ -1,7 +1,5 @@
 #include "indexer/style_record.h"
 
-#include <algorithm>
-
 #include "formats/errors.h"
 
 namespace hair {
@@ -28,18 +26,7 @@ StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions&
   record.rough_mesh = BuildRoughHairMesh(model, options.rough_mesh, &report);
   record.mesh_voxel_size = static_cast<float>(report.voxel_size);
   record.mesh_area = static_cast<float>(SurfaceArea(record.rough_mesh));
-  record.mesh_bounds = record.strand_bounds;
-  if (record.rough_mesh.num_vertices() > 0) {
-    for (int k = 0; k < 3; ++k) {
-      record.mesh_bounds[k] = record.mesh_bounds[3 + k] = record.rough_mesh.vertices[k];
-    }
-    for (std::size_t v = 0; v < record.rough_mesh.num_vertices(); ++v) {
-      for (int k = 0; k < 3; ++k) {
-        record.mesh_bounds[k] = std::min(record.mesh_bounds[k], record.rough_mesh.vertices[3 * v + k]);
-        record.mesh_bounds[3 + k] = std::max(record.mesh_bounds[3 + k], record.rough_mesh.vertices[3 * v + k]);
-      }
-    }
-  }
+  record.mesh_bounds = record.rough_mesh.num_vertices() > 0 ? MeshBounds(record.rough_mesh) : record.strand_bounds;
   record.samples = SampleStrandsByArcLength(model, options.sample_spacing);
   return record;
 }
