@@ -15,6 +15,9 @@ if(NOT HAIR_FORMATS_ONLY)
   find_package(OpenVDB REQUIRED)
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
   find_package(embree 3 REQUIRED CONFIG)
+  find_package(flann REQUIRED CONFIG)
+  # FLANN's serialisation (flann/util/serialization.h) calls LZ4, but flann::flann_cpp does not link it.
+  find_library(HAIR_LZ4_LIBRARY lz4 REQUIRED)
   set(HDF5_PREFER_PARALLEL OFF)  # libflann-dev pulls in parallel HDF5: CMake's module picks the serial one.
   find_package(HDF5 REQUIRED COMPONENTS C CXX)
   if(HAIR_BUILD_BENCHMARKS)

@@ -116,6 +116,8 @@ int RunBuild(int argc, char** argv) {
   app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
   app.add_option("--voxel-size", options.features.rough_mesh.voxel_size, "Rough-mesh voxel edge, metres")->capture_default_str();
   app.add_option("--sample-spacing", options.features.sample_spacing, "Arc-length spacing of strand samples, metres")->capture_default_str();
+  app.add_option("--max-samples", options.features.max_samples, "Most strand samples per style (every k-th strand beyond it; 0: no limit)")->capture_default_str();
+  app.add_option("--max-vertices", options.features.rough_mesh.max_vertices, "Most rough-mesh vertices (coarser voxels beyond it; 0: no limit)")->capture_default_str();
   std::string slice;
   app.add_option("--shard", slice, "Build slice K of N (K from 1), then join the slices with hairindex merge");
   int code = 0;
@@ -129,8 +131,8 @@ int RunBuild(int argc, char** argv) {
     return true;
   });
   bar.Finish();
-  std::printf("%s: %zu styles indexed, %zu left out, %d shards built, %d kept, %.1f s\n", options.output.c_str(), report.styles_indexed,
-              report.skipped.size(), report.shards_built, report.shards_kept, report.seconds);
+  std::printf("%s: %zu styles indexed (%zu sparse), %zu left out, %d shards built, %d kept, %.1f s\n", options.output.c_str(), report.styles_indexed,
+              report.sparse, report.skipped.size(), report.shards_built, report.shards_kept, report.seconds);
   for (const SkippedStyle& s : report.skipped) std::fprintf(stderr, "left out: %s: %s\n", s.path.c_str(), s.reason.c_str());
   if (report.interrupted) return kExitPartial;
   return report.skipped.empty() ? kExitOk : kExitPartial;
@@ -158,11 +160,11 @@ int RunInfo(int argc, char** argv) {
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   const IndexSummary s = ReadIndexSummary(index);
   if (json) {
-    std::printf("{\"version\": %u, \"styles\": %zu, \"skipped\": %zu, \"shards\": %zu, \"bytes\": %llu, \"build_parameters\": %s}\n", s.format_version, s.styles,
-                s.skipped, s.shards, static_cast<unsigned long long>(s.bytes), s.build_parameters.c_str());
+    std::printf("{\"version\": %u, \"styles\": %zu, \"skipped\": %zu, \"sparse\": %zu, \"shards\": %zu, \"bytes\": %llu, \"build_parameters\": %s}\n", s.format_version,
+                s.styles, s.skipped, s.sparse, s.shards, static_cast<unsigned long long>(s.bytes), s.build_parameters.c_str());
   } else {
-    std::printf("index            %s (format version %u)\nstyles           %zu (%zu left out)\nshards           %zu, %.1f MB (%.1f kB per style)\nbuild parameters %s\n",
-                index.c_str(), s.format_version, s.styles, s.skipped, s.shards, s.bytes / 1e6, s.styles ? s.bytes / 1e3 / s.styles : 0.0,
+    std::printf("index            %s (format version %u)\nstyles           %zu (%zu left out; %zu sparse: fewer strands than sparse_strand_count)\nshards           %zu, %.1f MB (%.1f kB per style)\nbuild parameters %s\n",
+                index.c_str(), s.format_version, s.styles, s.skipped, s.sparse, s.shards, s.bytes / 1e6, s.styles ? s.bytes / 1e3 / s.styles : 0.0,
                 s.build_parameters.c_str());
   }
   return kExitOk;

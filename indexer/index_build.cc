@@ -15,6 +15,7 @@
 #include "formats/file_io.h"
 #include "formats/strand_formats.h"
 #include "indexer/index_shard.h"
+#include "indexer/oriented_point_kdtree.h"
 
 namespace hair {
 namespace {
@@ -71,6 +72,9 @@ json BuildParametersJson(const IndexBuildOptions& options) {
   const RoughMeshOptions& m = options.features.rough_mesh;
   return json{{"styles_per_shard", options.styles_per_shard},
               {"sample_spacing", options.features.sample_spacing},
+              {"max_samples", options.features.max_samples},
+              {"sparse_strand_count", options.features.sparse_strand_count},
+              {"shard_format_version", kIndexShardVersion2},
               {"rough_mesh", {{"voxel_size", m.voxel_size}, {"dilation", m.dilation}, {"closing_steps", m.closing_steps},
                               {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"max_vertices", m.max_vertices},
                               {"centre", m.centre}}}};
@@ -196,18 +200,22 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
   for (std::size_t k = 0; k < num_shards && !stop; ++k) {
     if (k % options.slices != std::size_t(options.slice - 1)) continue;
     const std::size_t first = k * per_shard, last = std::min(styles.size(), first + per_shard);
-    // Read every source of the slice: its bytes give the content hashes the signature is made of.
-    std::vector<std::vector<std::uint8_t>> bytes(last - first);
+    // The signature is made of every source's content hash: a first pass hashes the sources (one
+    // file in memory per thread, not the whole shard), the second computes the records.
+    std::vector<std::uint64_t> hashes(last - first, 0);
     std::vector<std::string> read_errors(last - first);
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t(first), last, [&](std::size_t i) {
+        try {
+          hashes[i - first] = Checksum64(ReadFileBytes(options.database / styles[i].path));
+        } catch (const IoError& e) {
+          read_errors[i - first] = e.what();
+          hashes[i - first] = Checksum64(std::span<const std::uint8_t>());
+        }
+      });
+    });
     std::string signature = parameters;
-    for (std::size_t i = first; i < last; ++i) {
-      try {
-        bytes[i - first] = ReadFileBytes(options.database / styles[i].path);
-      } catch (const IoError& e) {
-        read_errors[i - first] = e.what();
-      }
-      signature += "\n" + std::to_string(styles[i].style_id) + " " + styles[i].path + " " + ChecksumHex(Checksum64(bytes[i - first]));
-    }
+    for (std::size_t i = first; i < last; ++i) signature += "\n" + std::to_string(styles[i].style_id) + " " + styles[i].path + " " + ChecksumHex(hashes[i - first]);
     signature = ChecksumHex(Checksum64(std::span(reinterpret_cast<const std::uint8_t*>(signature.data()), signature.size())));
     const fs::path shard_path = options.output / ShardName(k);
     bool kept = false;
@@ -228,12 +236,16 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
           if (read_errors[j].empty()) {
             try {
               const std::string name = (options.database / styles[i].path).string();
-              const HairModel model = ReadStrands(bytes[j], DetectStrandFormat(bytes[j], name), name);
+              const std::vector<std::uint8_t> bytes = ReadFileBytes(options.database / styles[i].path);
+              if (Checksum64(bytes) != hashes[j]) throw IoError(name + ": the file changed during the build");
+              const HairModel model = ReadStrands(bytes, DetectStrandFormat(bytes, name), name);
               StyleRecord record = ComputeStyleRecord(model, options.features);
               record.style_id = styles[i].style_id;
               record.source_path = styles[i].path;
-              record.content_hash = Checksum64(bytes[j]);
+              record.content_hash = hashes[j];
               records[j] = std::move(record);
+            } catch (const IoError& e) {
+              read_errors[j] = e.what();
             } catch (const FormatError& e) {
               read_errors[j] = e.what();
             } catch (const ValueError& e) {
@@ -268,8 +280,10 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     for (const json& s : skipped) report.skipped.push_back({s.value("path", ""), s.value("reason", "")});
     const std::size_t indexed = (last - first) - skipped.size();
     report.styles_indexed += indexed;
+    const std::uint64_t sparse = kept ? shard.sparse_styles : ReadIndexShardHeader(shard_path).sparse_styles;
+    report.sparse += sparse;
     const auto shard_bytes = ReadFileBytes(shard_path);
-    shard_rows.push_back({{"file", ShardName(k)}, {"first_style", first}, {"styles", indexed}, {"bytes", shard_bytes.size()},
+    shard_rows.push_back({{"file", ShardName(k)}, {"first_style", first}, {"styles", indexed}, {"sparse", sparse}, {"bytes", shard_bytes.size()},
                           {"checksum", ChecksumHex(Checksum64(shard_bytes))}});
   }
   report.interrupted = stop.load();
@@ -278,7 +292,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     for (const SkippedStyle& s : report.skipped) skipped.push_back({{"path", s.path}, {"reason", s.reason}});
     json index{{"format", "hair-toolkit index"},
                {"version", kIndexFormatVersion},
-               {"shard_format_version", kIndexShardVersion1},
+               {"shard_format_version", kIndexShardVersion2},
                {"database", options.database.string()},
                {"build_parameters", json::parse(parameters)},
                {"styles", report.styles_indexed},
@@ -304,7 +318,10 @@ IndexSummary ReadIndexSummary(const fs::path& index) {
   summary.styles = root.value("styles", std::size_t(0));
   summary.shards = root["shards"].size();
   summary.skipped = root.contains("skipped") && root["skipped"].is_array() ? root["skipped"].size() : 0;
-  for (const json& row : root["shards"]) summary.bytes += row.value("bytes", std::uint64_t(0));
+  for (const json& row : root["shards"]) {
+    summary.bytes += row.value("bytes", std::uint64_t(0));
+    summary.sparse += row.value("sparse", std::size_t(0));
+  }
   summary.build_parameters = root.contains("build_parameters") ? root["build_parameters"].dump() : "{}";
   return summary;
 }
@@ -323,6 +340,25 @@ std::vector<std::string> VerifyIndex(const fs::path& index) {
         continue;
       }
       const IndexShard shard = ReadIndexShard(path);
+      // Every style's k-d tree builds (the index stores samples, not trees) and finds its own
+      // samples at distance zero.
+      std::vector<std::string> tree_problems(shard.records.size());
+      tbb::parallel_for(std::size_t(0), shard.records.size(), [&](std::size_t i) {
+        const StyleRecord& record = shard.records[i];
+        const OrientedPointKdTree tree(record.samples);
+        const std::size_t n = record.samples.size();
+        for (std::size_t j = 0; j < n; j += std::max<std::size_t>(1, n / 16)) {
+          const float* p = &record.samples.positions[3 * j];
+          const float* t = &record.samples.tangents[3 * j];
+          if (tree.Nearest(p).squared_distance != 0 || tree.NearestCompatible(p, t).squared_distance != 0) {
+            tree_problems[i] = path.string() + ": style " + std::to_string(record.style_id) + ": its k-d tree does not find sample " + std::to_string(j);
+            return;
+          }
+        }
+      });
+      for (const std::string& problem : tree_problems) {
+        if (!problem.empty()) problems.push_back(problem);
+      }
       if (shard.records.size() != row["styles"].get<std::size_t>()) {
         problems.push_back(path.string() + ": holds " + std::to_string(shard.records.size()) + " styles; index.json says " + std::to_string(row["styles"].get<std::size_t>()));
       }

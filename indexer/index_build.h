@@ -23,8 +23,9 @@ struct IndexBuildOptions {
   std::filesystem::path database;
   /// Index folder (created).
   std::filesystem::path output;
-  /// Styles per shard.
-  int styles_per_shard = 1000;
+  /// Styles per shard. A shard's records are held in memory until it is written (about 1 MB per
+  /// style at the default sample limit), so this bounds the build's memory.
+  int styles_per_shard = 250;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
   /// Build only slice `slice` (1-based) of `slices`: shards k with k mod slices == slice - 1,
@@ -43,6 +44,7 @@ struct SkippedStyle {
 
 struct IndexBuildReport {
   std::size_t styles_indexed = 0;
+  std::size_t sparse = 0;  // Styles flagged kStyleSparse.
   std::vector<SkippedStyle> skipped;
   int shards_built = 0, shards_kept = 0;
   bool interrupted = false;
@@ -59,6 +61,7 @@ void MergeIndexSlices(const std::filesystem::path& index);
 struct IndexSummary {
   std::uint32_t format_version = 0;
   std::size_t styles = 0, skipped = 0, shards = 0;
+  std::size_t sparse = 0;  // Styles flagged kStyleSparse.
   std::uint64_t bytes = 0;
   std::string build_parameters;  // JSON text.
 };
@@ -67,7 +70,8 @@ struct IndexSummary {
 IndexSummary ReadIndexSummary(const std::filesystem::path& index);
 
 /// Checks every shard: its checksum against index.json, its schema and every dataset (sizes,
-/// offsets, index ranges, finite values). Returns one line per problem; empty when all is well.
+/// offsets, index ranges, finite values), and that every style's k-d tree builds and finds the
+/// style's own samples. Returns one line per problem; empty when all is well.
 std::vector<std::string> VerifyIndex(const std::filesystem::path& index);
 
 }  // namespace hair

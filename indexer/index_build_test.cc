@@ -7,9 +7,11 @@
 #include <fstream>
 
 #include "formats/errors.h"
+#include "formats/example_model.h"
 #include "formats/file_io.h"
 #include "formats/strand_formats.h"
 #include "indexer/index_shard.h"
+#include "indexer/oriented_point_kdtree.h"
 #include "indexer/synth.h"
 
 namespace hair {
@@ -125,7 +127,30 @@ TEST_F(IndexBuild, RealUscGuideStylesIndex) {
   for (const StyleRecord& r : shard.records) {
     EXPECT_EQ(r.strand_count, 5u);
     EXPECT_LT(r.mesh_area, 0.15f) << r.source_path;
+    EXPECT_TRUE(r.flags & kStyleSparse) << r.source_path;
   }
+  EXPECT_EQ(shard.sparse_styles, 343u);
+  EXPECT_EQ(ReadIndexSummary(dir_).sparse, 343u);
+}
+
+TEST(StyleRecord, SamplesAreCappedByKeepingEveryKthStrandAndFewStrandsAreFlaggedSparse) {
+  ExampleModelOptions example;
+  example.num_strands = 400;
+  const HairModel model = MakeExampleHairModel(example);
+  StyleRecordOptions options;
+  options.rough_mesh.remove_inner_layer = false;
+  options.max_samples = 0;
+  const StyleRecord all = ComputeStyleRecord(model, options);
+  EXPECT_EQ(all.flags, 0);
+  options.max_samples = int(all.samples.size() / 3);
+  const StyleRecord capped = ComputeStyleRecord(model, options);
+  EXPECT_LE(capped.samples.size(), std::size_t(options.max_samples));
+  EXPECT_GT(capped.samples.size(), std::size_t(options.max_samples) / 2);  // The smallest stride that fits.
+  // Every kept sample is one of the full set's (whole strands are kept).
+  const OrientedPointKdTree tree(all.samples);
+  for (std::size_t j = 0; j < capped.samples.size(); ++j) ASSERT_EQ(tree.Nearest(&capped.samples.positions[3 * j]).squared_distance, 0.0f);
+  options.sparse_strand_count = 401;
+  EXPECT_TRUE(ComputeStyleRecord(model, options).flags & kStyleSparse);
 }
 
 TEST_F(IndexBuild, SlicesBuiltSeparatelyMergeIntoTheSameIndex) {

@@ -3,6 +3,8 @@
 
 #include <H5Cpp.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <type_traits>
@@ -18,7 +20,43 @@ const H5::PredType& TypeOf() {
   if constexpr (std::is_same_v<T, float>) return H5::PredType::NATIVE_FLOAT;
   else if constexpr (std::is_same_v<T, std::uint32_t>) return H5::PredType::NATIVE_UINT32;
   else if constexpr (std::is_same_v<T, std::uint64_t>) return H5::PredType::NATIVE_UINT64;
+  else if constexpr (std::is_same_v<T, std::uint16_t>) return H5::PredType::NATIVE_UINT16;
+  else if constexpr (std::is_same_v<T, std::int8_t>) return H5::PredType::NATIVE_INT8;
   else return H5::PredType::NATIVE_UINT8;
+}
+
+// Positions as uint16 steps within a box (min xyz, max xyz).
+void QuantiseInBox(const std::vector<float>& positions, const std::array<float, 6>& box, std::vector<std::uint16_t>& out) {
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const int k = int(i % 3);
+    const double extent = double(box[3 + k]) - box[k];
+    const double q = extent > 0 ? std::round((double(positions[i]) - box[k]) / extent * 65535.0) : 0.0;
+    out.push_back(static_cast<std::uint16_t>(std::clamp(q, 0.0, 65535.0)));
+  }
+}
+
+std::vector<float> DequantiseInBox(const std::uint16_t* q, std::size_t count, const float* box) {
+  std::vector<float> positions(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const int k = int(i % 3);
+    positions[i] = float(double(box[k]) + (double(box[3 + k]) - box[k]) * (q[i] / 65535.0));
+  }
+  return positions;
+}
+
+void QuantiseTangents(const std::vector<float>& tangents, std::vector<std::int8_t>& out) {
+  for (float t : tangents) out.push_back(static_cast<std::int8_t>(std::clamp(std::lround(127.0f * t), -127l, 127l)));
+}
+
+// Unit tangents from int8 triples; a zero triple (not written by this toolkit) stays zero, which is
+// compatible with no query tangent.
+std::vector<float> DequantiseTangents(const std::int8_t* q, std::size_t count) {
+  std::vector<float> tangents(count);
+  for (std::size_t i = 0; i + 2 < count; i += 3) {
+    const float n = std::sqrt(float(q[i]) * q[i] + float(q[i + 1]) * q[i + 1] + float(q[i + 2]) * q[i + 2]);
+    for (int k = 0; k < 3; ++k) tangents[i + k] = n > 0 ? q[i + k] / n : 0.0f;
+  }
+  return tangents;
 }
 
 template <typename T>
@@ -95,10 +133,13 @@ IndexShard ReadHeader(const H5::H5File& file, const std::string& path) {
   if (ReadStringAttribute(file, "magic", path) != kIndexShardMagic) throw FormatError(path + ": not an index shard (wrong magic)");
   if (!file.attrExists("format_version")) throw FormatError(path + ": attribute \"format_version\" is missing");
   file.openAttribute("format_version").read(H5::PredType::NATIVE_UINT32, &shard.version);
-  if (shard.version != kIndexShardVersion1) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (1)");
+  if (shard.version == kIndexShardVersion1) throw FormatError(path + ": shard format version 1 is no longer read: rebuild the index with `hairindex build`");
+  if (shard.version != kIndexShardVersion2) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (2)");
   shard.build_parameters = ReadStringAttribute(file, "build_parameters", path);
   shard.inputs_signature = ReadStringAttribute(file, "inputs_signature", path);
   shard.skipped = ReadStringAttribute(file, "skipped", path);
+  if (!file.attrExists("sparse_styles")) throw FormatError(path + ": attribute \"sparse_styles\" is missing");
+  file.openAttribute("sparse_styles").read(H5::PredType::NATIVE_UINT64, &shard.sparse_styles);
   return shard;
 }
 
@@ -119,8 +160,10 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
   H5::Exception::dontPrint();
   const std::size_t n = shard.records.size();
   std::vector<std::uint64_t> ids, hashes, path_offsets{0}, vertex_offsets{0}, face_offsets{0}, sample_offsets{0};
-  std::vector<std::uint8_t> paths;
-  std::vector<float> mesh_bounds, strand_bounds, areas, voxel_sizes, lengths, vertices, sample_positions, sample_tangents;
+  std::vector<std::uint8_t> paths, flags;
+  std::vector<float> mesh_bounds, strand_bounds, areas, voxel_sizes, lengths;
+  std::vector<std::uint16_t> vertices, sample_positions;
+  std::vector<std::int8_t> sample_tangents;
   std::vector<std::uint32_t> strand_counts, faces;
   for (const StyleRecord& r : shard.records) {
     ids.push_back(r.style_id);
@@ -133,12 +176,14 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     voxel_sizes.push_back(r.mesh_voxel_size);
     lengths.push_back(r.total_length);
     strand_counts.push_back(r.strand_count);
-    vertices.insert(vertices.end(), r.rough_mesh.vertices.begin(), r.rough_mesh.vertices.end());
+    flags.push_back(r.flags);
+    QuantiseInBox(r.rough_mesh.vertices, r.mesh_bounds, vertices);
     vertex_offsets.push_back(vertices.size() / 3);
     faces.insert(faces.end(), r.rough_mesh.faces.begin(), r.rough_mesh.faces.end());
     face_offsets.push_back(faces.size() / 3);
-    sample_positions.insert(sample_positions.end(), r.samples.positions.begin(), r.samples.positions.end());
-    sample_tangents.insert(sample_tangents.end(), r.samples.tangents.begin(), r.samples.tangents.end());
+    if (r.samples.tangents.size() != r.samples.positions.size()) throw ValueError(path.string() + ": style " + std::to_string(r.style_id) + ": samples and tangents differ in length");
+    QuantiseInBox(r.samples.positions, r.strand_bounds, sample_positions);
+    QuantiseTangents(r.samples.tangents, sample_tangents);
     sample_offsets.push_back(sample_positions.size() / 3);
   }
   AtomicOutputPath output(path);
@@ -151,6 +196,9 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteStringAttribute(file, "build_parameters", shard.build_parameters);
     WriteStringAttribute(file, "inputs_signature", shard.inputs_signature);
     WriteStringAttribute(file, "skipped", shard.skipped);
+    std::uint64_t sparse = 0;
+    for (const StyleRecord& r : shard.records) sparse += (r.flags & kStyleSparse) ? 1 : 0;
+    file.createAttribute("sparse_styles", H5::PredType::NATIVE_UINT64, H5::DataSpace(H5S_SCALAR)).write(H5::PredType::NATIVE_UINT64, &sparse);
     WriteColumn(file, "style_id", ids, 1);
     WriteColumn(file, "content_hash", hashes, 1);
     WriteColumn(file, "source_path", paths, 1);
@@ -161,6 +209,7 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteColumn(file, "mesh_voxel_size", voxel_sizes, 1);
     WriteColumn(file, "total_length", lengths, 1);
     WriteColumn(file, "strand_count", strand_counts, 1);
+    WriteColumn(file, "flags", flags, 1);
     WriteColumn(file, "mesh_vertices", vertices, 3);
     WriteColumn(file, "mesh_vertex_offsets", vertex_offsets, 1);
     WriteColumn(file, "mesh_faces", faces, 3);
@@ -201,15 +250,16 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
     const auto voxel_sizes = ReadColumn<float>(file, "mesh_voxel_size", 1, name);
     const auto lengths = ReadColumn<float>(file, "total_length", 1, name);
     const auto strand_counts = ReadColumn<std::uint32_t>(file, "strand_count", 1, name);
-    const auto vertices = ReadColumn<float>(file, "mesh_vertices", 3, name);
+    const auto flags = ReadColumn<std::uint8_t>(file, "flags", 1, name);
+    const auto vertices = ReadColumn<std::uint16_t>(file, "mesh_vertices", 3, name);
     const auto vertex_offsets = ReadColumn<std::uint64_t>(file, "mesh_vertex_offsets", 1, name);
     const auto faces = ReadColumn<std::uint32_t>(file, "mesh_faces", 3, name);
     const auto face_offsets = ReadColumn<std::uint64_t>(file, "mesh_face_offsets", 1, name);
-    const auto positions = ReadColumn<float>(file, "sample_positions", 3, name);
-    const auto tangents = ReadColumn<float>(file, "sample_tangents", 3, name);
+    const auto positions = ReadColumn<std::uint16_t>(file, "sample_positions", 3, name);
+    const auto tangents = ReadColumn<std::int8_t>(file, "sample_tangents", 3, name);
     const auto sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
     if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || voxel_sizes.size() != n || lengths.size() != n ||
-        strand_counts.size() != n) {
+        strand_counts.size() != n || flags.size() != n) {
       throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
     }
     if (tangents.size() != positions.size()) throw FormatError(name + ": sample_tangents and sample_positions differ in length");
@@ -217,7 +267,14 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
     CheckOffsets(vertex_offsets, n, vertices.size() / 3, "mesh_vertex_offsets", name);
     CheckOffsets(face_offsets, n, faces.size() / 3, "mesh_face_offsets", name);
     CheckOffsets(sample_offsets, n, positions.size() / 3, "sample_offsets", name);
-    for (const auto* column : {&mesh_bounds, &strand_bounds, &areas, &voxel_sizes, &lengths, &vertices, &positions, &tangents}) CheckFinite(*column, "float", name);
+    CheckFinite(mesh_bounds, "mesh_bounds", name);
+    CheckFinite(strand_bounds, "strand_bounds", name);
+    CheckFinite(areas, "mesh_area", name);
+    CheckFinite(voxel_sizes, "mesh_voxel_size", name);
+    CheckFinite(lengths, "total_length", name);
+    std::uint64_t sparse = 0;
+    for (std::uint8_t f : flags) sparse += (f & kStyleSparse) ? 1 : 0;
+    if (sparse != shard.sparse_styles) throw FormatError(name + ": attribute \"sparse_styles\" says " + std::to_string(shard.sparse_styles) + " but " + std::to_string(sparse) + " styles are flagged sparse");
     shard.records.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       StyleRecord& r = shard.records[i];
@@ -230,14 +287,16 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
       r.mesh_voxel_size = voxel_sizes[i];
       r.total_length = lengths[i];
       r.strand_count = strand_counts[i];
-      r.rough_mesh.vertices.assign(vertices.begin() + 3 * vertex_offsets[i], vertices.begin() + 3 * vertex_offsets[i + 1]);
+      r.flags = flags[i];
+      r.rough_mesh.vertices = DequantiseInBox(vertices.data() + 3 * vertex_offsets[i], 3 * (vertex_offsets[i + 1] - vertex_offsets[i]), r.mesh_bounds.data());
       r.rough_mesh.faces.assign(faces.begin() + 3 * face_offsets[i], faces.begin() + 3 * face_offsets[i + 1]);
       const std::uint64_t style_vertices = vertex_offsets[i + 1] - vertex_offsets[i];
       for (std::uint32_t f : r.rough_mesh.faces) {
         if (f >= style_vertices) throw FormatError(name + ": style " + std::to_string(r.style_id) + ": a rough-mesh face refers to vertex " + std::to_string(f) + " of " + std::to_string(style_vertices));
       }
-      r.samples.positions.assign(positions.begin() + 3 * sample_offsets[i], positions.begin() + 3 * sample_offsets[i + 1]);
-      r.samples.tangents.assign(tangents.begin() + 3 * sample_offsets[i], tangents.begin() + 3 * sample_offsets[i + 1]);
+      const std::size_t first_sample = 3 * sample_offsets[i], sample_values = 3 * (sample_offsets[i + 1] - sample_offsets[i]);
+      r.samples.positions = DequantiseInBox(positions.data() + first_sample, sample_values, r.strand_bounds.data());
+      r.samples.tangents = DequantiseTangents(tangents.data() + first_sample, sample_values);
     }
     return shard;
   } catch (const H5::Exception& e) {

@@ -14,10 +14,13 @@ namespace hair {
 
 inline constexpr char kIndexShardMagic[] = "hair-toolkit index shard";
 /// Named format versions: readers branch on these.
-enum IndexShardVersion : std::uint32_t { kIndexShardVersion1 = 1 };
+enum IndexShardVersion : std::uint32_t {
+  kIndexShardVersion1 = 1,  // float32 vertices and samples (no longer read: rebuild the index).
+  kIndexShardVersion2 = 2,  // uint16 vertices and sample positions in each style's box, int8 tangents.
+};
 
 struct IndexShard {
-  std::uint32_t version = kIndexShardVersion1;
+  std::uint32_t version = kIndexShardVersion2;
   /// JSON text: the build parameters the records were computed with.
   std::string build_parameters;
   /// Identifies the inputs (parameters and source content hashes): a rebuild that would produce
@@ -25,10 +28,15 @@ struct IndexShard {
   std::string inputs_signature;
   /// JSON text: source files of this slice that were left out, with the reason.
   std::string skipped;
+  /// Styles flagged kStyleSparse (an attribute, so that a header read gives it): set by the writer.
+  std::uint64_t sparse_styles = 0;
   std::vector<StyleRecord> records;
 };
 
 /// Writes atomically. Deterministic: the same shard gives the same bytes. Throws IoError.
+/// Vertices and sample positions are stored as uint16 within the style's mesh_bounds and
+/// strand_bounds (steps of extent / 65535, about 10 micrometres), tangents as int8 (round(127 t)):
+/// what is read back differs from what was written by at most half a step and half a degree.
 void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard);
 
 /// Reads and validates every dataset (sizes, offsets, index ranges, finite values). Throws

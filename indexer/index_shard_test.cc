@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "formats/errors.h"
@@ -14,6 +15,15 @@ namespace hair {
 namespace {
 
 namespace fs = std::filesystem;
+
+void ExpectWithinHalfAStep(const std::vector<float>& read, const std::vector<float>& written, const std::array<float, 6>& box) {
+  ASSERT_EQ(read.size(), written.size());
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    const int k = int(i % 3);
+    const double step = (double(box[3 + k]) - box[k]) / 65535.0;
+    ASSERT_LE(std::abs(double(read[i]) - written[i]), 0.5 * step + 1e-6) << "value " << i;
+  }
+}
 
 class Shard : public ::testing::Test {
  protected:
@@ -49,7 +59,7 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
   ASSERT_GT(shard.records[0].samples.size(), 100u);
   WriteIndexShard(dir_ / "shard-00000.h5", shard);
   const IndexShard back = ReadIndexShard(dir_ / "shard-00000.h5");
-  EXPECT_EQ(back.version, kIndexShardVersion1);
+  EXPECT_EQ(back.version, kIndexShardVersion2);
   EXPECT_EQ(back.build_parameters, shard.build_parameters);
   EXPECT_EQ(back.inputs_signature, "abc");
   ASSERT_EQ(back.records.size(), 3u);
@@ -64,10 +74,17 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
     EXPECT_EQ(b.mesh_area, a.mesh_area);
     EXPECT_EQ(b.mesh_voxel_size, a.mesh_voxel_size);
     EXPECT_EQ(b.strand_count, a.strand_count);
-    EXPECT_EQ(b.rough_mesh.vertices, a.rough_mesh.vertices);
     EXPECT_EQ(b.rough_mesh.faces, a.rough_mesh.faces);
-    EXPECT_EQ(b.samples.positions, a.samples.positions);
-    EXPECT_EQ(b.samples.tangents, a.samples.tangents);
+    // Quantised storage: positions within half a step of extent / 65535, tangents within a degree.
+    ExpectWithinHalfAStep(b.rough_mesh.vertices, a.rough_mesh.vertices, a.mesh_bounds);
+    ExpectWithinHalfAStep(b.samples.positions, a.samples.positions, a.strand_bounds);
+    ASSERT_EQ(b.samples.tangents.size(), a.samples.tangents.size());
+    for (std::size_t j = 0; j < a.samples.size(); ++j) {
+      const float* u = &a.samples.tangents[3 * j];
+      const float* v = &b.samples.tangents[3 * j];
+      ASSERT_GT(u[0] * v[0] + u[1] * v[1] + u[2] * v[2], std::cos(1.0 * M_PI / 180)) << "sample " << j;
+      ASSERT_NEAR(v[0] * v[0] + v[1] * v[1] + v[2] * v[2], 1.0f, 1e-5f);
+    }
   }
 }
 

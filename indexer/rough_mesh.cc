@@ -8,6 +8,8 @@
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Smoother/JacobiLaplaceSmootherT.hh>
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -55,6 +57,8 @@ openvdb::BoolGrid::Ptr VoxeliseStrands(const HairModel& model, double voxel) {
 
 // Vertices whose ray from the centre outward meets the mesh again are on the inner layer.
 std::vector<std::uint8_t> FindInnerVertices(const TriangleMesh& mesh, const std::array<double, 3>& centre, double offset) {
+  // A device per call: a thread_local one outlives Embree's own state at exit (measured: creating
+  // one per style costs no measurable time).
   std::unique_ptr<RTCDeviceTy, EmbreeDeviceDeleter> device(rtcNewDevice("threads=1"));
   if (!device) throw std::runtime_error("Embree: cannot create a device");
   std::unique_ptr<RTCSceneTy, EmbreeSceneDeleter> scene(rtcNewScene(device.get()));
@@ -109,19 +113,51 @@ void RoughMeshOptions::Check() const {
 
 namespace {
 
-TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report);
+// The boundary of the voxelised strands, before smoothing and inner-layer removal.
+struct VoxelSurface {
+  double voxel_size = 0;
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec4I> quads;
+};
+
+VoxelSurface BuildVoxelSurface(const HairModel& strands, double voxel, const RoughMeshOptions& options, RoughMeshReport* report);
+TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions& options, RoughMeshReport* report);
+
+double SecondsSince(std::chrono::steady_clock::time_point& start) {
+  const auto now = std::chrono::steady_clock::now();
+  const double seconds = std::chrono::duration<double>(now - start).count();
+  start = now;
+  return seconds;
+}
 
 }  // namespace
 
 TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report) {
   options.Check();
   RoughMeshReport local;
-  TriangleMesh mesh = BuildAtVoxelSize(strands, options, &local);
-  RoughMeshOptions coarser = options;
+  TriangleMesh mesh;
+  if (strands.num_points() == 0) {
+    if (report) *report = local;
+    return mesh;
+  }
+  // Vertex counts go as the inverse square of the voxel size. Aim a little under the limit: the
+  // count does not scale exactly with the voxel area.
+  const double aim = 0.85 * options.max_vertices;
+  double voxel = options.voxel_size;
+  // The inner layer holds about a third of the vertices: the count after removal is about
+  // kExpectedOuterFraction of the surface's (and is checked again below).
+  constexpr double kExpectedOuterFraction = 0.65;
+  VoxelSurface surface = BuildVoxelSurface(strands, voxel, options, &local);
+  // Oversized surfaces are coarsened before the costly smoothing and inner-layer removal.
+  for (int attempt = 0; attempt < 3 && options.max_vertices > 0 && kExpectedOuterFraction * surface.points.size() > aim; ++attempt) {
+    voxel = std::min(0.05, voxel * std::sqrt(kExpectedOuterFraction * surface.points.size() / aim));
+    surface = BuildVoxelSurface(strands, voxel, options, &local);
+  }
+  mesh = FinishRoughMesh(surface, options, &local);
   for (int attempt = 0; attempt < 3 && options.max_vertices > 0 && mesh.num_vertices() > std::size_t(options.max_vertices); ++attempt) {
-    // Aim a little under the limit: the count does not scale exactly with the voxel area.
-    coarser.voxel_size = std::min(0.05, coarser.voxel_size * std::sqrt(double(mesh.num_vertices()) / (0.85 * options.max_vertices)));
-    mesh = BuildAtVoxelSize(strands, coarser, &local);
+    voxel = std::min(0.05, voxel * std::sqrt(double(mesh.num_vertices()) / aim));
+    surface = BuildVoxelSurface(strands, voxel, options, &local);
+    mesh = FinishRoughMesh(surface, options, &local);
   }
   if (report) *report = local;
   return mesh;
@@ -129,16 +165,28 @@ TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions
 
 namespace {
 
-TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report) {
+VoxelSurface BuildVoxelSurface(const HairModel& strands, double voxel, const RoughMeshOptions& options, RoughMeshReport* report) {
   openvdb::initialize();
-  TriangleMesh mesh;
-  if (strands.num_points() == 0) return mesh;
-  const auto voxels = VoxeliseStrands(strands, options.voxel_size);
-  const auto level_set = openvdb::tools::topologyToLevelSet(*voxels, 3, options.closing_steps, options.dilation);
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(*level_set, points, quads, 0.0);
+  ++report->attempts;
+  auto clock = std::chrono::steady_clock::now();
+  const auto voxels = VoxeliseStrands(strands, voxel);
+  report->seconds_voxelise += SecondsSince(clock);
+  // A narrow band of one voxel is enough for the zero crossing volumeToMesh needs, and three
+  // times cheaper to normalise than the default three.
+  const auto level_set = openvdb::tools::topologyToLevelSet(*voxels, 1, options.closing_steps, options.dilation);
+  report->seconds_level_set += SecondsSince(clock);
+  VoxelSurface surface;
+  surface.voxel_size = voxel;
+  openvdb::tools::volumeToMesh(*level_set, surface.points, surface.quads, 0.0);
+  report->seconds_mesh += SecondsSince(clock);
+  return surface;
+}
 
+TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions& options, RoughMeshReport* report) {
+  auto clock = std::chrono::steady_clock::now();
+  const auto& points = surface.points;
+  const auto& quads = surface.quads;
+  TriangleMesh mesh;
   // Smooth in OpenMesh (Jacobi Laplacian, both tangential and normal).
   OmMesh om;
   std::vector<OmMesh::VertexHandle> handles;
@@ -164,13 +212,14 @@ TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& 
   for (const auto& fh : om.faces()) {
     for (const auto& vh : om.fv_range(fh)) mesh.faces.push_back(static_cast<std::uint32_t>(vh.idx()));
   }
-  report->voxel_size = options.voxel_size;
+  report->seconds_smooth += SecondsSince(clock);
+  report->voxel_size = surface.voxel_size;
   report->vertices_before_removal = mesh.num_vertices();
   if (!options.remove_inner_layer || mesh.num_faces() == 0) return mesh;
 
   // Remove the inner layer and every face touching it, then compact.
   // Rays start a tenth of a voxel out: past the vertex's own faces, short of a layer one voxel away.
-  const std::vector<std::uint8_t> inner = FindInnerVertices(mesh, options.centre, 0.1 * options.voxel_size);
+  const std::vector<std::uint8_t> inner = FindInnerVertices(mesh, options.centre, 0.1 * surface.voxel_size);
   std::vector<std::uint32_t> remap(mesh.num_vertices(), std::numeric_limits<std::uint32_t>::max());
   TriangleMesh outer;
   for (std::size_t v = 0; v < mesh.num_vertices(); ++v) {
@@ -184,6 +233,7 @@ TriangleMesh BuildAtVoxelSize(const HairModel& strands, const RoughMeshOptions& 
     outer.faces.insert(outer.faces.end(), {a, b, c});
   }
   report->inner_vertices_removed = mesh.num_vertices() - outer.num_vertices();
+  report->seconds_inner_layer += SecondsSince(clock);
   return outer;
 }
 

@@ -16,9 +16,10 @@ struct RoughMeshOptions {
   /// Voxel edge, metres: the finest used. At 6 mm, procedural styles of 10,000 strands give
   /// 6,000 (tied) to 33,000 (waist-long) vertices.
   double voxel_size = 0.006;
-  /// Most vertices wanted (the paper's rough meshes have 5,000 to 7,000): a mesh with more is
-  /// rebuilt (up to three times) with coarser voxels, scaled by the square root of the excess (vertex counts go
-  /// as the inverse square of the voxel size). 0 keeps `voxel_size` whatever the count.
+  /// Most vertices wanted (the paper's rough meshes have 5,000 to 7,000). Vertex counts go as the
+  /// inverse square of the voxel size: a voxel surface predicted to give more after inner-layer
+  /// removal is rebuilt coarser before smoothing, and a finished mesh with more is rebuilt (each up
+  /// to three times). 0 keeps `voxel_size` whatever the count.
   int max_vertices = 7000;
   /// Extra voxels around each strand vertex (0 marks just the voxels the strands pass through).
   int dilation = 1;
@@ -38,6 +39,9 @@ struct RoughMeshReport {
   double voxel_size = 0;  // The voxel size the mesh was built with, metres.
   std::size_t vertices_before_removal = 0;
   std::size_t inner_vertices_removed = 0;
+  int attempts = 0;  // Builds done (1 + coarsenings).
+  // Seconds spent per stage, summed over attempts (for the indexer's benchmarks).
+  double seconds_voxelise = 0, seconds_level_set = 0, seconds_mesh = 0, seconds_smooth = 0, seconds_inner_layer = 0;
 };
 
 /// Builds M_i. An empty model gives an empty mesh.

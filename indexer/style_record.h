@@ -14,6 +14,15 @@
 
 namespace hair {
 
+/// StyleRecord::flags bits.
+enum StyleFlags : std::uint8_t {
+  /// Fewer strands than StyleRecordOptions::sparse_strand_count, such as the USC guide database's
+  /// 5 strands per style: the rough mesh is a set of tubes around the strands, not the hair's
+  /// outer surface, so its area and extent do not describe the hair volume and retrieval should not
+  /// prune on them.
+  kStyleSparse = 1,
+};
+
 struct StyleRecord {
   std::uint64_t style_id = 0;        // Stable identifier (the database's numbering).
   std::string source_path;           // Relative to the database folder.
@@ -23,15 +32,22 @@ struct StyleRecord {
   float mesh_area = 0;               // Surface area of M_i, square metres.
   float mesh_voxel_size = 0;         // Voxel size M_i was built with, metres.
   std::uint32_t strand_count = 0;    // Strands of two or more vertices.
+  std::uint8_t flags = 0;            // StyleFlags.
   float total_length = 0;            // Sum of strand lengths, metres.
   TriangleMesh rough_mesh;           // M_i (positions and faces only).
-  OrientedPoints samples;            // Arc-length samples with unit tangents.
+  OrientedPoints samples;            // Arc-length samples with unit tangents (see max_samples).
 };
 
 struct StyleRecordOptions {
   RoughMeshOptions rough_mesh;
   /// Arc-length spacing of the strand samples, metres.
   double sample_spacing = 0.005;
+  /// Most samples kept per style: a style with more keeps every k-th strand (the smallest k that
+  /// fits). 32,768 samples at 5 mm are about 1,000 shoulder-length strands, denser than the
+  /// ~100 strands a video query has; 0 keeps every sample.
+  int max_samples = 32768;
+  /// Styles with fewer strands are flagged kStyleSparse.
+  int sparse_strand_count = 100;
 
   void Check() const;
 };

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make pkg-config
-  libflann-dev libembree-dev libopenvdb-dev libboost-iostreams-dev
+  libflann-dev liblz4-dev libembree-dev libopenvdb-dev libboost-iostreams-dev
   libhdf5-dev libopenmesh-dev libcgal-dev libopencv-dev libopencv-contrib-dev libceres-dev
   libeigen3-dev libtbb-dev libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev colmap libdlib-dev libdlib-data ffmpeg
