@@ -6,3 +6,7 @@ target_link_libraries(formats_benchmark PRIVATE hair_formats benchmark::benchmar
 add_executable(synth_measure synth_measure.cc)
 target_link_libraries(synth_measure PRIVATE hair_retrieval hair_indexer OpenVDB::openvdb)
 target_compile_definitions(synth_measure PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
+
+# Measurements of the indexer: `index_measure DATABASE` prints them (RESULTS.md).
+add_executable(index_measure index_measure.cc)
+target_link_libraries(index_measure PRIVATE hair_retrieval TBB::tbb)

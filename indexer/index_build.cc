@@ -319,10 +319,12 @@ IndexSummary ReadIndexSummary(const fs::path& index) {
   summary.shards = root["shards"].size();
   summary.skipped = root.contains("skipped") && root["skipped"].is_array() ? root["skipped"].size() : 0;
   for (const json& row : root["shards"]) {
+    summary.shard_files.push_back(row["file"].get<std::string>());
     summary.bytes += row.value("bytes", std::uint64_t(0));
     summary.sparse += row.value("sparse", std::size_t(0));
   }
   summary.build_parameters = root.contains("build_parameters") ? root["build_parameters"].dump() : "{}";
+  summary.database = root.contains("database") && root["database"].is_string() ? root["database"].get<std::string>() : "";
   return summary;
 }
 

@@ -64,6 +64,8 @@ struct IndexSummary {
   std::size_t sparse = 0;  // Styles flagged kStyleSparse.
   std::uint64_t bytes = 0;
   std::string build_parameters;  // JSON text.
+  std::string database;          // The database folder the index was built from, as given.
+  std::vector<std::string> shard_files;  // In order; names inside the index folder.
 };
 
 /// Reads index.json (checked: schema, shard rows). Throws IoError / FormatError.

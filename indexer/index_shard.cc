@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <type_traits>
 
 #include "formats/errors.h"
@@ -234,73 +235,187 @@ IndexShard ReadIndexShardHeader(const std::filesystem::path& path) {
   }
 }
 
+namespace {
+
+// Rows of a dataset (its first dimension), with its rank and width checked.
+hsize_t DatasetRows(const H5::H5File& file, const char* name, hsize_t columns, const std::string& path) {
+  if (!file.nameExists(name)) throw FormatError(path + ": dataset \"" + std::string(name) + "\" is missing");
+  H5::DataSpace space = file.openDataSet(name).getSpace();
+  const int rank = space.getSimpleExtentNdims();
+  hsize_t dims[2] = {0, 1};
+  if (rank < 1 || rank > 2) throw FormatError(path + ": dataset \"" + std::string(name) + "\" has rank " + std::to_string(rank));
+  space.getSimpleExtentDims(dims);
+  if ((rank == 1 && columns != 1) || (rank == 2 && dims[1] != columns)) {
+    throw FormatError(path + ": dataset \"" + std::string(name) + "\" has " + std::to_string(rank == 2 ? dims[1] : 1) + " columns; expected " + std::to_string(columns));
+  }
+  return dims[0];
+}
+
+// Rows [begin, end) of a 2D dataset of `columns` columns.
+template <typename T>
+std::vector<T> ReadRows(const H5::H5File& file, const char* name, hsize_t columns, std::uint64_t begin, std::uint64_t end) {
+  std::vector<T> values((end - begin) * columns);
+  if (values.empty()) return values;
+  H5::DataSet dataset = file.openDataSet(name);
+  H5::DataSpace space = dataset.getSpace();
+  const hsize_t start[2] = {begin, 0}, count[2] = {end - begin, columns};
+  space.selectHyperslab(H5S_SELECT_SET, count, start);
+  H5::DataSpace memory(2, count);
+  dataset.read(values.data(), TypeOf<T>(), memory, space);
+  return values;
+}
+
+// Per-style metadata (every dataset but the rough meshes' vertices and faces and the samples),
+// checked, with the offsets into those big datasets checked against their extents.
+struct ShardMetadata {
+  IndexShard shard;  // Records without rough meshes and samples.
+  std::vector<std::uint64_t> vertex_offsets, face_offsets, sample_offsets;
+};
+
+ShardMetadata ReadMetadata(const H5::H5File& file, const std::string& name) {
+  ShardMetadata m;
+  m.shard = ReadHeader(file, name);
+  IndexShard& shard = m.shard;
+  const auto ids = ReadColumn<std::uint64_t>(file, "style_id", 1, name);
+  const std::size_t n = ids.size();
+  const auto hashes = ReadColumn<std::uint64_t>(file, "content_hash", 1, name);
+  const auto paths = ReadColumn<std::uint8_t>(file, "source_path", 1, name);
+  const auto path_offsets = ReadColumn<std::uint64_t>(file, "source_path_offsets", 1, name);
+  const auto mesh_bounds = ReadColumn<float>(file, "mesh_bounds", 6, name);
+  const auto strand_bounds = ReadColumn<float>(file, "strand_bounds", 6, name);
+  const auto areas = ReadColumn<float>(file, "mesh_area", 1, name);
+  const auto voxel_sizes = ReadColumn<float>(file, "mesh_voxel_size", 1, name);
+  const auto lengths = ReadColumn<float>(file, "total_length", 1, name);
+  const auto strand_counts = ReadColumn<std::uint32_t>(file, "strand_count", 1, name);
+  const auto flags = ReadColumn<std::uint8_t>(file, "flags", 1, name);
+  m.vertex_offsets = ReadColumn<std::uint64_t>(file, "mesh_vertex_offsets", 1, name);
+  m.face_offsets = ReadColumn<std::uint64_t>(file, "mesh_face_offsets", 1, name);
+  m.sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
+  if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || voxel_sizes.size() != n || lengths.size() != n ||
+      strand_counts.size() != n || flags.size() != n) {
+    throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
+  }
+  const hsize_t sample_rows = DatasetRows(file, "sample_positions", 3, name);
+  if (DatasetRows(file, "sample_tangents", 3, name) != sample_rows) throw FormatError(name + ": sample_tangents and sample_positions differ in length");
+  CheckOffsets(path_offsets, n, paths.size(), "source_path_offsets", name);
+  CheckOffsets(m.vertex_offsets, n, DatasetRows(file, "mesh_vertices", 3, name), "mesh_vertex_offsets", name);
+  CheckOffsets(m.face_offsets, n, DatasetRows(file, "mesh_faces", 3, name), "mesh_face_offsets", name);
+  CheckOffsets(m.sample_offsets, n, sample_rows, "sample_offsets", name);
+  CheckFinite(mesh_bounds, "mesh_bounds", name);
+  CheckFinite(strand_bounds, "strand_bounds", name);
+  CheckFinite(areas, "mesh_area", name);
+  CheckFinite(voxel_sizes, "mesh_voxel_size", name);
+  CheckFinite(lengths, "total_length", name);
+  std::uint64_t sparse = 0;
+  for (std::uint8_t f : flags) sparse += (f & kStyleSparse) ? 1 : 0;
+  if (sparse != shard.sparse_styles) throw FormatError(name + ": attribute \"sparse_styles\" says " + std::to_string(shard.sparse_styles) + " but " + std::to_string(sparse) + " styles are flagged sparse");
+  shard.records.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    StyleRecord& r = shard.records[i];
+    r.style_id = ids[i];
+    r.content_hash = hashes[i];
+    r.source_path.assign(paths.begin() + path_offsets[i], paths.begin() + path_offsets[i + 1]);
+    std::copy(mesh_bounds.begin() + 6 * i, mesh_bounds.begin() + 6 * i + 6, r.mesh_bounds.begin());
+    std::copy(strand_bounds.begin() + 6 * i, strand_bounds.begin() + 6 * i + 6, r.strand_bounds.begin());
+    r.mesh_area = areas[i];
+    r.mesh_voxel_size = voxel_sizes[i];
+    r.total_length = lengths[i];
+    r.strand_count = strand_counts[i];
+    r.flags = flags[i];
+  }
+  return m;
+}
+
+TriangleMesh DecodeRoughMesh(const std::uint16_t* vertices, std::size_t vertex_count, const std::uint32_t* faces, std::size_t face_count, const StyleRecord& r,
+                             const std::string& name) {
+  TriangleMesh mesh;
+  mesh.vertices = DequantiseInBox(vertices, 3 * vertex_count, r.mesh_bounds.data());
+  mesh.faces.assign(faces, faces + 3 * face_count);
+  for (std::uint32_t f : mesh.faces) {
+    if (f >= vertex_count) throw FormatError(name + ": style " + std::to_string(r.style_id) + ": a rough-mesh face refers to vertex " + std::to_string(f) + " of " + std::to_string(vertex_count));
+  }
+  return mesh;
+}
+
+OrientedPoints DecodeSamples(const std::uint16_t* positions, const std::int8_t* tangents, std::size_t count, const StyleRecord& r) {
+  OrientedPoints samples;
+  samples.positions = DequantiseInBox(positions, 3 * count, r.strand_bounds.data());
+  samples.tangents = DequantiseTangents(tangents, 3 * count);
+  return samples;
+}
+
+}  // namespace
+
 IndexShard ReadIndexShard(const std::filesystem::path& path) {
   const std::string name = path.string();
   H5::H5File file = OpenShard(path);
   try {
-    IndexShard shard = ReadHeader(file, name);
-    const auto ids = ReadColumn<std::uint64_t>(file, "style_id", 1, name);
-    const std::size_t n = ids.size();
-    const auto hashes = ReadColumn<std::uint64_t>(file, "content_hash", 1, name);
-    const auto paths = ReadColumn<std::uint8_t>(file, "source_path", 1, name);
-    const auto path_offsets = ReadColumn<std::uint64_t>(file, "source_path_offsets", 1, name);
-    const auto mesh_bounds = ReadColumn<float>(file, "mesh_bounds", 6, name);
-    const auto strand_bounds = ReadColumn<float>(file, "strand_bounds", 6, name);
-    const auto areas = ReadColumn<float>(file, "mesh_area", 1, name);
-    const auto voxel_sizes = ReadColumn<float>(file, "mesh_voxel_size", 1, name);
-    const auto lengths = ReadColumn<float>(file, "total_length", 1, name);
-    const auto strand_counts = ReadColumn<std::uint32_t>(file, "strand_count", 1, name);
-    const auto flags = ReadColumn<std::uint8_t>(file, "flags", 1, name);
+    ShardMetadata m = ReadMetadata(file, name);
     const auto vertices = ReadColumn<std::uint16_t>(file, "mesh_vertices", 3, name);
-    const auto vertex_offsets = ReadColumn<std::uint64_t>(file, "mesh_vertex_offsets", 1, name);
     const auto faces = ReadColumn<std::uint32_t>(file, "mesh_faces", 3, name);
-    const auto face_offsets = ReadColumn<std::uint64_t>(file, "mesh_face_offsets", 1, name);
     const auto positions = ReadColumn<std::uint16_t>(file, "sample_positions", 3, name);
     const auto tangents = ReadColumn<std::int8_t>(file, "sample_tangents", 3, name);
-    const auto sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
-    if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || voxel_sizes.size() != n || lengths.size() != n ||
-        strand_counts.size() != n || flags.size() != n) {
-      throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
+    for (std::size_t i = 0; i < m.shard.records.size(); ++i) {
+      StyleRecord& r = m.shard.records[i];
+      r.rough_mesh = DecodeRoughMesh(vertices.data() + 3 * m.vertex_offsets[i], m.vertex_offsets[i + 1] - m.vertex_offsets[i], faces.data() + 3 * m.face_offsets[i],
+                                     m.face_offsets[i + 1] - m.face_offsets[i], r, name);
+      r.samples = DecodeSamples(positions.data() + 3 * m.sample_offsets[i], tangents.data() + 3 * m.sample_offsets[i], m.sample_offsets[i + 1] - m.sample_offsets[i], r);
     }
-    if (tangents.size() != positions.size()) throw FormatError(name + ": sample_tangents and sample_positions differ in length");
-    CheckOffsets(path_offsets, n, paths.size(), "source_path_offsets", name);
-    CheckOffsets(vertex_offsets, n, vertices.size() / 3, "mesh_vertex_offsets", name);
-    CheckOffsets(face_offsets, n, faces.size() / 3, "mesh_face_offsets", name);
-    CheckOffsets(sample_offsets, n, positions.size() / 3, "sample_offsets", name);
-    CheckFinite(mesh_bounds, "mesh_bounds", name);
-    CheckFinite(strand_bounds, "strand_bounds", name);
-    CheckFinite(areas, "mesh_area", name);
-    CheckFinite(voxel_sizes, "mesh_voxel_size", name);
-    CheckFinite(lengths, "total_length", name);
-    std::uint64_t sparse = 0;
-    for (std::uint8_t f : flags) sparse += (f & kStyleSparse) ? 1 : 0;
-    if (sparse != shard.sparse_styles) throw FormatError(name + ": attribute \"sparse_styles\" says " + std::to_string(shard.sparse_styles) + " but " + std::to_string(sparse) + " styles are flagged sparse");
-    shard.records.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      StyleRecord& r = shard.records[i];
-      r.style_id = ids[i];
-      r.content_hash = hashes[i];
-      r.source_path.assign(paths.begin() + path_offsets[i], paths.begin() + path_offsets[i + 1]);
-      std::copy(mesh_bounds.begin() + 6 * i, mesh_bounds.begin() + 6 * i + 6, r.mesh_bounds.begin());
-      std::copy(strand_bounds.begin() + 6 * i, strand_bounds.begin() + 6 * i + 6, r.strand_bounds.begin());
-      r.mesh_area = areas[i];
-      r.mesh_voxel_size = voxel_sizes[i];
-      r.total_length = lengths[i];
-      r.strand_count = strand_counts[i];
-      r.flags = flags[i];
-      r.rough_mesh.vertices = DequantiseInBox(vertices.data() + 3 * vertex_offsets[i], 3 * (vertex_offsets[i + 1] - vertex_offsets[i]), r.mesh_bounds.data());
-      r.rough_mesh.faces.assign(faces.begin() + 3 * face_offsets[i], faces.begin() + 3 * face_offsets[i + 1]);
-      const std::uint64_t style_vertices = vertex_offsets[i + 1] - vertex_offsets[i];
-      for (std::uint32_t f : r.rough_mesh.faces) {
-        if (f >= style_vertices) throw FormatError(name + ": style " + std::to_string(r.style_id) + ": a rough-mesh face refers to vertex " + std::to_string(f) + " of " + std::to_string(style_vertices));
-      }
-      const std::size_t first_sample = 3 * sample_offsets[i], sample_values = 3 * (sample_offsets[i + 1] - sample_offsets[i]);
-      r.samples.positions = DequantiseInBox(positions.data() + first_sample, sample_values, r.strand_bounds.data());
-      r.samples.tangents = DequantiseTangents(tangents.data() + first_sample, sample_values);
-    }
-    return shard;
+    return std::move(m.shard);
   } catch (const H5::Exception& e) {
     throw FormatError(name + ": " + e.getDetailMsg());
+  }
+}
+
+struct IndexShardReader::Impl {
+  std::string name;
+  H5::H5File file;
+  ShardMetadata metadata;
+  // HDF5 is built thread-safe (one global lock); this lock keeps the open file's use simple.
+  mutable std::mutex mutex;
+};
+
+IndexShardReader::IndexShardReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
+  impl_->name = path.string();
+  impl_->file = OpenShard(path);
+  try {
+    impl_->metadata = ReadMetadata(impl_->file, impl_->name);
+  } catch (const H5::Exception& e) {
+    throw FormatError(impl_->name + ": " + e.getDetailMsg());
+  }
+}
+
+IndexShardReader::~IndexShardReader() = default;
+IndexShardReader::IndexShardReader(IndexShardReader&&) noexcept = default;
+IndexShardReader& IndexShardReader::operator=(IndexShardReader&&) noexcept = default;
+
+const IndexShard& IndexShardReader::metadata() const { return impl_->metadata.shard; }
+
+std::size_t IndexShardReader::sample_count(std::size_t i) const { return impl_->metadata.sample_offsets.at(i + 1) - impl_->metadata.sample_offsets[i]; }
+
+OrientedPoints IndexShardReader::ReadSamples(std::size_t i) const {
+  const ShardMetadata& m = impl_->metadata;
+  const StyleRecord& r = m.shard.records.at(i);
+  std::lock_guard lock(impl_->mutex);
+  try {
+    const auto positions = ReadRows<std::uint16_t>(impl_->file, "sample_positions", 3, m.sample_offsets[i], m.sample_offsets[i + 1]);
+    const auto tangents = ReadRows<std::int8_t>(impl_->file, "sample_tangents", 3, m.sample_offsets[i], m.sample_offsets[i + 1]);
+    return DecodeSamples(positions.data(), tangents.data(), positions.size() / 3, r);
+  } catch (const H5::Exception& e) {
+    throw FormatError(impl_->name + ": style " + std::to_string(r.style_id) + ": " + e.getDetailMsg());
+  }
+}
+
+TriangleMesh IndexShardReader::ReadRoughMesh(std::size_t i) const {
+  const ShardMetadata& m = impl_->metadata;
+  const StyleRecord& r = m.shard.records.at(i);
+  std::lock_guard lock(impl_->mutex);
+  try {
+    const auto vertices = ReadRows<std::uint16_t>(impl_->file, "mesh_vertices", 3, m.vertex_offsets[i], m.vertex_offsets[i + 1]);
+    const auto faces = ReadRows<std::uint32_t>(impl_->file, "mesh_faces", 3, m.face_offsets[i], m.face_offsets[i + 1]);
+    return DecodeRoughMesh(vertices.data(), vertices.size() / 3, faces.data(), faces.size() / 3, r, impl_->name);
+  } catch (const H5::Exception& e) {
+    throw FormatError(impl_->name + ": style " + std::to_string(r.style_id) + ": " + e.getDetailMsg());
   }
 }
 

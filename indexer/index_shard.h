@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -45,5 +46,29 @@ IndexShard ReadIndexShard(const std::filesystem::path& path);
 
 /// Reads only the attributes (version, parameters, signature, skipped), not the datasets.
 IndexShard ReadIndexShardHeader(const std::filesystem::path& path);
+
+/// A shard opened for retrieval: every style's metadata is read (and checked) at open; rough
+/// meshes and samples, the bulk of the bytes, are read per style on request, so that memory stays
+/// bounded however large the index. Thread-safe.
+class IndexShardReader {
+ public:
+  /// Throws IoError, or FormatError naming the file and the dataset.
+  explicit IndexShardReader(const std::filesystem::path& path);
+  ~IndexShardReader();
+  IndexShardReader(IndexShardReader&&) noexcept;
+  IndexShardReader& operator=(IndexShardReader&&) noexcept;
+
+  /// The attributes and the records, without rough meshes and samples.
+  const IndexShard& metadata() const;
+  std::size_t size() const { return metadata().records.size(); }
+  std::size_t sample_count(std::size_t style) const;
+  /// Style `style` of this shard (0-based). Throw FormatError on damaged data.
+  OrientedPoints ReadSamples(std::size_t style) const;
+  TriangleMesh ReadRoughMesh(std::size_t style) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace hair

@@ -88,6 +88,29 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
   }
 }
 
+TEST_F(Shard, PerStyleReaderGivesWhatTheBulkReaderGives) {
+  WriteIndexShard(dir_ / "shard.h5", SmallShard());
+  const IndexShard bulk = ReadIndexShard(dir_ / "shard.h5");
+  const IndexShardReader reader(dir_ / "shard.h5");
+  ASSERT_EQ(reader.size(), bulk.records.size());
+  for (std::size_t i = 0; i < reader.size(); ++i) {
+    const StyleRecord& a = bulk.records[i];
+    const StyleRecord& m = reader.metadata().records[i];
+    EXPECT_EQ(m.style_id, a.style_id);
+    EXPECT_EQ(m.source_path, a.source_path);
+    EXPECT_EQ(m.mesh_bounds, a.mesh_bounds);
+    EXPECT_TRUE(m.samples.positions.empty());  // Metadata only.
+    EXPECT_EQ(reader.sample_count(i), a.samples.size());
+    const OrientedPoints samples = reader.ReadSamples(i);
+    EXPECT_EQ(samples.positions, a.samples.positions);
+    EXPECT_EQ(samples.tangents, a.samples.tangents);
+    const TriangleMesh mesh = reader.ReadRoughMesh(i);
+    EXPECT_EQ(mesh.vertices, a.rough_mesh.vertices);
+    EXPECT_EQ(mesh.faces, a.rough_mesh.faces);
+  }
+  EXPECT_THROW(IndexShardReader(dir_ / "absent.h5"), IoError);
+}
+
 TEST_F(Shard, TheSameShardGivesTheSameBytes) {
   const IndexShard shard = SmallShard();
   WriteIndexShard(dir_ / "a.h5", shard);

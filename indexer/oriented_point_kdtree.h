@@ -3,9 +3,11 @@
 // positive dot product with the query's. The search filters during the tree descent, so it goes
 // on until a compatible sample is found and no closer one can exist, in one traversal.
 //
-// The index stores the samples, not the tree: a tree is rebuilt on load (benchmarks/RESULTS.md,
-// "k-d trees: serialised or rebuilt", measures both; rebuilding is about as fast as parsing FLANN's
-// serialised form, and the serialised form would more than double the bytes per style).
+// The index stores the samples, not the tree: a tree is rebuilt on load. Measured
+// (benchmarks/RESULTS.md, "k-d trees"): a build takes 3.4 ms for 26,000 samples and loading FLANN's
+// serialised form 0.5 ms, but that form takes 17 bytes per sample against the stored samples' 7
+// (the index would be 2.4 times larger) and FLANN does not validate it, so a damaged shard could
+// crash the reader instead of being reported.
 #pragma once
 
 #include <cstdint>

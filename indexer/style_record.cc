@@ -23,7 +23,7 @@ void StyleRecordOptions::Check() const {
   if (sparse_strand_count < 0) throw ValueError("index: the sparse strand count must not be negative");
 }
 
-StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options) {
+StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options, RoughMeshReport* rough_mesh_report) {
   options.Check();
   StyleRecord record;
   const BoundingBox box = ComputeBoundingBox(model);
@@ -40,6 +40,7 @@ StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions&
   RoughMeshReport report;
   record.rough_mesh = BuildRoughHairMesh(model, options.rough_mesh, &report);
   record.mesh_voxel_size = static_cast<float>(report.voxel_size);
+  if (rough_mesh_report) *rough_mesh_report = report;
   record.mesh_area = static_cast<float>(SurfaceArea(record.rough_mesh));
   record.mesh_bounds = record.rough_mesh.num_vertices() > 0 ? MeshBounds(record.rough_mesh) : record.strand_bounds;
   record.samples = SampleStrandsByArcLength(model, options.sample_spacing);

@@ -53,6 +53,6 @@ struct StyleRecordOptions {
 };
 
 /// Computes the record of one style. `source_path` and `content_hash` are filled by the caller.
-StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options);
+StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options, RoughMeshReport* rough_mesh_report = nullptr);
 
 }  // namespace hair

@@ -1,11 +1,18 @@
 #include "recon/hairrecon_commands.h"
 
 #include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "formats/cameras.h"
 #include "formats/cli_parse.h"
 #include "formats/errors.h"
+#include "formats/mesh.h"
+#include "formats/strand_formats.h"
 #include "recon/camera_summary.h"
+#include "retrieval/hair_index.h"
+#include "retrieval/query_maker.h"
+#include "retrieval/retrieve.h"
 
 namespace hair {
 
@@ -24,9 +31,83 @@ int RunCameras(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunQuery(int argc, char** argv) {
+  CLI::App app("Rank the styles of an index by the strand distance (Eq. 1) to query strands; print the top K.", argv[0]);
+  std::string index_path, strands_path, hull_path;
+  bool json = false, no_prune = false;
+  RetrievalOptions options;
+  app.add_option("--index", index_path, "Index folder (hairindex build)")->required();
+  app.add_option("--strands", strands_path, "Query strands in the head frame (any strand format; detected by content)")->required();
+  app.add_option("--hull", hull_path, "The rough hair shape X_h (.obj .ply .off), for pruning");
+  app.add_option("-k,--top", options.top_k, "Styles to list")->capture_default_str();
+  app.add_option("--point-cap", options.point_cap, "Most one query point counts, metres")->capture_default_str();
+  app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
+  app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
+  app.add_flag("--json", json, "Print JSON");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  options.prune = !no_prune;
+  const HairIndex index(index_path);
+  RetrievalQuery query;
+  query.strands = SampleStrandsByArcLength(ReadHairModel(strands_path), index.sample_spacing());
+  if (query.strands.size() == 0) throw ValueError(strands_path + ": no strand of two or more points");
+  if (!hull_path.empty()) query.hull = ReadTriangleMesh(hull_path);
+  const RetrievalResult result = Retrieve(index, query, options);
+  if (json) {
+    nlohmann::json out{{"styles", result.styles}, {"candidates", result.candidates}, {"abandoned", result.abandoned}, {"query_points", result.query_points},
+                       {"seconds", {{"prune", result.seconds_prune}, {"rank", result.seconds_rank}, {"total", result.seconds_total}}}, {"ranked", nlohmann::json::array()}};
+    for (std::size_t r = 0; r < result.ranked.size(); ++r) {
+      const RankedStyle& s = result.ranked[r];
+      out["ranked"].push_back({{"rank", r + 1}, {"index", s.index}, {"style_id", s.style_id}, {"source_path", s.source_path}, {"distance", s.distance}, {"mean_distance", s.mean_distance}});
+    }
+    std::printf("%s\n", out.dump(1).c_str());
+  } else {
+    std::printf("%zu query points; %zu of %zu styles kept by pruning (%s); %zu abandoned early; %.3f s (prune %.3f, rank %.3f)\n", result.query_points, result.candidates,
+                result.styles, query.hull ? "X_h" : "query width", result.abandoned, result.seconds_total, result.seconds_prune, result.seconds_rank);
+    std::printf("%4s  %10s  %12s  %s\n", "rank", "style", "mean (mm)", "source");
+    for (std::size_t r = 0; r < result.ranked.size(); ++r) {
+      const RankedStyle& s = result.ranked[r];
+      std::printf("%4zu  %10llu  %12.3f  %s\n", r + 1, static_cast<unsigned long long>(s.style_id), 1000 * s.mean_distance, s.source_path.c_str());
+    }
+  }
+  return kExitOk;
+}
+
+int RunMakeQuery(int argc, char** argv) {
+  CLI::App app("Make a video-like query from one style of an index: visible outer strands within an azimuth range, fragmented, noisy, a few flipped; and X_h.",
+               argv[0]);
+  std::string index_path, database, output, hull_output;
+  std::size_t style = 0;
+  QueryMakerOptions options;
+  app.add_option("--index", index_path, "Index folder")->required();
+  app.add_option("--style", style, "Style to imitate: its position in the index (0-based)")->required();
+  app.add_option("--database", database, "Database folder holding the style files (default: the one index.json records)");
+  app.add_option("-o,--output", output, "Query strands (.data .hair .ply .obj .usda)")->required();
+  app.add_option("--hull-output", hull_output, "X_h mesh (.obj .ply .off)");
+  app.add_option("--azimuth-min", options.azimuth_min, "Degrees")->capture_default_str();
+  app.add_option("--azimuth-max", options.azimuth_max, "Degrees")->capture_default_str();
+  app.add_option("--fragments", options.fragments, "Query strands")->capture_default_str();
+  app.add_option("--seed", options.seed, "Random seed")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const HairIndex index(index_path);
+  if (style >= index.size()) throw ValueError("make-query: --style " + std::to_string(style) + " is not below the index's " + std::to_string(index.size()) + " styles");
+  const std::filesystem::path folder = database.empty() ? std::filesystem::path(index.database()) : std::filesystem::path(database);
+  options.sample_spacing = index.sample_spacing();
+  const MadeQuery made = MakeVideoLikeQuery(ReadHairModel(folder / index.style(style).source_path), index.ReadRoughMesh(style), options);
+  WriteHairModel(made.fragments, output, StrandFormatFromExtension(output));
+  if (!hull_output.empty()) WriteTriangleMesh(*made.query.hull, hull_output);
+  std::printf("%s: %zu query strands from style %llu (%s), azimuths %.0f to %.0f degrees%s\n", output.c_str(), made.fragments.num_strands(),
+              static_cast<unsigned long long>(index.style(style).style_id), index.style(style).source_path.c_str(), options.azimuth_min, options.azimuth_max,
+              hull_output.empty() ? "" : ("; X_h " + hull_output).c_str());
+  return kExitOk;
+}
+
 std::span<const Command> HairreconCommands() {
   static const Command commands[] = {
       {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
+      {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
+      {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
   };
   return commands;
 }

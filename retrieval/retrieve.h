@@ -1,0 +1,72 @@
+// Retrieval (the paper, section D): prune the index by the rough hair shape, rank what is left by
+// the strand distance (Eq. 1), keep the top K.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formats/mesh.h"
+#include "formats/oriented_points.h"
+#include "formats/progress.h"
+#include "retrieval/hair_index.h"
+
+namespace hair {
+
+struct RetrievalQuery {
+  /// 3D query strands as points with unit tangents (root to tip), in the head frame, metres;
+  /// sampled at about the index's sample spacing.
+  OrientedPoints strands;
+  /// The rough hair shape X_h (the visual hull's hair part), when there is one.
+  std::optional<TriangleMesh> hull;
+};
+
+struct RetrievalOptions {
+  int top_k = 20;
+  /// Prune by shape before ranking (the paper): a style is kept when its rough mesh's x-range and
+  /// y-range are within [range_min, range_max] times X_h's and its area within [area_min,
+  /// area_max] times X_h's.
+  bool prune = true;
+  double range_min = 0.8, range_max = 1.2;
+  double area_min = 0.8, area_max = 1.5;
+  /// Without X_h, the query strands' own x-range (width) stands in for it, in a wider window: a
+  /// hundred strands seen from the front span less than the hair (measured on procedural styles:
+  /// 1.1 to 1.4 times less wide), and their height says little (a ponytail hangs out of view,
+  /// up to 5 times the visible height), so neither the y-range nor the area is tested.
+  double strands_range_min = 0.8, strands_range_max = 1.6;
+  /// The most one query point counts in Eq. 1, metres (see StrandDistance): a few centimetres,
+  /// above the distances between similar styles, so that wrongly oriented strands (no compatible
+  /// point nearby) cannot outweigh the rest.
+  double point_cap = 0.05;
+  /// Worker threads; 0 uses every core.
+  int jobs = 0;
+
+  void Check() const;
+};
+
+struct RankedStyle {
+  std::size_t index = 0;    // In the HairIndex.
+  std::uint64_t style_id = 0;
+  std::string source_path;
+  double distance = 0;      // Eq. 1, metres (sum over the query points).
+  double mean_distance = 0; // distance / query points, metres.
+};
+
+struct RetrievalResult {
+  std::vector<RankedStyle> ranked;  // Best first; ties by index.
+  std::size_t styles = 0;           // In the index.
+  std::size_t candidates = 0;       // After pruning.
+  std::size_t abandoned = 0;        // Candidates whose partial sum passed the K-th best (exact).
+  std::size_t query_points = 0;
+  double seconds_prune = 0, seconds_rank = 0, seconds_total = 0;
+};
+
+/// Styles kept by pruning, in index order.
+std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options);
+
+/// Exact and deterministic: every candidate's Eq. 1 distance is computed (or abandoned once it
+/// cannot enter the top K), in parallel. `progress` is called with candidates done / total.
+RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace hair

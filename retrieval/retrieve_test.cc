@@ -1,0 +1,182 @@
+#include "retrieval/retrieve.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "formats/errors.h"
+#include "formats/example_model.h"
+#include "formats/strand_formats.h"
+#include "indexer/index_build.h"
+#include "indexer/synth.h"
+#include "retrieval/query_maker.h"
+#include "retrieval/strand_distance.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+
+OrientedPoints RandomOrientedPoints(std::size_t n, std::uint64_t seed, float extent) {
+  SplitMix64 random(seed);
+  OrientedPoints points;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) points.positions.push_back(float(random.Uniform(-extent, extent)));
+    float t[3] = {float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1))};
+    const float len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (float& c : t) c /= len;
+    points.tangents.insert(points.tangents.end(), t, t + 3);
+  }
+  return points;
+}
+
+// Eq. 1 by brute force, each point capped at `cap`.
+double BruteForceDistance(const OrientedPoints& query, const OrientedPoints& style, double cap) {
+  double sum = 0;
+  for (std::size_t i = 0; i < query.size(); ++i) {
+    const float* p = &query.positions[3 * i];
+    const float* t = &query.tangents[3 * i];
+    double best = cap;
+    for (std::size_t j = 0; j < style.size(); ++j) {
+      const float* u = &style.tangents[3 * j];
+      if (t[0] * u[0] + t[1] * u[1] + t[2] * u[2] <= 0) continue;
+      const float* q = &style.positions[3 * j];
+      best = std::min(best, std::sqrt(double((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]))));
+    }
+    sum += best;
+  }
+  return sum;
+}
+
+TEST(StrandDistance, EqualsBruteForceWithTangentFlipsAndGivesUpOnlyAboveTheBound) {
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    // Extents up to 1.5 m so that some points are beyond the 1 m cap.
+    const float extent = seed == 6 ? 1.5f : 0.1f;
+    const OrientedPoints style = RandomOrientedPoints(seed == 5 ? 3 : 800, seed, extent);
+    OrientedPoints query = RandomOrientedPoints(150, seed + 50, extent);
+    // Flip a third of the query tangents.
+    for (std::size_t i = 0; i < query.size(); i += 3) {
+      for (int k = 0; k < 3; ++k) query.tangents[3 * i + k] = -query.tangents[3 * i + k];
+    }
+    const OrientedPointKdTree tree(style);
+    for (double cap : {1.0, 0.05, 0.01}) {
+      const double expected = BruteForceDistance(query, style, cap);
+      EXPECT_NEAR(StrandDistance(query, tree, cap), expected, 1e-9 * query.size()) << "seed " << seed << " cap " << cap;
+      EXPECT_NEAR(StrandDistance(query, tree, cap, expected * 1.001), expected, 1e-9 * query.size());
+      EXPECT_TRUE(std::isinf(StrandDistance(query, tree, cap, expected * 0.999)));
+    }
+  }
+}
+
+class Retrieval : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / ("hair_retrieval_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    SynthOptions synth;
+    synth.count = 16;  // Two of each of the eight categories.
+    synth.strands = 600;
+    synth.vertices = 20;
+    synth.output = root_ / "db";
+    SynthesizeDatabase(synth);
+    IndexBuildOptions build;
+    build.database = root_ / "db";
+    build.output = root_ / "index";
+    build.styles_per_shard = 5;
+    BuildIndex(build);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static MadeQuery QueryFromStyle(const HairIndex& index, std::size_t i, std::uint64_t seed) {
+    const HairModel style = ReadHairModel(root_ / "db" / index.style(i).source_path);
+    QueryMakerOptions options;
+    options.seed = seed;
+    return MakeVideoLikeQuery(style, index.ReadRoughMesh(i), options);
+  }
+  static inline fs::path root_;
+};
+
+// Two styles of each category: the two buzz cuts differ little where a front-facing video sees
+// them, so one miss in 16 is allowed; every true style must be in the top 3.
+TEST_F(Retrieval, AQueryMadeFromStyleIRanksStyleIFirstAndPruningKeepsIt) {
+  const HairIndex index(root_ / "index");
+  ASSERT_EQ(index.size(), 16u);
+  RetrievalOptions options;
+  options.top_k = 5;
+  int first = 0;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    const MadeQuery made = QueryFromStyle(index, i, 1 + i);
+    EXPECT_GE(made.fragments.num_strands(), 30u) << "style " << i;
+    ASSERT_GT(made.query.strands.size(), 200u);
+    ASSERT_TRUE(made.query.hull && made.query.hull->num_faces() > 100);
+    const std::vector<std::size_t> kept = PruneByShape(index, made.query, options);
+    EXPECT_NE(std::find(kept.begin(), kept.end(), i), kept.end()) << "pruning dropped the true style " << i;
+    if (std::find(kept.begin(), kept.end(), i) == kept.end()) continue;
+    const RetrievalResult result = Retrieve(index, made.query, options);
+    ASSERT_FALSE(result.ranked.empty());
+    if (result.ranked[0].index == i) {
+      ++first;
+    } else {
+      std::printf("style %zu: ranked %zu first (%.2f mm against %.2f)\n", i, result.ranked[0].index, 1000 * result.ranked[0].mean_distance,
+                  1000 * std::find_if(result.ranked.begin(), result.ranked.end(), [&](const RankedStyle& r) { return r.index == i; })->mean_distance);
+    }
+    const auto rank = std::find_if(result.ranked.begin(), result.ranked.end(), [&](const RankedStyle& r) { return r.index == i; }) - result.ranked.begin();
+    EXPECT_LT(rank, 3) << "style " << i;
+    for (std::size_t r = 1; r < result.ranked.size(); ++r) EXPECT_LE(result.ranked[r - 1].distance, result.ranked[r].distance);
+  }
+  EXPECT_GE(first, 15);
+}
+
+TEST_F(Retrieval, WithoutTheHullTheStrandsWidthPrunesAndKeepsTheTrueStyleInTheTop5) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  options.top_k = 5;
+  for (std::size_t i = 0; i < index.size(); i += 3) {
+    MadeQuery made = QueryFromStyle(index, i, 100 + i);
+    made.query.hull.reset();
+    const std::vector<std::size_t> kept = PruneByShape(index, made.query, options);
+    EXPECT_NE(std::find(kept.begin(), kept.end(), i), kept.end()) << "pruning dropped the true style " << i;
+    const RetrievalResult result = Retrieve(index, made.query, options);
+    ASSERT_FALSE(result.ranked.empty());
+    EXPECT_NE(std::find_if(result.ranked.begin(), result.ranked.end(), [&](const RankedStyle& r) { return r.index == i; }), result.ranked.end()) << "style " << i;
+    EXPECT_LT(result.candidates, index.size()) << "the strands' width pruned nothing";
+  }
+}
+
+TEST_F(Retrieval, RankingIsExactAndTheSameOnOneThreadOrMany) {
+  const HairIndex index(root_ / "index");
+  const MadeQuery made = QueryFromStyle(index, 3, 7);
+  RetrievalOptions options;
+  options.prune = false;
+  options.top_k = 16;
+  options.jobs = 1;
+  const RetrievalResult one = Retrieve(index, made.query, options);
+  options.jobs = 4;
+  const RetrievalResult many = Retrieve(index, made.query, options);
+  ASSERT_EQ(one.ranked.size(), 16u);
+  ASSERT_EQ(many.ranked.size(), 16u);
+  for (std::size_t r = 0; r < 16; ++r) {
+    EXPECT_EQ(one.ranked[r].index, many.ranked[r].index);
+    EXPECT_EQ(one.ranked[r].distance, many.ranked[r].distance);
+    // Against Eq. 1 by brute force over the stored samples.
+    EXPECT_NEAR(one.ranked[r].distance, BruteForceDistance(made.query.strands, index.ReadSamples(one.ranked[r].index), options.point_cap), 1e-6);
+  }
+  // With a smaller K, candidates are abandoned early, and the top K is the same.
+  options.top_k = 3;
+  const RetrievalResult top3 = Retrieve(index, made.query, options);
+  ASSERT_EQ(top3.ranked.size(), 3u);
+  for (std::size_t r = 0; r < 3; ++r) EXPECT_EQ(top3.ranked[r].index, one.ranked[r].index);
+}
+
+TEST_F(Retrieval, BadInputsAreRejected) {
+  EXPECT_THROW(HairIndex(root_ / "absent"), IoError);
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  EXPECT_THROW(Retrieve(index, RetrievalQuery{}, options), ValueError);
+  options.top_k = 0;
+  EXPECT_THROW(options.Check(), ValueError);
+}
+
+}  // namespace
+}  // namespace hair

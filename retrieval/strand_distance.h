@@ -1,0 +1,21 @@
+// The tangent-constrained strand distance, the paper's Eq. 1: the distance from query strands Q
+// to a style H is the sum, over the points of Q, of the distance to the nearest point of H whose
+// tangent points the same way (dot product > 0).
+#pragma once
+
+#include <limits>
+
+#include "formats/oriented_points.h"
+#include "indexer/oriented_point_kdtree.h"
+
+namespace hair {
+
+/// Eq. 1, metres, exact, with each query point's distance capped at `point_cap` metres: a point
+/// with no compatible point in the style (infinity by the definition), or one farther than the
+/// cap, says only that the style is wrong there, and one wrongly oriented query strand must not
+/// outweigh the rest. Returns +infinity as soon as the partial sum exceeds `give_up_above`: the
+/// style cannot enter a top K whose K-th distance is that (exact pruning).
+double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& style, double point_cap,
+                      double give_up_above = std::numeric_limits<double>::infinity());
+
+}  // namespace hair
