@@ -7,7 +7,9 @@
 #      the procedural head) and its contact sheet (db/contact-sheet.png),
 #   5. indexes it (hairindex build: rough meshes, metadata and strand samples in HDF5 shards) and
 #      verifies the index,
-#   6. writes a report (report.txt) beside the outputs.
+#   6. makes a video-like query from one style (hairrecon make-query: visible strands within
+#      +-75 degrees, fragmented, noisy; and X_h) and retrieves it (hairrecon query, Eq. 1),
+#   7. writes a report (report.txt) beside the outputs.
 # Later stages (database, index, video, reconstruction) extend this script as they land.
 # Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
 set -euo pipefail
@@ -16,6 +18,7 @@ out=${1:-$root/demo-out}
 build=${HAIR_BUILD_DIR:-$root/build}
 "$root/scripts/build.sh"
 hairindex="$build/indexer/hairindex"
+hairrecon="$build/recon/hairrecon"
 mkdir -p "$out"
 report="$out/report.txt"
 tmp_report=$(mktemp "$out/.report.XXXXXX")
@@ -52,6 +55,8 @@ synth_line=$("$hairindex" synth -o "$out/db" --count 24 --strands 2000 --vertice
 "$hairindex" sheet "$out/db" -o "$out/db/contact-sheet.png" --grid 4 --size 160 >/dev/null
 build_line=$("$hairindex" build "$out/db" -o "$out/index" --styles-per-shard 12 2>/dev/null)
 verify_line=$("$hairindex" verify "$out/index")
+query_made=$("$hairrecon" make-query --index "$out/index" --style 5 -o "$out/query.ply" --hull-output "$out/query-hull.obj" --seed 3)
+query_ranked=$("$hairrecon" query --index "$out/index" --strands "$out/query.ply" --hull "$out/query-hull.obj" -k 5)
 end=$(date +%s.%N)
 {
   echo
@@ -61,6 +66,9 @@ end=$(date +%s.%N)
   echo "index: $build_line"
   echo "  $verify_line"
   "$hairindex" info "$out/index" | sed 's/^/  /'
+  echo
+  echo "retrieval: $query_made"
+  echo "$query_ranked" | sed 's/^/  /'
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'

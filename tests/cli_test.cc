@@ -153,6 +153,21 @@ TEST_F(Cli, SynthBuildVerifyAndTheirExitCodes) {
   EXPECT_EQ(Hairindex("verify " + Path("index")).exit_code, kExitFormatError);
 }
 
+TEST_F(Cli, MakeQueryAndQueryRankTheTrueStyleFirst) {
+  ASSERT_EQ(Hairindex("synth -o " + Path("db") + " --count 4 --strands 400 --vertices 16").exit_code, kExitOk);
+  ASSERT_EQ(Hairindex("build " + Path("db") + " -o " + Path("index")).exit_code, kExitOk);
+  const Result made = Hairrecon("make-query --index " + Path("index") + " --style 2 -o " + Path("q.ply") + " --hull-output " + Path("xh.obj"));
+  ASSERT_EQ(made.exit_code, kExitOk) << made.output;
+  const Result query = Hairrecon("query --json -k 4 --index " + Path("index") + " --strands " + Path("q.ply") + " --hull " + Path("xh.obj"));
+  ASSERT_EQ(query.exit_code, kExitOk) << query.output;
+  const nlohmann::json ranked = nlohmann::json::parse(query.output)["ranked"];
+  ASSERT_FALSE(ranked.empty());
+  EXPECT_EQ(ranked[0]["index"], 2) << query.output;
+  EXPECT_EQ(Hairrecon("query --index " + Path("absent") + " --strands " + Path("q.ply")).exit_code, kExitIoError);
+  EXPECT_EQ(Hairrecon("query --index " + Path("index") + " --strands " + Path("xh.obj")).exit_code, kExitFormatError);
+  EXPECT_EQ(Hairrecon("make-query --index " + Path("index") + " --style 9 -o " + Path("q2.ply")).exit_code, kExitValueError);
+}
+
 TEST_F(Cli, HairreconChecksCamerasJson) {
   CameraRig rig;
   rig.intrinsics = {640, 480, 500, 500, 319.5, 239.5};
