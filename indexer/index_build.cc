@@ -73,8 +73,9 @@ json BuildParametersJson(const IndexBuildOptions& options) {
   return json{{"styles_per_shard", options.styles_per_shard},
               {"sample_spacing", options.features.sample_spacing},
               {"max_samples", options.features.max_samples},
+              {"coarse_samples", options.features.coarse_samples},
               {"sparse_strand_count", options.features.sparse_strand_count},
-              {"shard_format_version", kIndexShardVersion2},
+              {"shard_format_version", kIndexShardVersion3},
               {"rough_mesh", {{"voxel_size", m.voxel_size}, {"dilation", m.dilation}, {"closing_steps", m.closing_steps},
                               {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"max_vertices", m.max_vertices},
                               {"centre", m.centre}}}};
@@ -292,7 +293,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     for (const SkippedStyle& s : report.skipped) skipped.push_back({{"path", s.path}, {"reason", s.reason}});
     json index{{"format", "hair-toolkit index"},
                {"version", kIndexFormatVersion},
-               {"shard_format_version", kIndexShardVersion2},
+               {"shard_format_version", kIndexShardVersion3},
                {"database", options.database.string()},
                {"build_parameters", json::parse(parameters)},
                {"styles", report.styles_indexed},

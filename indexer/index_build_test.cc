@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -151,6 +152,25 @@ TEST(StyleRecord, SamplesAreCappedByKeepingEveryKthStrandAndFewStrandsAreFlagged
   for (std::size_t j = 0; j < capped.samples.size(); ++j) ASSERT_EQ(tree.Nearest(&capped.samples.positions[3 * j]).squared_distance, 0.0f);
   options.sparse_strand_count = 401;
   EXPECT_TRUE(ComputeStyleRecord(model, options).flags & kStyleSparse);
+}
+
+TEST(StyleRecord, CoarseSamplesAreAFewHundredOfTheSamplesSpreadOverTheStyle) {
+  ExampleModelOptions example;
+  example.num_strands = 2000;
+  const HairModel model = MakeExampleHairModel(example);
+  const OrientedPoints samples = SampleStrandsByArcLength(model, 0.005);
+  const OrientedPoints coarse = CoarseSamples(samples, 512);
+  EXPECT_LE(coarse.size(), 512u);
+  EXPECT_GE(coarse.size(), 300u);  // Steps of 2^(1/4) in cell size land within a factor 1.4 of the limit.
+  const OrientedPointKdTree all(samples), few(coarse);
+  for (std::size_t j = 0; j < coarse.size(); ++j) ASSERT_EQ(all.Nearest(&coarse.positions[3 * j]).squared_distance, 0.0f);
+  // Spread: every sample has a coarse sample with a compatible tangent within a few centimetres.
+  for (std::size_t i = 0; i < samples.size(); i += 17) {
+    const auto near = few.NearestCompatible(&samples.positions[3 * i], &samples.tangents[3 * i]);
+    ASSERT_NE(near.index, OrientedPointKdTree::Neighbour::kNone);
+    EXPECT_LT(std::sqrt(near.squared_distance), 0.05f) << "sample " << i;
+  }
+  EXPECT_EQ(CoarseSamples(samples, 0).size(), 0u);
 }
 
 TEST_F(IndexBuild, SlicesBuiltSeparatelyMergeIntoTheSameIndex) {

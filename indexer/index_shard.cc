@@ -134,8 +134,10 @@ IndexShard ReadHeader(const H5::H5File& file, const std::string& path) {
   if (ReadStringAttribute(file, "magic", path) != kIndexShardMagic) throw FormatError(path + ": not an index shard (wrong magic)");
   if (!file.attrExists("format_version")) throw FormatError(path + ": attribute \"format_version\" is missing");
   file.openAttribute("format_version").read(H5::PredType::NATIVE_UINT32, &shard.version);
-  if (shard.version == kIndexShardVersion1) throw FormatError(path + ": shard format version 1 is no longer read: rebuild the index with `hairindex build`");
-  if (shard.version != kIndexShardVersion2) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (2)");
+  if (shard.version == kIndexShardVersion1 || shard.version == kIndexShardVersion2) {
+    throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is no longer read: rebuild the index with `hairindex build`");
+  }
+  if (shard.version != kIndexShardVersion3) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (3)");
   shard.build_parameters = ReadStringAttribute(file, "build_parameters", path);
   shard.inputs_signature = ReadStringAttribute(file, "inputs_signature", path);
   shard.skipped = ReadStringAttribute(file, "skipped", path);
@@ -163,8 +165,9 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
   std::vector<std::uint64_t> ids, hashes, path_offsets{0}, vertex_offsets{0}, face_offsets{0}, sample_offsets{0};
   std::vector<std::uint8_t> paths, flags;
   std::vector<float> mesh_bounds, strand_bounds, areas, voxel_sizes, lengths;
-  std::vector<std::uint16_t> vertices, sample_positions;
-  std::vector<std::int8_t> sample_tangents;
+  std::vector<std::uint16_t> vertices, sample_positions, coarse_positions;
+  std::vector<std::int8_t> sample_tangents, coarse_tangents;
+  std::vector<std::uint64_t> coarse_offsets{0};
   std::vector<std::uint32_t> strand_counts, faces;
   for (const StyleRecord& r : shard.records) {
     ids.push_back(r.style_id);
@@ -186,6 +189,10 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     QuantiseInBox(r.samples.positions, r.strand_bounds, sample_positions);
     QuantiseTangents(r.samples.tangents, sample_tangents);
     sample_offsets.push_back(sample_positions.size() / 3);
+    if (r.coarse_samples.tangents.size() != r.coarse_samples.positions.size()) throw ValueError(path.string() + ": style " + std::to_string(r.style_id) + ": coarse samples and tangents differ in length");
+    QuantiseInBox(r.coarse_samples.positions, r.strand_bounds, coarse_positions);
+    QuantiseTangents(r.coarse_samples.tangents, coarse_tangents);
+    coarse_offsets.push_back(coarse_positions.size() / 3);
   }
   AtomicOutputPath output(path);
   try {
@@ -218,6 +225,9 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteColumn(file, "sample_positions", sample_positions, 3);
     WriteColumn(file, "sample_tangents", sample_tangents, 3);
     WriteColumn(file, "sample_offsets", sample_offsets, 1);
+    WriteColumn(file, "coarse_positions", coarse_positions, 3);
+    WriteColumn(file, "coarse_tangents", coarse_tangents, 3);
+    WriteColumn(file, "coarse_offsets", coarse_offsets, 1);
     file.close();
   } catch (const H5::Exception& e) {
     throw IoError(path.string() + ": HDF5 could not write the shard (" + e.getDetailMsg() + ")");
@@ -268,8 +278,10 @@ std::vector<T> ReadRows(const H5::H5File& file, const char* name, hsize_t column
 // Per-style metadata (every dataset but the rough meshes' vertices and faces and the samples),
 // checked, with the offsets into those big datasets checked against their extents.
 struct ShardMetadata {
-  IndexShard shard;  // Records without rough meshes and samples.
-  std::vector<std::uint64_t> vertex_offsets, face_offsets, sample_offsets;
+  IndexShard shard;  // Records without rough meshes, samples and coarse samples.
+  std::vector<std::uint64_t> vertex_offsets, face_offsets, sample_offsets, coarse_offsets;
+  std::vector<std::uint16_t> coarse_positions;  // Quantised, as stored.
+  std::vector<std::int8_t> coarse_tangents;
 };
 
 ShardMetadata ReadMetadata(const H5::H5File& file, const std::string& name) {
@@ -291,6 +303,10 @@ ShardMetadata ReadMetadata(const H5::H5File& file, const std::string& name) {
   m.vertex_offsets = ReadColumn<std::uint64_t>(file, "mesh_vertex_offsets", 1, name);
   m.face_offsets = ReadColumn<std::uint64_t>(file, "mesh_face_offsets", 1, name);
   m.sample_offsets = ReadColumn<std::uint64_t>(file, "sample_offsets", 1, name);
+  m.coarse_offsets = ReadColumn<std::uint64_t>(file, "coarse_offsets", 1, name);
+  m.coarse_positions = ReadColumn<std::uint16_t>(file, "coarse_positions", 3, name);
+  m.coarse_tangents = ReadColumn<std::int8_t>(file, "coarse_tangents", 3, name);
+  if (m.coarse_tangents.size() != m.coarse_positions.size()) throw FormatError(name + ": coarse_tangents and coarse_positions differ in length");
   if (hashes.size() != n || mesh_bounds.size() != 6 * n || strand_bounds.size() != 6 * n || areas.size() != n || voxel_sizes.size() != n || lengths.size() != n ||
       strand_counts.size() != n || flags.size() != n) {
     throw FormatError(name + ": the per-style datasets do not all have " + std::to_string(n) + " rows");
@@ -301,6 +317,7 @@ ShardMetadata ReadMetadata(const H5::H5File& file, const std::string& name) {
   CheckOffsets(m.vertex_offsets, n, DatasetRows(file, "mesh_vertices", 3, name), "mesh_vertex_offsets", name);
   CheckOffsets(m.face_offsets, n, DatasetRows(file, "mesh_faces", 3, name), "mesh_face_offsets", name);
   CheckOffsets(m.sample_offsets, n, sample_rows, "sample_offsets", name);
+  CheckOffsets(m.coarse_offsets, n, m.coarse_positions.size() / 3, "coarse_offsets", name);
   CheckFinite(mesh_bounds, "mesh_bounds", name);
   CheckFinite(strand_bounds, "strand_bounds", name);
   CheckFinite(areas, "mesh_area", name);
@@ -360,6 +377,8 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
       r.rough_mesh = DecodeRoughMesh(vertices.data() + 3 * m.vertex_offsets[i], m.vertex_offsets[i + 1] - m.vertex_offsets[i], faces.data() + 3 * m.face_offsets[i],
                                      m.face_offsets[i + 1] - m.face_offsets[i], r, name);
       r.samples = DecodeSamples(positions.data() + 3 * m.sample_offsets[i], tangents.data() + 3 * m.sample_offsets[i], m.sample_offsets[i + 1] - m.sample_offsets[i], r);
+      r.coarse_samples = DecodeSamples(m.coarse_positions.data() + 3 * m.coarse_offsets[i], m.coarse_tangents.data() + 3 * m.coarse_offsets[i],
+                                       m.coarse_offsets[i + 1] - m.coarse_offsets[i], r);
     }
     return std::move(m.shard);
   } catch (const H5::Exception& e) {
@@ -390,6 +409,12 @@ IndexShardReader::IndexShardReader(IndexShardReader&&) noexcept = default;
 IndexShardReader& IndexShardReader::operator=(IndexShardReader&&) noexcept = default;
 
 const IndexShard& IndexShardReader::metadata() const { return impl_->metadata.shard; }
+
+OrientedPoints IndexShardReader::CoarseSamples(std::size_t i) const {
+  const ShardMetadata& m = impl_->metadata;
+  return DecodeSamples(m.coarse_positions.data() + 3 * m.coarse_offsets.at(i), m.coarse_tangents.data() + 3 * m.coarse_offsets[i], m.coarse_offsets[i + 1] - m.coarse_offsets[i],
+                       m.shard.records.at(i));
+}
 
 std::size_t IndexShardReader::sample_count(std::size_t i) const { return impl_->metadata.sample_offsets.at(i + 1) - impl_->metadata.sample_offsets[i]; }
 

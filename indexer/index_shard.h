@@ -18,10 +18,11 @@ inline constexpr char kIndexShardMagic[] = "hair-toolkit index shard";
 enum IndexShardVersion : std::uint32_t {
   kIndexShardVersion1 = 1,  // float32 vertices and samples (no longer read: rebuild the index).
   kIndexShardVersion2 = 2,  // uint16 vertices and sample positions in each style's box, int8 tangents.
+  kIndexShardVersion3 = 3,  // Version 2 and the coarse samples.
 };
 
 struct IndexShard {
-  std::uint32_t version = kIndexShardVersion2;
+  std::uint32_t version = kIndexShardVersion3;
   /// JSON text: the build parameters the records were computed with.
   std::string build_parameters;
   /// Identifies the inputs (parameters and source content hashes): a rebuild that would produce
@@ -58,8 +59,10 @@ class IndexShardReader {
   IndexShardReader(IndexShardReader&&) noexcept;
   IndexShardReader& operator=(IndexShardReader&&) noexcept;
 
-  /// The attributes and the records, without rough meshes and samples.
+  /// The attributes and the records, without rough meshes, samples and coarse samples.
   const IndexShard& metadata() const;
+  /// Style `style`'s coarse samples, decoded from memory (they are read at open: 9 bytes a point).
+  OrientedPoints CoarseSamples(std::size_t style) const;
   std::size_t size() const { return metadata().records.size(); }
   std::size_t sample_count(std::size_t style) const;
   /// Style `style` of this shard (0-based). Throw FormatError on damaged data.

@@ -59,7 +59,7 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
   ASSERT_GT(shard.records[0].samples.size(), 100u);
   WriteIndexShard(dir_ / "shard-00000.h5", shard);
   const IndexShard back = ReadIndexShard(dir_ / "shard-00000.h5");
-  EXPECT_EQ(back.version, kIndexShardVersion2);
+  EXPECT_EQ(back.version, kIndexShardVersion3);
   EXPECT_EQ(back.build_parameters, shard.build_parameters);
   EXPECT_EQ(back.inputs_signature, "abc");
   ASSERT_EQ(back.records.size(), 3u);

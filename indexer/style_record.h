@@ -36,6 +36,9 @@ struct StyleRecord {
   float total_length = 0;            // Sum of strand lengths, metres.
   TriangleMesh rough_mesh;           // M_i (positions and faces only).
   OrientedPoints samples;            // Arc-length samples with unit tangents (see max_samples).
+  /// At most `coarse_samples` of the samples, spread over the style (one per occupied cell and
+  /// tangent direction class): what retrieval's fast stage holds in memory for every style.
+  OrientedPoints coarse_samples;
 };
 
 struct StyleRecordOptions {
@@ -46,11 +49,19 @@ struct StyleRecordOptions {
   /// fits). 32,768 samples at 5 mm are about 1,000 shoulder-length strands, denser than the
   /// ~100 strands a video query has; 0 keeps every sample.
   int max_samples = 32768;
+  /// Most coarse samples per style (StyleRecord::coarse_samples); 0 stores none.
+  int coarse_samples = 512;
   /// Styles with fewer strands are flagged kStyleSparse.
   int sparse_strand_count = 100;
 
   void Check() const;
 };
+
+/// At most `max_points` of `samples`, one per occupied (cell, tangent class) pair, where the
+/// class is the tangent's dominant axis and sign (6 classes) and the cells are the smallest (5 mm,
+/// else predicted from the count at 5 mm, then in steps of 2^(1/4)) that fit; the first sample of
+/// each pair is kept (deterministic).
+OrientedPoints CoarseSamples(const OrientedPoints& samples, int max_points);
 
 /// Computes the record of one style. `source_path` and `content_hash` are filled by the caller.
 StyleRecord ComputeStyleRecord(const HairModel& model, const StyleRecordOptions& options, RoughMeshReport* rough_mesh_report = nullptr);
