@@ -10,3 +10,7 @@ target_compile_definitions(synth_measure PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SH
 # Measurements of the indexer: `index_measure DATABASE` prints them (RESULTS.md).
 add_executable(index_measure index_measure.cc)
 target_link_libraries(index_measure PRIVATE hair_retrieval TBB::tbb)
+
+# Measurements of retrieval: `retrieval_measure INDEX` prints them (RESULTS.md).
+add_executable(retrieval_measure retrieval_measure.cc)
+target_link_libraries(retrieval_measure PRIVATE hair_retrieval)

@@ -294,7 +294,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     json index{{"format", "hair-toolkit index"},
                {"version", kIndexFormatVersion},
                {"shard_format_version", kIndexShardVersion3},
-               {"database", options.database.string()},
+               {"database", fs::absolute(options.database).lexically_normal().string()},
                {"build_parameters", json::parse(parameters)},
                {"styles", report.styles_indexed},
                {"shards", shard_rows},

@@ -14,3 +14,4 @@ if(HAIR_BUILD_TESTS)
   target_link_libraries(hair_retrieval_tests PRIVATE hair_retrieval GTest::gtest_main)
   gtest_discover_tests(hair_retrieval_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()
+set_source_files_properties(retrieve.cc PROPERTIES COMPILE_OPTIONS "-O3")  # The fast stage's inner loop vectorises at -O3.

@@ -53,7 +53,39 @@ void RetrievalOptions::Check() const {
     throw ValueError("retrieval: pruning windows must be positive with min <= max");
   }
   if (jobs < 0 || jobs > 1024) throw ValueError("retrieval: --jobs must be in [0, 1024]");
+  if (exact_candidates < 1 || fast_query_points < 1) throw ValueError("retrieval: the fast path needs at least one exact candidate and one query point");
   if (!(point_cap > 0 && point_cap <= 10)) throw ValueError("retrieval: the point cap must be in (0, 10] metres");
+}
+
+double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap) {
+  // Structure of arrays, so that the inner loop vectorises.
+  const std::size_t n = coarse.size();
+  std::vector<float> soa(6 * n);
+  float* x = soa.data();
+  float* y = x + n;
+  float* z = y + n;
+  float* tx = z + n;
+  float* ty = tx + n;
+  float* tz = ty + n;
+  for (std::size_t j = 0; j < n; ++j) {
+    x[j] = coarse.positions[3 * j], y[j] = coarse.positions[3 * j + 1], z[j] = coarse.positions[3 * j + 2];
+    tx[j] = coarse.tangents[3 * j], ty[j] = coarse.tangents[3 * j + 1], tz[j] = coarse.tangents[3 * j + 2];
+  }
+  const float cap2 = float(point_cap * point_cap);
+  double sum = 0;
+  for (std::size_t i = 0; i < query.size(); ++i) {
+    const float px = query.positions[3 * i], py = query.positions[3 * i + 1], pz = query.positions[3 * i + 2];
+    const float ux = query.tangents[3 * i], uy = query.tangents[3 * i + 1], uz = query.tangents[3 * i + 2];
+    float best = cap2;
+    for (std::size_t j = 0; j < n; ++j) {
+      const float dx = x[j] - px, dy = y[j] - py, dz = z[j] - pz;
+      const float d2 = dx * dx + dy * dy + dz * dz;
+      const bool compatible = tx[j] * ux + ty[j] * uy + tz[j] * uz > 0;
+      best = std::min(best, compatible ? d2 : cap2);
+    }
+    sum += std::sqrt(double(best));
+  }
+  return sum;
 }
 
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options) {
@@ -99,16 +131,34 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   RetrievalResult result;
   result.styles = index.size();
   result.query_points = query.strands.size();
-  const std::vector<std::size_t> candidates = PruneByShape(index, query, options);
+  std::vector<std::size_t> candidates = PruneByShape(index, query, options);
   result.candidates = candidates.size();
   result.seconds_prune = SecondsSince(start);
+  tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
+
+  if (!options.exhaustive && candidates.size() > std::size_t(options.exact_candidates)) {
+    // Fast stage: a spread subset of the query against every candidate's coarse samples.
+    const auto fast_start = Clock::now();
+    const OrientedPoints few = CoarseSamples(query.strands, options.fast_query_points);
+    std::vector<std::pair<double, std::size_t>> scores(candidates.size());
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
+        scores[c] = {CoarseStrandDistance(few, index.CoarseSamples(candidates[c]), options.point_cap), candidates[c]};
+      });
+    });
+    std::partial_sort(scores.begin(), scores.begin() + options.exact_candidates, scores.end());
+    candidates.clear();
+    for (int c = 0; c < options.exact_candidates; ++c) candidates.push_back(scores[std::size_t(c)].second);
+    std::sort(candidates.begin(), candidates.end());
+    result.seconds_fast = SecondsSince(fast_start);
+  }
+  result.exact = candidates.size();
 
   const auto rank_start = Clock::now();
   TopK top(std::size_t(options.top_k));
   std::atomic<std::size_t> done{0}, abandoned{0};
   std::atomic<bool> stop{false};
   std::mutex progress_mutex;
-  tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
       if (stop) return;

@@ -39,6 +39,13 @@ struct RetrievalOptions {
   /// above the distances between similar styles, so that wrongly oriented strands (no compatible
   /// point nearby) cannot outweigh the rest.
   double point_cap = 0.05;
+  /// The fast path: a first stage ranks every candidate by Eq. 1 between `fast_query_points` of
+  /// the query's points and the style's coarse samples (at most 512, held in memory), and only the
+  /// best `exact_candidates` go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
+  /// (the baseline the fast path's recall is measured against).
+  bool exhaustive = false;
+  int exact_candidates = 300;
+  int fast_query_points = 128;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
 
@@ -57,16 +64,22 @@ struct RetrievalResult {
   std::vector<RankedStyle> ranked;  // Best first; ties by index.
   std::size_t styles = 0;           // In the index.
   std::size_t candidates = 0;       // After pruning.
+  std::size_t exact = 0;            // Candidates ranked by the exact Eq. 1 (all of them when exhaustive).
   std::size_t abandoned = 0;        // Candidates whose partial sum passed the K-th best (exact).
   std::size_t query_points = 0;
-  double seconds_prune = 0, seconds_rank = 0, seconds_total = 0;
+  double seconds_prune = 0, seconds_fast = 0, seconds_rank = 0, seconds_total = 0;
 };
 
 /// Styles kept by pruning, in index order.
+/// The fast stage's score of one style: Eq. 1 from `query` (a few of the query's points) to the
+/// style's coarse samples, each point capped at `point_cap`, brute force. Metres.
+double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap);
+
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options);
 
-/// Exact and deterministic: every candidate's Eq. 1 distance is computed (or abandoned once it
-/// cannot enter the top K), in parallel. `progress` is called with candidates done / total.
+/// Deterministic. Exhaustive: every candidate's Eq. 1 distance is computed (or abandoned once it
+/// cannot enter the top K), in parallel; otherwise the fast stage chooses which candidates are.
+/// `progress` is called with exact candidates done / total.
 RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options, const ProgressCallback& progress = {});
 
 }  // namespace hair

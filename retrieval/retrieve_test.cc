@@ -169,6 +169,47 @@ TEST_F(Retrieval, RankingIsExactAndTheSameOnOneThreadOrMany) {
   for (std::size_t r = 0; r < 3; ++r) EXPECT_EQ(top3.ranked[r].index, one.ranked[r].index);
 }
 
+TEST(CoarseStrandDistance, EqualsEq1ByBruteForce) {
+  const OrientedPoints coarse = RandomOrientedPoints(300, 3, 0.1f);
+  OrientedPoints query = RandomOrientedPoints(60, 4, 0.12f);
+  for (std::size_t i = 0; i < query.size(); i += 4) {
+    for (int k = 0; k < 3; ++k) query.tangents[3 * i + k] = -query.tangents[3 * i + k];
+  }
+  for (double cap : {0.05, 1.0}) EXPECT_NEAR(CoarseStrandDistance(query, coarse, cap), BruteForceDistance(query, coarse, cap), 1e-5);
+}
+
+TEST_F(Retrieval, TheFastPathFindsWhatTheExhaustiveOneFinds) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions exhaustive;
+  exhaustive.exhaustive = true;
+  exhaustive.prune = false;
+  exhaustive.top_k = 3;
+  RetrievalOptions fast = exhaustive;
+  fast.exhaustive = false;
+  fast.exact_candidates = 6;  // Of 16.
+  int same_top3 = 0;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    const MadeQuery made = QueryFromStyle(index, i, 200 + i);
+    const RetrievalResult a = Retrieve(index, made.query, exhaustive);
+    const RetrievalResult b = Retrieve(index, made.query, fast);
+    EXPECT_EQ(b.exact, 6u);
+    ASSERT_EQ(a.ranked.size(), 3u);
+    ASSERT_EQ(b.ranked.size(), 3u);
+    EXPECT_EQ(a.ranked[0].index, b.ranked[0].index) << "style " << i;
+    bool same = true;
+    for (int r = 0; r < 3; ++r) same = same && a.ranked[r].index == b.ranked[r].index && a.ranked[r].distance == b.ranked[r].distance;
+    same_top3 += same;
+  }
+  // A regression guard (measured: 12 of 16 with 6 of 16 candidates exact); recall at scale is in
+  // benchmarks/RESULTS.md.
+  EXPECT_GE(same_top3, 12) << "of 16";
+  // With as many exact candidates as candidates, the fast path is the exhaustive one.
+  fast.exact_candidates = 16;
+  const MadeQuery made = QueryFromStyle(index, 5, 9);
+  const RetrievalResult a = Retrieve(index, made.query, exhaustive), b = Retrieve(index, made.query, fast);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(a.ranked[r].index, b.ranked[r].index);
+}
+
 TEST_F(Retrieval, BadInputsAreRejected) {
   EXPECT_THROW(HairIndex(root_ / "absent"), IoError);
   const HairIndex index(root_ / "index");

@@ -1,0 +1,143 @@
+// Measurements of retrieval (issue 5), printed for benchmarks/RESULTS.md: for video-like queries
+// made from styles of the index (or from other styles), the fast path's latency and its recall@20
+// against exhaustive exact ranking (the exact path's latency alongside, in the same run), and the
+// hit rates of the true style.
+// Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--new DB2] [--no-hull]
+//   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
+//   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "formats/strand_formats.h"
+#include "indexer/rough_mesh.h"
+#include "retrieval/hair_index.h"
+#include "retrieval/query_maker.h"
+#include "retrieval/retrieve.h"
+
+namespace {
+
+using namespace hair;
+namespace fs = std::filesystem;
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, std::size_t(q * double(values.size())))];
+}
+
+double PeakMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--new DB2] [--no-hull]\n");
+    return 2;
+  }
+  const fs::path index_path = argv[1];
+  int queries = 100, exhaustive_every = 1;
+  bool hull = true;
+  fs::path new_styles;
+  for (int i = 2; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--queries") == 0 && i + 1 < argc) queries = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--exhaustive-every") == 0 && i + 1 < argc) exhaustive_every = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--new") == 0 && i + 1 < argc) new_styles = argv[++i];
+    else if (std::strcmp(argv[i], "--no-hull") == 0) hull = false;
+  }
+  const auto open_start = std::chrono::steady_clock::now();
+  const HairIndex index(index_path);
+  const double open_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - open_start).count();
+  const double open_megabytes = PeakMegabytes();
+  std::vector<fs::path> new_files;
+  if (!new_styles.empty()) {
+    for (const auto& entry : fs::directory_iterator(new_styles / "styles")) new_files.push_back(entry.path());
+    std::sort(new_files.begin(), new_files.end());
+  }
+  RetrievalOptions fast;
+  RetrievalOptions exhaustive = fast;
+  exhaustive.exhaustive = true;
+  std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates;
+  int top1 = 0, top20 = 0, pruned_true = 0, compared = 0, exhaustive_top1 = 0, exhaustive_top20 = 0, new_top1_agree = 0;
+  for (int q = 0; q < queries; ++q) {
+    // Queries spread over the index (or over the new styles).
+    std::size_t truth = 0;
+    HairModel style;
+    TriangleMesh rough;
+    if (new_files.empty()) {
+      truth = std::size_t((double(q) + 0.5) * double(index.size()) / queries);
+      style = ReadHairModel(fs::path(index.database()) / index.style(truth).source_path);
+      rough = index.ReadRoughMesh(truth);
+    } else {
+      style = ReadHairModel(new_files[std::size_t(q) % new_files.size()]);
+      rough = BuildRoughHairMesh(style, RoughMeshOptions());
+    }
+    QueryMakerOptions maker;
+    maker.seed = 1000 + std::uint64_t(q);
+    maker.sample_spacing = index.sample_spacing();
+    MadeQuery made = MakeVideoLikeQuery(style, rough, maker);
+    if (!hull) made.query.hull.reset();
+    const RetrievalResult a = Retrieve(index, made.query, fast);
+    fast_seconds.push_back(a.seconds_total);
+    fast_stage_seconds.push_back(a.seconds_fast);
+    candidates.push_back(double(a.candidates));
+    auto rank_of = [&](const RetrievalResult& r, std::size_t i) {
+      return std::find_if(r.ranked.begin(), r.ranked.end(), [&](const RankedStyle& s) { return s.index == i; }) - r.ranked.begin();
+    };
+    if (new_files.empty()) {
+      top1 += rank_of(a, truth) == 0;
+      top20 += rank_of(a, truth) < 20;
+      const auto kept = PruneByShape(index, made.query, fast);
+      pruned_true += std::binary_search(kept.begin(), kept.end(), truth);
+    }
+    if (exhaustive_every > 0 && q % exhaustive_every == 0) {
+      const RetrievalResult b = Retrieve(index, made.query, exhaustive);
+      exhaustive_seconds.push_back(b.seconds_total);
+      std::set<std::size_t> truth20;
+      for (const RankedStyle& s : b.ranked) truth20.insert(s.index);
+      int common = 0;
+      for (const RankedStyle& s : a.ranked) common += truth20.count(s.index) ? 1 : 0;
+      recalls.push_back(truth20.empty() ? 1.0 : double(common) / double(truth20.size()));
+      ++compared;
+      if (new_files.empty()) {
+        exhaustive_top1 += rank_of(b, truth) == 0;
+        exhaustive_top20 += rank_of(b, truth) < 20;
+      } else if (!a.ranked.empty() && !b.ranked.empty()) {
+        new_top1_agree += a.ranked[0].index == b.ranked[0].index;
+      }
+    }
+    if ((q + 1) % 10 == 0) std::fprintf(stderr, "%d/%d queries\n", q + 1, queries);
+  }
+  std::printf("# retrieval_measure\n\nindex %s: %zu styles, opened in %.2f s, %.0f MB resident after opening; queries: %d made from %s, %s\n\n", index_path.c_str(),
+              index.size(), open_seconds, open_megabytes, queries, new_files.empty() ? "the index's own styles" : new_styles.c_str(), hull ? "with X_h" : "without X_h");
+  std::printf("candidates after pruning: median %.0f, p95 %.0f\n", Percentile(candidates, 0.5), Percentile(candidates, 0.95));
+  std::printf("fast path (%d exact candidates): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s)\n", fast.exact_candidates, Percentile(fast_seconds, 0.5),
+              Percentile(fast_seconds, 0.95), Percentile(fast_stage_seconds, 0.5));
+  if (compared > 0) {
+    std::printf("exhaustive exact, %d of the queries: p50 %.3f s, p95 %.3f s; speed-up at p50 %.1fx\n", compared, Percentile(exhaustive_seconds, 0.5),
+                Percentile(exhaustive_seconds, 0.95), Percentile(exhaustive_seconds, 0.5) / std::max(1e-9, Percentile(fast_seconds, 0.5)));
+    double mean = 0;
+    for (double r : recalls) mean += r / double(recalls.size());
+    std::printf("fast-path recall@20 against exhaustive: mean %.4f, min %.2f, queries with recall 1: %zu of %d\n", mean, *std::min_element(recalls.begin(), recalls.end()),
+                std::size_t(std::count(recalls.begin(), recalls.end(), 1.0)), compared);
+  }
+  if (new_files.empty()) {
+    std::printf("true style: top 1 %d of %d (%.3f), top 20 %d (%.3f); kept by pruning %d\n", top1, queries, double(top1) / queries, top20, double(top20) / queries, pruned_true);
+    if (compared > 0) std::printf("exhaustive: top 1 %d of %d, top 20 %d\n", exhaustive_top1, compared, exhaustive_top20);
+  } else if (compared > 0) {
+    std::printf("new styles: the fast path's top 1 is the exhaustive top 1 in %d of %d\n", new_top1_agree, compared);
+  }
+  std::printf("peak resident memory %.0f MB\n", PeakMegabytes());
+  return 0;
+}
