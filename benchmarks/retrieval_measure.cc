@@ -2,7 +2,7 @@
 // made from styles of the index (or from other styles), the fast path's latency and its recall@20
 // against exhaustive exact ranking (the exact path's latency alongside, in the same run), and the
 // hit rates of the true style.
-// Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--new DB2] [--no-hull]
+// Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--new DB2] [--no-hull]
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
 //   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
 #include <sys/resource.h>
@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path index_path = argv[1];
-  int queries = 100, exhaustive_every = 1;
+  int queries = 100, exhaustive_every = 1, exact_candidates = RetrievalOptions().exact_candidates;
   bool hull = true;
   fs::path new_styles;
   for (int i = 2; i < argc; ++i) {
@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--exhaustive-every") == 0 && i + 1 < argc) exhaustive_every = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--new") == 0 && i + 1 < argc) new_styles = argv[++i];
     else if (std::strcmp(argv[i], "--no-hull") == 0) hull = false;
+    else if (std::strcmp(argv[i], "--exact-candidates") == 0 && i + 1 < argc) exact_candidates = std::atoi(argv[++i]);
   }
   const auto open_start = std::chrono::steady_clock::now();
   const HairIndex index(index_path);
@@ -66,6 +67,7 @@ int main(int argc, char** argv) {
     std::sort(new_files.begin(), new_files.end());
   }
   RetrievalOptions fast;
+  fast.exact_candidates = exact_candidates;
   RetrievalOptions exhaustive = fast;
   exhaustive.exhaustive = true;
   std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates;
@@ -109,6 +111,8 @@ int main(int argc, char** argv) {
       int common = 0;
       for (const RankedStyle& s : a.ranked) common += truth20.count(s.index) ? 1 : 0;
       recalls.push_back(truth20.empty() ? 1.0 : double(common) / double(truth20.size()));
+      std::fprintf(stderr, "query %d (style %zu): %zu candidates, recall@20 %.2f, fast top %zu exhaustive top %zu\n", q, truth, a.candidates, recalls.back(),
+                   a.ranked.empty() ? 0 : a.ranked[0].index, b.ranked.empty() ? 0 : b.ranked[0].index);
       ++compared;
       if (new_files.empty()) {
         exhaustive_top1 += rank_of(b, truth) == 0;

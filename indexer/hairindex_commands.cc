@@ -117,6 +117,7 @@ int RunBuild(int argc, char** argv) {
   app.add_option("--voxel-size", options.features.rough_mesh.voxel_size, "Rough-mesh voxel edge, metres")->capture_default_str();
   app.add_option("--sample-spacing", options.features.sample_spacing, "Arc-length spacing of strand samples, metres")->capture_default_str();
   app.add_option("--max-samples", options.features.max_samples, "Most strand samples per style (every k-th strand beyond it; 0: no limit)")->capture_default_str();
+  app.add_option("--coarse-samples", options.features.coarse_samples, "Coarse samples per style for retrieval's fast stage (0: none)")->capture_default_str();
   app.add_option("--max-vertices", options.features.rough_mesh.max_vertices, "Most rough-mesh vertices (coarser voxels beyond it; 0: no limit)")->capture_default_str();
   std::string slice;
   app.add_option("--shard", slice, "Build slice K of N (K from 1), then join the slices with hairindex merge");
