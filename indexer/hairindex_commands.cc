@@ -161,11 +161,11 @@ int RunInfo(int argc, char** argv) {
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   const IndexSummary s = ReadIndexSummary(index);
   if (json) {
-    std::printf("{\"version\": %u, \"styles\": %zu, \"skipped\": %zu, \"sparse\": %zu, \"shards\": %zu, \"bytes\": %llu, \"build_parameters\": %s}\n", s.format_version,
-                s.styles, s.skipped, s.sparse, s.shards, static_cast<unsigned long long>(s.bytes), s.build_parameters.c_str());
+    std::printf("{\"version\": %u, \"shard_format_version\": %u, \"styles\": %zu, \"skipped\": %zu, \"sparse\": %zu, \"shards\": %zu, \"bytes\": %llu, \"build_parameters\": %s}\n",
+                s.format_version, s.shard_format_version, s.styles, s.skipped, s.sparse, s.shards, static_cast<unsigned long long>(s.bytes), s.build_parameters.c_str());
   } else {
-    std::printf("index            %s (format version %u)\nstyles           %zu (%zu left out; %zu sparse: fewer strands than sparse_strand_count)\nshards           %zu, %.1f MB (%.1f kB per style)\nbuild parameters %s\n",
-                index.c_str(), s.format_version, s.styles, s.skipped, s.sparse, s.shards, s.bytes / 1e6, s.styles ? s.bytes / 1e3 / s.styles : 0.0,
+    std::printf("index            %s (index format %u, shard format %u)\nstyles           %zu (%zu left out; %zu sparse: fewer strands than sparse_strand_count)\nshards           %zu, %.1f MB (%.1f kB per style)\nbuild parameters %s\n",
+                index.c_str(), s.format_version, s.shard_format_version, s.styles, s.skipped, s.sparse, s.shards, s.bytes / 1e6, s.styles ? s.bytes / 1e3 / s.styles : 0.0,
                 s.build_parameters.c_str());
   }
   return kExitOk;

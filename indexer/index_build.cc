@@ -316,6 +316,7 @@ IndexSummary ReadIndexSummary(const fs::path& index) {
   const json root = ParseIndexJson(index);
   IndexSummary summary;
   summary.format_version = root.value("version", 0u);
+  summary.shard_format_version = root.value("shard_format_version", 0u);
   summary.styles = root.value("styles", std::size_t(0));
   summary.shards = root["shards"].size();
   summary.skipped = root.contains("skipped") && root["skipped"].is_array() ? root["skipped"].size() : 0;

@@ -59,7 +59,8 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
 void MergeIndexSlices(const std::filesystem::path& index);
 
 struct IndexSummary {
-  std::uint32_t format_version = 0;
+  std::uint32_t format_version = 0;        // index.json's.
+  std::uint32_t shard_format_version = 0;  // The shards'.
   std::size_t styles = 0, skipped = 0, shards = 0;
   std::size_t sparse = 0;  // Styles flagged kStyleSparse.
   std::uint64_t bytes = 0;
