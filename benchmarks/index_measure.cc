@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/allocator_tuning.h"
 #include "formats/file_io.h"
 #include "formats/strand_formats.h"
 #include "indexer/index_shard.h"
@@ -39,6 +40,7 @@ double Median(std::vector<double> values) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();
   if (argc < 2) {
     std::fprintf(stderr, "usage: index_measure DATABASE [--styles N]\n");
     return 2;

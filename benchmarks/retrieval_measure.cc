@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
 #include "indexer/rough_mesh.h"
 #include "retrieval/hair_index.h"
@@ -42,6 +43,7 @@ double PeakMegabytes() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();
   if (argc < 2) {
     std::fprintf(stderr, "usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--new DB2] [--no-hull]\n");
     return 2;

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "formats/allocator_tuning.h"
 #include "formats/example_model.h"
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
@@ -201,6 +202,7 @@ void MeasureDiversity(int styles, int strands, int vertices, int queries) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   openvdb::initialize();
   const auto start = Clock::now();

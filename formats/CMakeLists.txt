@@ -2,6 +2,7 @@ add_library(hair_formats STATIC
   byte_reader.h
   cameras.cc cameras.h
   cem_yuksel_hair.cc
+  allocator_tuning.cc allocator_tuning.h
   command_table.cc command_table.h
   ct2hair_bin.cc
   errors.cc errors.h
