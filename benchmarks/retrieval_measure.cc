@@ -2,7 +2,8 @@
 // made from styles of the index (or from other styles), the fast path's latency and its recall@20
 // against exhaustive exact ranking (the exact path's latency alongside, in the same run), and the
 // hit rates of the true style.
-// Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--new DB2] [--no-hull]
+// Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--fast-query-points N]
+//                          [--new DB2] [--no-hull]
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
 //   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
 #include <sys/resource.h>
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path index_path = argv[1];
-  int queries = 100, exhaustive_every = 1, exact_candidates = RetrievalOptions().exact_candidates;
+  int queries = 100, exhaustive_every = 1, exact_candidates = RetrievalOptions().exact_candidates, fast_query_points = RetrievalOptions().fast_query_points;
   bool hull = true;
   fs::path new_styles;
   for (int i = 2; i < argc; ++i) {
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--new") == 0 && i + 1 < argc) new_styles = argv[++i];
     else if (std::strcmp(argv[i], "--no-hull") == 0) hull = false;
     else if (std::strcmp(argv[i], "--exact-candidates") == 0 && i + 1 < argc) exact_candidates = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--fast-query-points") == 0 && i + 1 < argc) fast_query_points = std::atoi(argv[++i]);
   }
   const auto open_start = std::chrono::steady_clock::now();
   const HairIndex index(index_path);
@@ -70,6 +72,7 @@ int main(int argc, char** argv) {
   }
   RetrievalOptions fast;
   fast.exact_candidates = exact_candidates;
+  fast.fast_query_points = fast_query_points;
   RetrievalOptions exhaustive = fast;
   exhaustive.exhaustive = true;
   std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates;
@@ -128,7 +131,7 @@ int main(int argc, char** argv) {
   std::printf("# retrieval_measure\n\nindex %s: %zu styles, opened in %.2f s, %.0f MB resident after opening; queries: %d made from %s, %s\n\n", index_path.c_str(),
               index.size(), open_seconds, open_megabytes, queries, new_files.empty() ? "the index's own styles" : new_styles.c_str(), hull ? "with X_h" : "without X_h");
   std::printf("candidates after pruning: median %.0f, p95 %.0f\n", Percentile(candidates, 0.5), Percentile(candidates, 0.95));
-  std::printf("fast path (%d exact candidates): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s)\n", fast.exact_candidates, Percentile(fast_seconds, 0.5),
+  std::printf("fast path (%d query points against the coarse samples, %d exact candidates): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s)\n", fast.fast_query_points, fast.exact_candidates, Percentile(fast_seconds, 0.5),
               Percentile(fast_seconds, 0.95), Percentile(fast_stage_seconds, 0.5));
   if (compared > 0) {
     std::printf("exhaustive exact, %d of the queries: p50 %.3f s, p95 %.3f s; speed-up at p50 %.1fx\n", compared, Percentile(exhaustive_seconds, 0.5),
