@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   RetrievalOptions exhaustive = fast;
   exhaustive.exhaustive = true;
   std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates;
+  int without_visible_strands = 0;
   int top1 = 0, top20 = 0, pruned_true = 0, compared = 0, exhaustive_top1 = 0, exhaustive_top20 = 0, new_top1_agree = 0;
   for (int q = 0; q < queries; ++q) {
     // Queries spread over the index (or over the new styles).
@@ -95,6 +96,10 @@ int main(int argc, char** argv) {
     maker.sample_spacing = index.sample_spacing();
     MadeQuery made = MakeVideoLikeQuery(style, rough, maker);
     if (!hull) made.query.hull.reset();
+    if (made.query.strands.size() == 0) {
+      ++without_visible_strands;  // Nothing of the style is seen within the azimuths (a few guide strands at the back).
+      continue;
+    }
     const RetrievalResult a = Retrieve(index, made.query, fast);
     fast_seconds.push_back(a.seconds_total);
     fast_stage_seconds.push_back(a.seconds_fast);
@@ -130,6 +135,7 @@ int main(int argc, char** argv) {
   }
   std::printf("# retrieval_measure\n\nindex %s: %zu styles, opened in %.2f s, %.0f MB resident after opening; queries: %d made from %s, %s\n\n", index_path.c_str(),
               index.size(), open_seconds, open_megabytes, queries, new_files.empty() ? "the index's own styles" : new_styles.c_str(), hull ? "with X_h" : "without X_h");
+  if (without_visible_strands > 0) std::printf("queries left out because no strand of the style is visible: %d\n", without_visible_strands);
   std::printf("candidates after pruning: median %.0f, p95 %.0f\n", Percentile(candidates, 0.5), Percentile(candidates, 0.95));
   std::printf("fast path (%d query points against the coarse samples, %d exact candidates): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s)\n", fast.fast_query_points, fast.exact_candidates, Percentile(fast_seconds, 0.5),
               Percentile(fast_seconds, 0.95), Percentile(fast_stage_seconds, 0.5));
