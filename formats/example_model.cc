@@ -65,4 +65,17 @@ HairModel MakeExampleHairModel(const ExampleModelOptions& options) {
   return model;
 }
 
+OrientedPoints RandomOrientedPoints(std::size_t count, std::uint64_t seed, float extent) {
+  SplitMix64 random(seed);
+  OrientedPoints points;
+  for (std::size_t i = 0; i < count; ++i) {
+    for (int k = 0; k < 3; ++k) points.positions.push_back(float(random.Uniform(-extent, extent)));
+    float t[3] = {float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1))};
+    const float length = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (float& c : t) c /= length;
+    points.tangents.insert(points.tangents.end(), t, t + 3);
+  }
+  return points;
+}
+
 }  // namespace hair

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "formats/hair_model.h"
+#include "formats/oriented_points.h"
 
 namespace hair {
 
@@ -47,5 +48,9 @@ class SplitMix64 {
  private:
   std::uint64_t state_;
 };
+
+/// `count` points uniform in the cube [-extent, extent]^3 with uniformly random unit tangents:
+/// the random sets the nearest-neighbour and strand-distance tests compare against brute force.
+OrientedPoints RandomOrientedPoints(std::size_t count, std::uint64_t seed, float extent);
 
 }  // namespace hair

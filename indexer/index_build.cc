@@ -269,6 +269,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
       shard.build_parameters = parameters;
       shard.inputs_signature = signature;
       shard.skipped = skipped.dump();
+      shard.sparse_styles = CountSparseStyles(shard.records);
       WriteIndexShard(shard_path, shard);
       ++report.shards_built;
     } else {
@@ -281,7 +282,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     for (const json& s : skipped) report.skipped.push_back({s.value("path", ""), s.value("reason", "")});
     const std::size_t indexed = (last - first) - skipped.size();
     report.styles_indexed += indexed;
-    const std::uint64_t sparse = kept ? shard.sparse_styles : ReadIndexShardHeader(shard_path).sparse_styles;
+    const std::uint64_t sparse = shard.sparse_styles;  // Counted before writing, or read from the kept shard's header.
     report.sparse += sparse;
     const auto shard_bytes = ReadFileBytes(shard_path);
     shard_rows.push_back({{"file", ShardName(k)}, {"first_style", first}, {"styles", indexed}, {"sparse", sparse}, {"bytes", shard_bytes.size()},

@@ -159,6 +159,10 @@ H5::H5File OpenShard(const std::filesystem::path& path) {
 
 }  // namespace
 
+std::uint64_t CountSparseStyles(const std::vector<StyleRecord>& records) {
+  return std::uint64_t(std::count_if(records.begin(), records.end(), [](const StyleRecord& r) { return (r.flags & kStyleSparse) != 0; }));
+}
+
 void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard) {
   H5::Exception::dontPrint();
   const std::size_t n = shard.records.size();
@@ -204,8 +208,7 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteStringAttribute(file, "build_parameters", shard.build_parameters);
     WriteStringAttribute(file, "inputs_signature", shard.inputs_signature);
     WriteStringAttribute(file, "skipped", shard.skipped);
-    std::uint64_t sparse = 0;
-    for (const StyleRecord& r : shard.records) sparse += (r.flags & kStyleSparse) ? 1 : 0;
+    const std::uint64_t sparse = CountSparseStyles(shard.records);
     file.createAttribute("sparse_styles", H5::PredType::NATIVE_UINT64, H5::DataSpace(H5S_SCALAR)).write(H5::PredType::NATIVE_UINT64, &sparse);
     WriteColumn(file, "style_id", ids, 1);
     WriteColumn(file, "content_hash", hashes, 1);

@@ -35,6 +35,9 @@ struct IndexShard {
   std::vector<StyleRecord> records;
 };
 
+/// Styles of `records` flagged kStyleSparse.
+std::uint64_t CountSparseStyles(const std::vector<StyleRecord>& records);
+
 /// Writes atomically. Deterministic: the same shard gives the same bytes. Throws IoError.
 /// Vertices and sample positions are stored as uint16 within the style's mesh_bounds and
 /// strand_bounds (steps of extent / 65535, about 10 micrometres), tangents as int8 (round(127 t)):

@@ -19,19 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-OrientedPoints RandomOrientedPoints(std::size_t n, std::uint64_t seed, float extent) {
-  SplitMix64 random(seed);
-  OrientedPoints points;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k) points.positions.push_back(float(random.Uniform(-extent, extent)));
-    float t[3] = {float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1)), float(random.Uniform(-1, 1))};
-    const float len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-    for (float& c : t) c /= len;
-    points.tangents.insert(points.tangents.end(), t, t + 3);
-  }
-  return points;
-}
-
 // Eq. 1 by brute force, each point capped at `cap`.
 double BruteForceDistance(const OrientedPoints& query, const OrientedPoints& style, double cap) {
   double sum = 0;
