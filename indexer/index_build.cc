@@ -16,6 +16,7 @@
 #include "formats/strand_formats.h"
 #include "indexer/index_shard.h"
 #include "indexer/oriented_point_kdtree.h"
+#include "indexer/stored_kdtree.h"
 
 namespace hair {
 namespace {
@@ -75,7 +76,7 @@ json BuildParametersJson(const IndexBuildOptions& options) {
               {"max_samples", options.features.max_samples},
               {"coarse_samples", options.features.coarse_samples},
               {"sparse_strand_count", options.features.sparse_strand_count},
-              {"shard_format_version", kIndexShardVersion3},
+              {"shard_format_version", kIndexShardVersionCurrent},
               {"rough_mesh", {{"voxel_size", m.voxel_size}, {"dilation", m.dilation}, {"closing_steps", m.closing_steps},
                               {"smoothing_iterations", m.smoothing_iterations}, {"remove_inner_layer", m.remove_inner_layer}, {"max_vertices", m.max_vertices},
                               {"centre", m.centre}}}};
@@ -294,7 +295,7 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
     for (const SkippedStyle& s : report.skipped) skipped.push_back({{"path", s.path}, {"reason", s.reason}});
     json index{{"format", "hair-toolkit index"},
                {"version", kIndexFormatVersion},
-               {"shard_format_version", kIndexShardVersion3},
+               {"shard_format_version", kIndexShardVersionCurrent},
                {"database", fs::absolute(options.database).lexically_normal().string()},
                {"build_parameters", json::parse(parameters)},
                {"styles", report.styles_indexed},
@@ -345,18 +346,25 @@ std::vector<std::string> VerifyIndex(const fs::path& index) {
         continue;
       }
       const IndexShard shard = ReadIndexShard(path);
-      // Every style's k-d tree builds (the index stores samples, not trees) and finds its own
-      // samples at distance zero.
+      // Every style's samples are in stored k-d tree order, and the stored tree finds what FLANN's
+      // tree over the same samples finds: each sample itself, at distance zero.
       std::vector<std::string> tree_problems(shard.records.size());
       tbb::parallel_for(std::size_t(0), shard.records.size(), [&](std::size_t i) {
         const StyleRecord& record = shard.records[i];
-        const OrientedPointKdTree tree(record.samples);
+        const std::string where = path.string() + ": style " + std::to_string(record.style_id) + ": ";
+        const StoredKdTree stored(record.samples);
+        if (const std::string order = stored.CheckOrder(); !order.empty()) {
+          tree_problems[i] = where + "the samples are not in stored k-d tree order (" + order + ")";
+          return;
+        }
+        const OrientedPointKdTree reference(record.samples);
         const std::size_t n = record.samples.size();
         for (std::size_t j = 0; j < n; j += std::max<std::size_t>(1, n / 16)) {
           const float* p = &record.samples.positions[3 * j];
           const float* t = &record.samples.tangents[3 * j];
-          if (tree.Nearest(p).squared_distance != 0 || tree.NearestCompatible(p, t).squared_distance != 0) {
-            tree_problems[i] = path.string() + ": style " + std::to_string(record.style_id) + ": its k-d tree does not find sample " + std::to_string(j);
+          const auto a = stored.NearestCompatible(p, t), b = reference.NearestCompatible(p, t);
+          if (stored.Nearest(p).squared_distance != 0 || a.squared_distance != 0 || a.index != b.index) {
+            tree_problems[i] = where + "its k-d tree does not find sample " + std::to_string(j);
             return;
           }
         }

@@ -12,6 +12,7 @@
 
 #include "formats/errors.h"
 #include "formats/file_io.h"
+#include "indexer/stored_kdtree.h"
 
 namespace hair {
 namespace {
@@ -60,8 +61,17 @@ std::vector<float> DequantiseTangents(const std::int8_t* q, std::size_t count) {
   return tangents;
 }
 
+OrientedPoints DecodeSamples(const std::uint16_t* positions, const std::int8_t* tangents, std::size_t count, const StyleRecord& r) {
+  OrientedPoints samples;
+  samples.positions = DequantiseInBox(positions, 3 * count, r.strand_bounds.data());
+  samples.tangents = DequantiseTangents(tangents, 3 * count);
+  return samples;
+}
+
+// `compress`: shuffled and deflated. The samples are not: retrieval reads hundreds of styles' per
+// query, and deflate saved only 12% of their bytes at 1.6 ms a style (benchmarks/RESULTS.md).
 template <typename T>
-void WriteColumn(H5::H5File& file, const char* name, const std::vector<T>& values, hsize_t columns) {
+void WriteColumn(H5::H5File& file, const char* name, const std::vector<T>& values, hsize_t columns, bool compress = true) {
   const hsize_t rows = columns > 0 ? values.size() / columns : 0;
   const hsize_t dims[2] = {rows, columns};
   H5::DataSpace space(columns == 1 ? 1 : 2, dims);
@@ -71,8 +81,10 @@ void WriteColumn(H5::H5File& file, const char* name, const std::vector<T>& value
   if (rows > 0) {
     const hsize_t chunk[2] = {std::min<hsize_t>(rows, std::max<hsize_t>(1, 16384 / columns)), columns};
     plist.setChunk(columns == 1 ? 1 : 2, chunk);
-    plist.setShuffle();
-    plist.setDeflate(4);
+    if (compress) {
+      plist.setShuffle();
+      plist.setDeflate(4);
+    }
   }
   H5::DataSet dataset = file.createDataSet(name, TypeOf<T>(), space, plist);
   if (rows > 0) dataset.write(values.data(), TypeOf<T>());
@@ -134,10 +146,12 @@ IndexShard ReadHeader(const H5::H5File& file, const std::string& path) {
   if (ReadStringAttribute(file, "magic", path) != kIndexShardMagic) throw FormatError(path + ": not an index shard (wrong magic)");
   if (!file.attrExists("format_version")) throw FormatError(path + ": attribute \"format_version\" is missing");
   file.openAttribute("format_version").read(H5::PredType::NATIVE_UINT32, &shard.version);
-  if (shard.version == kIndexShardVersion1 || shard.version == kIndexShardVersion2) {
+  if (shard.version >= kIndexShardVersion1 && shard.version < kIndexShardVersionCurrent) {
     throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is no longer read: rebuild the index with `hairindex build`");
   }
-  if (shard.version != kIndexShardVersion3) throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (3)");
+  if (shard.version != kIndexShardVersionCurrent) {
+    throw FormatError(path + ": shard format version " + std::to_string(shard.version) + " is not one this build reads (" + std::to_string(kIndexShardVersionCurrent) + ")");
+  }
   shard.build_parameters = ReadStringAttribute(file, "build_parameters", path);
   shard.inputs_signature = ReadStringAttribute(file, "inputs_signature", path);
   shard.skipped = ReadStringAttribute(file, "skipped", path);
@@ -190,8 +204,18 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     faces.insert(faces.end(), r.rough_mesh.faces.begin(), r.rough_mesh.faces.end());
     face_offsets.push_back(faces.size() / 3);
     if (r.samples.tangents.size() != r.samples.positions.size()) throw ValueError(path.string() + ": style " + std::to_string(r.style_id) + ": samples and tangents differ in length");
-    QuantiseInBox(r.samples.positions, r.strand_bounds, sample_positions);
-    QuantiseTangents(r.samples.tangents, sample_tangents);
+    {
+      // The samples go in stored k-d tree order, computed on the values a reader decodes.
+      std::vector<std::uint16_t> positions;
+      std::vector<std::int8_t> tangents;
+      QuantiseInBox(r.samples.positions, r.strand_bounds, positions);
+      QuantiseTangents(r.samples.tangents, tangents);
+      const std::vector<std::uint32_t> order = OrderForStoredKdTree(DecodeSamples(positions.data(), tangents.data(), positions.size() / 3, r));
+      const auto ordered_positions = PermuteRows(positions, order, 3);
+      const auto ordered_tangents = PermuteRows(tangents, order, 3);
+      sample_positions.insert(sample_positions.end(), ordered_positions.begin(), ordered_positions.end());
+      sample_tangents.insert(sample_tangents.end(), ordered_tangents.begin(), ordered_tangents.end());
+    }
     sample_offsets.push_back(sample_positions.size() / 3);
     if (r.coarse_samples.tangents.size() != r.coarse_samples.positions.size()) throw ValueError(path.string() + ": style " + std::to_string(r.style_id) + ": coarse samples and tangents differ in length");
     QuantiseInBox(r.coarse_samples.positions, r.strand_bounds, coarse_positions);
@@ -225,8 +249,8 @@ void WriteIndexShard(const std::filesystem::path& path, const IndexShard& shard)
     WriteColumn(file, "mesh_vertex_offsets", vertex_offsets, 1);
     WriteColumn(file, "mesh_faces", faces, 3);
     WriteColumn(file, "mesh_face_offsets", face_offsets, 1);
-    WriteColumn(file, "sample_positions", sample_positions, 3);
-    WriteColumn(file, "sample_tangents", sample_tangents, 3);
+    WriteColumn(file, "sample_positions", sample_positions, 3, /*compress=*/false);
+    WriteColumn(file, "sample_tangents", sample_tangents, 3, /*compress=*/false);
     WriteColumn(file, "sample_offsets", sample_offsets, 1);
     WriteColumn(file, "coarse_positions", coarse_positions, 3);
     WriteColumn(file, "coarse_tangents", coarse_tangents, 3);
@@ -355,13 +379,6 @@ TriangleMesh DecodeRoughMesh(const std::uint16_t* vertices, std::size_t vertex_c
     if (f >= vertex_count) throw FormatError(name + ": style " + std::to_string(r.style_id) + ": a rough-mesh face refers to vertex " + std::to_string(f) + " of " + std::to_string(vertex_count));
   }
   return mesh;
-}
-
-OrientedPoints DecodeSamples(const std::uint16_t* positions, const std::int8_t* tangents, std::size_t count, const StyleRecord& r) {
-  OrientedPoints samples;
-  samples.positions = DequantiseInBox(positions, 3 * count, r.strand_bounds.data());
-  samples.tangents = DequantiseTangents(tangents, 3 * count);
-  return samples;
 }
 
 }  // namespace

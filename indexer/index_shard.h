@@ -1,5 +1,5 @@
 // One HDF5 shard of the index: the records of up to about 1,000 styles as columnar datasets
-// (chunked, shuffled, deflated), a magic and a named format version as attributes. Layout in
+// (chunked; shuffled and deflated but for the samples), a magic and a named format version as attributes. Layout in
 // formats/README.md, "Index shards". Shards are written to a temporary name and renamed.
 #pragma once
 
@@ -19,10 +19,12 @@ enum IndexShardVersion : std::uint32_t {
   kIndexShardVersion1 = 1,  // float32 vertices and samples (no longer read: rebuild the index).
   kIndexShardVersion2 = 2,  // uint16 vertices and sample positions in each style's box, int8 tangents.
   kIndexShardVersion3 = 3,  // Version 2 and the coarse samples.
+  kIndexShardVersion4 = 4,  // Samples in stored k-d tree order (indexer/stored_kdtree.h), not deflated.
+  kIndexShardVersionCurrent = kIndexShardVersion4,
 };
 
 struct IndexShard {
-  std::uint32_t version = kIndexShardVersion3;
+  std::uint32_t version = kIndexShardVersionCurrent;
   /// JSON text: the build parameters the records were computed with.
   std::string build_parameters;
   /// Identifies the inputs (parameters and source content hashes): a rebuild that would produce
@@ -68,7 +70,8 @@ class IndexShardReader {
   OrientedPoints CoarseSamples(std::size_t style) const;
   std::size_t size() const { return metadata().records.size(); }
   std::size_t sample_count(std::size_t style) const;
-  /// Style `style` of this shard (0-based). Throw FormatError on damaged data.
+  /// Style `style` of this shard (0-based), samples in stored k-d tree order. Throw FormatError on
+  /// damaged data.
   OrientedPoints ReadSamples(std::size_t style) const;
   TriangleMesh ReadRoughMesh(std::size_t style) const;
 

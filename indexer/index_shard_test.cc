@@ -5,10 +5,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "formats/errors.h"
 #include "formats/file_io.h"
 #include "indexer/hairstyle_generator.h"
+#include "indexer/oriented_point_kdtree.h"
+#include "indexer/stored_kdtree.h"
 #include "indexer/test_head.h"
 
 namespace hair {
@@ -59,7 +62,7 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
   ASSERT_GT(shard.records[0].samples.size(), 100u);
   WriteIndexShard(dir_ / "shard-00000.h5", shard);
   const IndexShard back = ReadIndexShard(dir_ / "shard-00000.h5");
-  EXPECT_EQ(back.version, kIndexShardVersion3);
+  EXPECT_EQ(back.version, kIndexShardVersionCurrent);
   EXPECT_EQ(back.build_parameters, shard.build_parameters);
   EXPECT_EQ(back.inputs_signature, "abc");
   ASSERT_EQ(back.records.size(), 3u);
@@ -77,10 +80,22 @@ TEST_F(Shard, RoundTripKeepsEveryField) {
     EXPECT_EQ(b.rough_mesh.faces, a.rough_mesh.faces);
     // Quantised storage: positions within half a step of extent / 65535, tangents within a degree.
     ExpectWithinHalfAStep(b.rough_mesh.vertices, a.rough_mesh.vertices, a.mesh_bounds);
-    ExpectWithinHalfAStep(b.samples.positions, a.samples.positions, a.strand_bounds);
+    // The samples come back in stored k-d tree order: each is matched to the written one nearest
+    // it, and every written one is matched once.
     ASSERT_EQ(b.samples.tangents.size(), a.samples.tangents.size());
-    for (std::size_t j = 0; j < a.samples.size(); ++j) {
-      const float* u = &a.samples.tangents[3 * j];
+    EXPECT_EQ(StoredKdTree(b.samples).CheckOrder(), "");
+    const OrientedPointKdTree written(a.samples);
+    std::vector<float> matched_positions(a.samples.positions.size());
+    std::set<std::uint32_t> matched;
+    for (std::size_t j = 0; j < b.samples.size(); ++j) {
+      const std::uint32_t k = written.Nearest(&b.samples.positions[3 * j]).index;
+      matched.insert(k);
+      std::copy_n(&a.samples.positions[3 * std::size_t(k)], 3, &matched_positions[3 * j]);
+    }
+    EXPECT_EQ(matched.size(), a.samples.size());
+    ExpectWithinHalfAStep(b.samples.positions, matched_positions, a.strand_bounds);
+    for (std::size_t j = 0; j < b.samples.size(); ++j) {
+      const float* u = &a.samples.tangents[3 * std::size_t(written.Nearest(&b.samples.positions[3 * j]).index)];
       const float* v = &b.samples.tangents[3 * j];
       ASSERT_GT(u[0] * v[0] + u[1] * v[1] + u[2] * v[2], std::cos(1.0 * M_PI / 180)) << "sample " << j;
       ASSERT_NEAR(v[0] * v[0] + v[1] * v[1] + v[2] * v[2], 1.0f, 1e-5f);

@@ -49,8 +49,11 @@ struct StyleRecordOptions {
   /// fits). 32,768 samples at 5 mm are about 1,000 shoulder-length strands, denser than the
   /// ~100 strands a video query has; 0 keeps every sample.
   int max_samples = 32768;
-  /// Most coarse samples per style (StyleRecord::coarse_samples); 0 stores none.
-  int coarse_samples = 512;
+  /// Most coarse samples per style (StyleRecord::coarse_samples); 0 stores none. Retrieval holds
+  /// them in memory, 9 bytes each (645 MB for 35,000 styles). Measured at 35,000 styles
+  /// (benchmarks/RESULTS.md, "Retrieval"): with 512 the exhaustive top 20 ranked up to 2,400th in
+  /// the fast stage, with 2,048 within the first few hundred.
+  int coarse_samples = 2048;
   /// Styles with fewer strands are flagged kStyleSparse.
   int sparse_strand_count = 100;
 

@@ -11,8 +11,9 @@
 #include <mutex>
 
 #include "formats/errors.h"
-#include "indexer/oriented_point_kdtree.h"
+#include "indexer/stored_kdtree.h"
 #include "retrieval/strand_distance.h"
+#include "retrieval/top_k.h"
 
 namespace hair {
 namespace {
@@ -22,28 +23,6 @@ using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 bool Within(double value, double reference, double low, double high) { return reference > 0 && value >= low * reference && value <= high * reference; }
-
-// The best K so far, shared by the workers; its K-th distance only falls.
-class TopK {
- public:
-  explicit TopK(std::size_t k) : k_(k) {}
-  double Threshold() const { return threshold_.load(std::memory_order_relaxed); }
-  void Offer(std::size_t index, double distance) {
-    std::lock_guard lock(mutex_);
-    best_.push_back({distance, index});
-    std::sort(best_.begin(), best_.end());
-    if (best_.size() > k_) best_.pop_back();
-    // Candidates tied with the K-th are still evaluated (ties go to the smaller index).
-    if (best_.size() == k_) threshold_.store(best_.back().first, std::memory_order_relaxed);
-  }
-  std::vector<std::pair<double, std::size_t>> Sorted() const { return best_; }
-
- private:
-  std::size_t k_;
-  std::mutex mutex_;
-  std::vector<std::pair<double, std::size_t>> best_;
-  std::atomic<double> threshold_{std::numeric_limits<double>::infinity()};
-};
 
 }  // namespace
 
@@ -163,7 +142,7 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
     tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
       if (stop) return;
       const std::size_t i = candidates[c];
-      const OrientedPointKdTree tree(index.ReadSamples(i));
+      const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
       const double distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
       if (std::isfinite(distance)) top.Offer(i, distance);
       else ++abandoned;

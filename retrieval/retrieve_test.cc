@@ -12,6 +12,7 @@
 #include "indexer/index_build.h"
 #include "indexer/synth.h"
 #include "retrieval/query_maker.h"
+#include "retrieval/retrieve_2d.h"
 #include "retrieval/strand_distance.h"
 
 namespace hair {
@@ -48,9 +49,17 @@ TEST(StrandDistance, EqualsBruteForceWithTangentFlipsAndGivesUpOnlyAboveTheBound
       for (int k = 0; k < 3; ++k) query.tangents[3 * i + k] = -query.tangents[3 * i + k];
     }
     const OrientedPointKdTree tree(style);
+    // The same samples in stored k-d tree order, as the index holds them.
+    const auto order = OrderForStoredKdTree(style);
+    OrientedPoints ordered;
+    ordered.positions = PermuteRows(style.positions, order, 3);
+    ordered.tangents = PermuteRows(style.tangents, order, 3);
+    const StoredKdTree stored(ordered);
     for (double cap : {1.0, 0.05, 0.01}) {
       const double expected = BruteForceDistance(query, style, cap);
       EXPECT_NEAR(StrandDistance(query, tree, cap), expected, 1e-9 * query.size()) << "seed " << seed << " cap " << cap;
+      EXPECT_NEAR(StrandDistance(query, stored, cap), expected, 1e-9 * query.size()) << "seed " << seed << " cap " << cap;
+      EXPECT_TRUE(std::isinf(StrandDistance(query, stored, cap, expected * 0.999)));
       EXPECT_NEAR(StrandDistance(query, tree, cap, expected * 1.001), expected, 1e-9 * query.size());
       EXPECT_TRUE(std::isinf(StrandDistance(query, tree, cap, expected * 0.999)));
     }
@@ -154,6 +163,78 @@ TEST_F(Retrieval, RankingIsExactAndTheSameOnOneThreadOrMany) {
   const RetrievalResult top3 = Retrieve(index, made.query, options);
   ASSERT_EQ(top3.ranked.size(), 3u);
   for (std::size_t r = 0; r < 3; ++r) EXPECT_EQ(top3.ranked[r].index, one.ranked[r].index);
+}
+
+TEST_F(Retrieval, TwoDRetrievalSeesTheSameCandidatesAndRanksTheTrueStyleHigh) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  Retrieval2DOptions options_2d;
+  options_2d.top_k = 5;
+  int first = 0, top3 = 0;
+  for (std::size_t i = 0; i < index.size(); i += 2) {
+    const MadeQuery made = QueryFromStyle(index, i, 1 + i);
+    const std::vector<std::size_t> kept = PruneByShape(index, made.query, options);
+    const Retrieval2DResult result = Retrieve2D(index, made.query.strands, kept, options_2d);
+    ASSERT_FALSE(result.ranked.empty());
+    EXPECT_EQ(result.candidates, kept.size());
+    for (std::size_t r = 1; r < result.ranked.size(); ++r) EXPECT_LE(result.ranked[r - 1].distance, result.ranked[r].distance);
+    const auto rank = std::find_if(result.ranked.begin(), result.ranked.end(), [&](const RankedStyle& r) { return r.index == i; }) - result.ranked.begin();
+    first += rank == 0;
+    top3 += rank < 3;
+  }
+  // Measured: 2D ranks the true style first less often than 3D does (benchmarks/RESULTS.md).
+  EXPECT_GE(top3, 6) << "of 8";
+  EXPECT_GE(first, 4) << "of 8";
+}
+
+TEST(ProjectIntoViews, TheHeadAndHairInFrontHidePoints) {
+  Retrieval2DOptions options;
+  options.azimuths = {0, 90, 180};
+  OrientedPoints points;
+  // In front of the face, pointing down; behind the head; and 5 cm behind the first (hidden by
+  // it from the front only when self-occluded).
+  points.positions = {0.0f, 1.72f, 0.15f, 0.0f, 1.72f, -0.15f, 0.0f, 1.72f, 0.10f};
+  points.tangents = {0, -1, 0, 0, -1, 0, 0, -1, 0};
+  const auto seen = ProjectIntoViews(points, options, /*self_occlusion=*/true);
+  ASSERT_EQ(seen.size(), 3u);
+  // From the front: the first point only, at the image centre, its tangent down.
+  ASSERT_EQ(seen[0].size(), 1u);
+  EXPECT_NEAR(seen[0].positions[0], 0.0f, 1e-6f);
+  EXPECT_NEAR(seen[0].positions[1], 0.0f, 1e-6f);
+  EXPECT_NEAR(seen[0].tangents[1], -1.0f, 1e-6f);
+  // From the side (+x) the three lie beside the head's outline, in different pixels: all seen.
+  EXPECT_EQ(seen[1].size(), 3u);
+  // From behind: the back point only (the others are behind the head).
+  ASSERT_EQ(seen[2].size(), 1u);
+  EXPECT_EQ(ProjectIntoViews(points, options, /*self_occlusion=*/false)[0].size(), 2u);
+  // A tangent along the view ray is not traced.
+  points.tangents = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+  EXPECT_EQ(ProjectIntoViews(points, options, false)[0].size(), 0u);
+}
+
+TEST(StrandDistance2D, EqualsBruteForceSummedOverTheFrames) {
+  std::vector<ProjectedView> query, style;
+  double expected = 0;
+  for (std::uint64_t v = 0; v < 3; ++v) {
+    OrientedPoints q = RandomOrientedPoints(80, 10 + v, 0.1f), s = RandomOrientedPoints(v == 2 ? 0 : 300, 20 + v, 0.1f);
+    for (OrientedPoints* points : {&q, &s}) {
+      // Into the plane z = 0 with unit 2D tangents.
+      for (std::size_t i = 0; i < points->size(); ++i) {
+        points->positions[3 * i + 2] = 0;
+        float* t = &points->tangents[3 * i];
+        t[2] = 0;
+        const float n = std::sqrt(t[0] * t[0] + t[1] * t[1]);
+        t[0] = n > 0 ? t[0] / n : 1.0f, t[1] = n > 0 ? t[1] / n : 0.0f;
+      }
+    }
+    expected += BruteForceDistance(q, s, 0.05);
+    query.push_back(q);
+    style.push_back(s);
+  }
+  EXPECT_NEAR(StrandDistance2D(query, style, 0.05), expected, 1e-6);
+  EXPECT_TRUE(std::isinf(StrandDistance2D(query, style, 0.05, expected * 0.999)));
+  style.pop_back();
+  EXPECT_THROW(StrandDistance2D(query, style, 0.05), ValueError);
 }
 
 TEST(CoarseStrandDistance, EqualsEq1ByBruteForce) {

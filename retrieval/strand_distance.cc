@@ -4,8 +4,10 @@
 #include <cmath>
 
 namespace hair {
+namespace {
 
-double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& style, double point_cap, double give_up_above) {
+template <typename Tree>
+double Eq1(const OrientedPoints& query, const Tree& style, double point_cap, double give_up_above) {
   double sum = 0;
   for (std::size_t i = 0; i < query.size(); ++i) {
     // Nothing farther than the remaining budget can keep the style in the running.
@@ -18,6 +20,16 @@ double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& st
     if (sum > give_up_above) return std::numeric_limits<double>::infinity();
   }
   return sum;
+}
+
+}  // namespace
+
+double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& style, double point_cap, double give_up_above) {
+  return Eq1(query, style, point_cap, give_up_above);
+}
+
+double StrandDistance(const OrientedPoints& query, const StoredKdTree& style, double point_cap, double give_up_above) {
+  return Eq1(query, style, point_cap, give_up_above);
 }
 
 }  // namespace hair

@@ -7,6 +7,7 @@
 
 #include "formats/oriented_points.h"
 #include "indexer/oriented_point_kdtree.h"
+#include "indexer/stored_kdtree.h"
 
 namespace hair {
 
@@ -16,6 +17,9 @@ namespace hair {
 /// outweigh the rest. Returns +infinity as soon as the partial sum exceeds `give_up_above`: the
 /// style cannot enter a top K whose K-th distance is that (exact pruning).
 double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& style, double point_cap,
+                      double give_up_above = std::numeric_limits<double>::infinity());
+/// The same on samples as the index stores them (in stored k-d tree order): no tree to build.
+double StrandDistance(const OrientedPoints& query, const StoredKdTree& style, double point_cap,
                       double give_up_above = std::numeric_limits<double>::infinity());
 
 }  // namespace hair
