@@ -14,3 +14,7 @@ target_link_libraries(index_measure PRIVATE hair_retrieval TBB::tbb)
 # Measurements of retrieval: `retrieval_measure INDEX` prints them (RESULTS.md).
 add_executable(retrieval_measure retrieval_measure.cc)
 target_link_libraries(retrieval_measure PRIVATE hair_retrieval)
+
+# The paper's 3D-vs-2D retrieval ablation: `retrieval_ablation INDEX` or `--variants DB` (RESULTS.md).
+add_executable(retrieval_ablation retrieval_ablation.cc)
+target_link_libraries(retrieval_ablation PRIVATE hair_retrieval)

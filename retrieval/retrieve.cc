@@ -36,35 +36,53 @@ void RetrievalOptions::Check() const {
   if (!(point_cap > 0 && point_cap <= 10)) throw ValueError("retrieval: the point cap must be in (0, 10] metres");
 }
 
-double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap) {
-  // Structure of arrays, so that the inner loop vectorises.
-  const std::size_t n = coarse.size();
-  std::vector<float> soa(6 * n);
-  float* x = soa.data();
-  float* y = x + n;
-  float* z = y + n;
-  float* tx = z + n;
-  float* ty = tx + n;
-  float* tz = ty + n;
-  for (std::size_t j = 0; j < n; ++j) {
-    x[j] = coarse.positions[3 * j], y[j] = coarse.positions[3 * j + 1], z[j] = coarse.positions[3 * j + 2];
-    tx[j] = coarse.tangents[3 * j], ty[j] = coarse.tangents[3 * j + 1], tz[j] = coarse.tangents[3 * j + 2];
-  }
-  const float cap2 = float(point_cap * point_cap);
+namespace {
+
+// Eight lanes (GCC's vector extensions: two SSE registers on baseline x86-64, one AVX register in
+// the AVX2 clone below), since GCC does not vectorise a float min reduction without -ffast-math.
+typedef float Lanes __attribute__((vector_size(32)));
+// In memory: plain floats (no 32-byte alignment assumed, aliasing them allowed).
+typedef float StoredLanes __attribute__((vector_size(32), aligned(4), may_alias));
+constexpr std::size_t kLanes = 8;
+
+// The coarse samples as padded structure-of-arrays blocks; `cap2` per query point.
+__attribute__((target_clones("avx2", "default"))) double CoarseSum(const OrientedPoints& query, const StoredLanes* blocks, std::size_t block_count, float cap2) {
   double sum = 0;
+  const Lanes cap = cap2 - Lanes{};
   for (std::size_t i = 0; i < query.size(); ++i) {
-    const float px = query.positions[3 * i], py = query.positions[3 * i + 1], pz = query.positions[3 * i + 2];
-    const float ux = query.tangents[3 * i], uy = query.tangents[3 * i + 1], uz = query.tangents[3 * i + 2];
-    float best = cap2;
-    for (std::size_t j = 0; j < n; ++j) {
-      const float dx = x[j] - px, dy = y[j] - py, dz = z[j] - pz;
-      const float d2 = dx * dx + dy * dy + dz * dz;
-      const bool compatible = tx[j] * ux + ty[j] * uy + tz[j] * uz > 0;
-      best = std::min(best, compatible ? d2 : cap2);
+    const float* p = &query.positions[3 * i];
+    const float* u = &query.tangents[3 * i];
+    Lanes best = cap;
+    for (std::size_t b = 0; b < block_count; ++b) {
+      const StoredLanes* block = blocks + 6 * b;
+      const Lanes x = block[0], y = block[1], z = block[2], tx = block[3], ty = block[4], tz = block[5];
+      const Lanes dx = x - p[0], dy = y - p[1], dz = z - p[2];
+      const Lanes d2 = dx * dx + dy * dy + dz * dz;
+      const Lanes dot = tx * u[0] + ty * u[1] + tz * u[2];
+      const Lanes candidate = dot > 0 ? d2 : cap;
+      best = best < candidate ? best : candidate;
     }
-    sum += std::sqrt(double(best));
+    float smallest = best[0];
+    for (std::size_t l = 1; l < kLanes; ++l) smallest = std::min(smallest, best[l]);
+    sum += std::sqrt(double(smallest));
   }
   return sum;
+}
+
+}  // namespace
+
+double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap) {
+  const std::size_t n = coarse.size(), block_count = (n + kLanes - 1) / kLanes;
+  // Padding lanes have a zero tangent: compatible with nothing, they count the cap.
+  std::vector<float> blocks(6 * kLanes * block_count, 0.0f);
+  for (std::size_t j = 0; j < n; ++j) {
+    float* block = &blocks[6 * kLanes * (j / kLanes) + j % kLanes];
+    for (std::size_t k = 0; k < 3; ++k) {
+      block[k * kLanes] = coarse.positions[3 * j + k];
+      block[(3 + k) * kLanes] = coarse.tangents[3 * j + k];
+    }
+  }
+  return CoarseSum(query, reinterpret_cast<const StoredLanes*>(blocks.data()), block_count, float(point_cap * point_cap));
 }
 
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options) {
