@@ -21,6 +21,7 @@
 #include "formats/strand_formats.h"
 #include "indexer/index_shard.h"
 #include "indexer/oriented_point_kdtree.h"
+#include "indexer/stored_kdtree.h"
 #include "indexer/style_record.h"
 #include "retrieval/oriented_point_grid.h"
 
@@ -139,6 +140,19 @@ int main(int argc, char** argv) {
     }
     query_seconds += Seconds(start);
   }
+  // The stored k-d tree (the samples as read are in its order: nothing to build), the same queries.
+  double stored_query_seconds = 0;
+  for (const StyleRecord& r : stored.records) {
+    const StoredKdTree tree(r.samples);
+    const auto start = Clock::now();
+    for (std::size_t j = 0; j < r.samples.size(); j += 7) {
+      const float* p = &r.samples.positions[3 * j];
+      const float q[3] = {p[0] + 0.005f, p[1], p[2]};
+      volatile auto found = tree.NearestCompatible(q, &r.samples.tangents[3 * j]).index;
+      (void)found;
+    }
+    stored_query_seconds += Seconds(start);
+  }
   // The uniform grid of the retrieval layer, for comparison (build and the same queries).
   double grid_build_seconds = 0, grid_query_seconds = 0;
   for (const StyleRecord& r : stored.records) {
@@ -158,6 +172,7 @@ int main(int argc, char** argv) {
               "%.1f kB per style (%.1f bytes per sample; the stored samples take %.2f)\n",
               1e3 * build_seconds / n, 1e3 * load_seconds / n, serialised_bytes / n / 1e3, serialised_bytes / total_samples, (full_bytes - without_bytes) / total_samples);
   std::printf("nearest compatible sample, 5 mm off the style: %.2f us per query (%zu queries)\n", 1e6 * query_seconds / double(queries), queries);
+  std::printf("stored k-d tree (the shard's sample order, leaf size 8): no build, %.2f us per query\n", 1e6 * stored_query_seconds / double(queries));
   std::printf("for comparison, retrieval's uniform grid (1 cm cells): build %.2f ms per style, %.2f us per query\n", 1e3 * grid_build_seconds / n,
               1e6 * grid_query_seconds / double(queries));
   return 0;

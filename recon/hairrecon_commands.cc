@@ -43,6 +43,9 @@ int RunQuery(int argc, char** argv) {
   app.add_option("--point-cap", options.point_cap, "Most one query point counts, metres")->capture_default_str();
   app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
   app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
+  app.add_flag("--exhaustive", options.exhaustive, "Rank every candidate by the exact Eq. 1 (the baseline; no fast stage)");
+  app.add_option("--exact-candidates", options.exact_candidates, "Fast path: candidates the fast stage sends to the exact stage")->capture_default_str();
+  app.add_option("--fast-query-points", options.fast_query_points, "Fast path: query points the fast stage uses")->capture_default_str();
   app.add_flag("--json", json, "Print JSON");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
@@ -54,16 +57,18 @@ int RunQuery(int argc, char** argv) {
   if (!hull_path.empty()) query.hull = ReadTriangleMesh(hull_path);
   const RetrievalResult result = Retrieve(index, query, options);
   if (json) {
-    nlohmann::json out{{"styles", result.styles}, {"candidates", result.candidates}, {"abandoned", result.abandoned}, {"query_points", result.query_points},
-                       {"seconds", {{"prune", result.seconds_prune}, {"rank", result.seconds_rank}, {"total", result.seconds_total}}}, {"ranked", nlohmann::json::array()}};
+    nlohmann::json out{{"styles", result.styles}, {"candidates", result.candidates}, {"abandoned", result.abandoned}, {"exact", result.exact},
+                       {"exhaustive", options.exhaustive}, {"query_points", result.query_points},
+                       {"seconds", {{"prune", result.seconds_prune}, {"fast", result.seconds_fast}, {"rank", result.seconds_rank}, {"total", result.seconds_total}}}, {"ranked", nlohmann::json::array()}};
     for (std::size_t r = 0; r < result.ranked.size(); ++r) {
       const RankedStyle& s = result.ranked[r];
       out["ranked"].push_back({{"rank", r + 1}, {"index", s.index}, {"style_id", s.style_id}, {"source_path", s.source_path}, {"distance", s.distance}, {"mean_distance", s.mean_distance}});
     }
     std::printf("%s\n", out.dump(1).c_str());
   } else {
-    std::printf("%zu query points; %zu of %zu styles kept by pruning (%s); %zu abandoned early; %.3f s (prune %.3f, rank %.3f)\n", result.query_points, result.candidates,
-                result.styles, query.hull ? "X_h" : "query width", result.abandoned, result.seconds_total, result.seconds_prune, result.seconds_rank);
+    std::printf("%zu query points; %zu of %zu styles kept by pruning (%s); %zu ranked exactly (%s), %zu abandoned early; %.3f s (prune %.3f, fast %.3f, exact %.3f)\n",
+                result.query_points, result.candidates, result.styles, query.hull ? "X_h" : "query width", result.exact, options.exhaustive ? "exhaustive" : "fast path",
+                result.abandoned, result.seconds_total, result.seconds_prune, result.seconds_fast, result.seconds_rank);
     std::printf("%4s  %10s  %12s  %s\n", "rank", "style", "mean (mm)", "source");
     for (std::size_t r = 0; r < result.ranked.size(); ++r) {
       const RankedStyle& s = result.ranked[r];

@@ -163,6 +163,13 @@ TEST_F(Cli, MakeQueryAndQueryRankTheTrueStyleFirst) {
   const nlohmann::json ranked = nlohmann::json::parse(query.output)["ranked"];
   ASSERT_FALSE(ranked.empty());
   EXPECT_EQ(ranked[0]["index"], 2) << query.output;
+  // The exhaustive baseline ranks every candidate exactly and agrees on the top.
+  const Result exhaustive = Hairrecon("query --json --exhaustive -k 4 --index " + Path("index") + " --strands " + Path("q.ply") + " --hull " + Path("xh.obj"));
+  ASSERT_EQ(exhaustive.exit_code, kExitOk) << exhaustive.output;
+  const nlohmann::json all = nlohmann::json::parse(exhaustive.output);
+  EXPECT_EQ(all["exact"], all["candidates"]);
+  EXPECT_EQ(all["ranked"][0]["index"], 2);
+  EXPECT_EQ(Hairrecon("query --exact-candidates 0 --index " + Path("index") + " --strands " + Path("q.ply")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("query --index " + Path("absent") + " --strands " + Path("q.ply")).exit_code, kExitIoError);
   EXPECT_EQ(Hairrecon("query --index " + Path("index") + " --strands " + Path("xh.obj")).exit_code, kExitFormatError);
   EXPECT_EQ(Hairrecon("make-query --index " + Path("index") + " --style 9 -o " + Path("q2.ply")).exit_code, kExitValueError);
