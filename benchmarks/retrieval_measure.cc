@@ -3,7 +3,8 @@
 // against exhaustive exact ranking (the exact path's latency alongside, in the same run), and the
 // hit rates of the true style.
 // Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--fast-query-points N]
-//                          [--new DB2] [--no-hull]
+//                          [--sweep N1,N2,...] [--new DB2] [--no-hull]
+//   --sweep: also the fast path with these exact-candidate counts, on the queries ranked exhaustively.
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
 //   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
 #include <sys/resource.h>
@@ -53,12 +54,21 @@ int main(int argc, char** argv) {
   int queries = 100, exhaustive_every = 1, exact_candidates = RetrievalOptions().exact_candidates, fast_query_points = RetrievalOptions().fast_query_points;
   bool hull = true;
   fs::path new_styles;
+  std::vector<int> sweep;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--queries") == 0 && i + 1 < argc) queries = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--exhaustive-every") == 0 && i + 1 < argc) exhaustive_every = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--new") == 0 && i + 1 < argc) new_styles = argv[++i];
     else if (std::strcmp(argv[i], "--no-hull") == 0) hull = false;
     else if (std::strcmp(argv[i], "--exact-candidates") == 0 && i + 1 < argc) exact_candidates = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--sweep") == 0 && i + 1 < argc) {
+      // More exact-candidate counts, comma-separated, each measured on the same queries.
+      for (const char* p = argv[++i]; *p;) {
+        sweep.push_back(std::atoi(p));
+        while (*p && *p != ',') ++p;
+        if (*p == ',') ++p;
+      }
+    }
     else if (std::strcmp(argv[i], "--fast-query-points") == 0 && i + 1 < argc) fast_query_points = std::atoi(argv[++i]);
   }
   const auto open_start = std::chrono::steady_clock::now();
@@ -76,6 +86,7 @@ int main(int argc, char** argv) {
   RetrievalOptions exhaustive = fast;
   exhaustive.exhaustive = true;
   std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates;
+  std::vector<std::vector<double>> sweep_seconds(sweep.size()), sweep_recalls(sweep.size());
   int without_visible_strands = 0;
   int top1 = 0, top20 = 0, pruned_true = 0, compared = 0, exhaustive_top1 = 0, exhaustive_top20 = 0, new_top1_agree = 0;
   for (int q = 0; q < queries; ++q) {
@@ -121,6 +132,15 @@ int main(int argc, char** argv) {
       int common = 0;
       for (const RankedStyle& s : a.ranked) common += truth20.count(s.index) ? 1 : 0;
       recalls.push_back(truth20.empty() ? 1.0 : double(common) / double(truth20.size()));
+      for (std::size_t k = 0; k < sweep.size(); ++k) {
+        RetrievalOptions other = fast;
+        other.exact_candidates = sweep[k];
+        const RetrievalResult c = Retrieve(index, made.query, other);
+        int found = 0;
+        for (const RankedStyle& s : c.ranked) found += truth20.count(s.index) ? 1 : 0;
+        sweep_seconds[k].push_back(c.seconds_total);
+        sweep_recalls[k].push_back(truth20.empty() ? 1.0 : double(found) / double(truth20.size()));
+      }
       std::fprintf(stderr, "query %d (style %zu): %zu candidates, recall@20 %.2f, fast top %zu exhaustive top %zu\n", q, truth, a.candidates, recalls.back(),
                    a.ranked.empty() ? 0 : a.ranked[0].index, b.ranked.empty() ? 0 : b.ranked[0].index);
       ++compared;
@@ -146,6 +166,12 @@ int main(int argc, char** argv) {
     for (double r : recalls) mean += r / double(recalls.size());
     std::printf("fast-path recall@20 against exhaustive: mean %.4f, min %.2f, queries with recall 1: %zu of %d\n", mean, *std::min_element(recalls.begin(), recalls.end()),
                 std::size_t(std::count(recalls.begin(), recalls.end(), 1.0)), compared);
+    for (std::size_t k = 0; k < sweep.size(); ++k) {
+      double m = 0;
+      for (double r : sweep_recalls[k]) m += r / double(sweep_recalls[k].size());
+      std::printf("  with %d exact candidates: recall@20 mean %.4f, min %.2f; p50 %.3f s, p95 %.3f s\n", sweep[k], m, *std::min_element(sweep_recalls[k].begin(), sweep_recalls[k].end()),
+                  Percentile(sweep_seconds[k], 0.5), Percentile(sweep_seconds[k], 0.95));
+    }
   }
   if (new_files.empty()) {
     std::printf("true style: top 1 %d of %d (%.3f), top 20 %d (%.3f); kept by pruning %d\n", top1, queries, double(top1) / queries, top20, double(top20) / queries, pruned_true);

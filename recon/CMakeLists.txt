@@ -1,14 +1,18 @@
 add_library(hair_recon STATIC
+  camera_path.cc camera_path.h
   camera_summary.cc camera_summary.h
-  hairrecon_commands.cc hairrecon_commands.h)
-target_link_libraries(hair_recon PUBLIC hair_retrieval PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+  hairrecon_commands.cc hairrecon_commands.h
+  render.cc render.h
+  render_scene.cc render_scene.h)
+target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb opencv_imgproc opencv_imgcodecs opencv_videoio)
+set_source_files_properties(render.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 add_executable(hairrecon hairrecon_main.cc)
 target_link_libraries(hairrecon PRIVATE hair_recon)
 install(TARGETS hairrecon RUNTIME DESTINATION bin)
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_recon_tests camera_summary_test.cc)
+  add_executable(hair_recon_tests camera_summary_test.cc render_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon GTest::gtest_main)
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

@@ -3,13 +3,19 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "formats/cameras.h"
 #include "formats/cli_parse.h"
 #include "formats/errors.h"
+#include "formats/file_io.h"
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
+#include "formats/progress_bar.h"
+#include "indexer/procedural_head.h"
 #include "recon/camera_summary.h"
+#include "recon/render_scene.h"
 #include "retrieval/hair_index.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
@@ -108,11 +114,77 @@ int RunMakeQuery(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunRender(int argc, char** argv) {
+  CLI::App app("Render a hair model on a head along a camera path: frames, an H.264 video and the truth (cameras, masks, depth, 2D orientation).", argv[0]);
+  std::string model_path, head_path, path = "selfie", output;
+  bool preview = false, no_blur = false;
+  SceneOptions options;
+  app.add_option("model", model_path, "Hair model (any strand format)")->required();
+  app.add_option("--head", head_path, "Head mesh (.obj .ply .off) in the model's frame (default: the procedural head)");
+  app.add_option("--path", path, "interview, selfie, turntable, or a cameras.json to follow")->capture_default_str();
+  app.add_option("--frames", options.path.frames, "Frames")->capture_default_str();
+  app.add_option("--width", options.path.width, "Pixels")->capture_default_str();
+  app.add_option("--height", options.path.height, "Pixels")->capture_default_str();
+  app.add_option("--azimuth-min", options.path.azimuth_min, "Degrees (0: the face's direction)")->capture_default_str();
+  app.add_option("--azimuth-max", options.path.azimuth_max, "Degrees")->capture_default_str();
+  app.add_option("--distance", options.path.distance, "Camera distance from the head centre, metres")->capture_default_str();
+  app.add_option("--hair-radius", options.render.hair_radius, "Strand radius, metres")->capture_default_str();
+  app.add_option("--root-colour", options.render.root_colour, "Hair albedo at the root (linear RGB)")->expected(3);
+  app.add_option("--tip-colour", options.render.tip_colour, "Hair albedo at the tip (linear RGB)")->expected(3);
+  app.add_option("--light", options.render.light_direction, "Direction towards the light (x y z)")->expected(3);
+  app.add_option("--samples", options.render.samples_per_side, "Antialiasing: n x n samples per pixel")->capture_default_str();
+  app.add_option("--noise", options.noise, "Sensor noise, 8-bit levels")->capture_default_str();
+  app.add_option("--exposure-jitter", options.exposure_jitter, "Frame-to-frame exposure change, fraction")->capture_default_str();
+  app.add_flag("--no-blur", no_blur, "No motion blur");
+  app.add_option("--seed", options.path.seed, "Seed of the path's shake, noise and exposure")->capture_default_str();
+  app.add_option("--jobs", options.render.jobs, "Worker threads (0: every core)")->capture_default_str();
+  app.add_flag("--preview", preview, "A quick look at any model: a 24-frame turntable at 320 x 240 (and preview.png, eight views)");
+  app.add_option("-o,--output", output, "Scene folder (written as OUTPUT.partial, renamed when complete; a rerun resumes)")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const HairModel hair = ReadHairModel(model_path);
+  const TriangleMesh head = head_path.empty() ? BuildProceduralHead(ProceduralHeadOptions()).mesh : ReadTriangleMesh(head_path);
+  if (no_blur) options.blur_samples = 1;
+  if (preview) {
+    options.path.kind = CameraPathKind::kTurntable;
+    options.path.frames = 24, options.path.width = 320, options.path.height = 240;
+    options.blur_samples = 1, options.noise = 0, options.exposure_jitter = 0;
+  } else if (path.size() > 5 && path.substr(path.size() - 5) == ".json") {
+    options.cameras = ReadCamerasJson(path);
+  } else {
+    options.path.kind = CameraPathKindFromName(path);
+  }
+  // A fixed camera filming a turning head: the room stays still in the image.
+  options.render.room_follows_camera = !options.cameras && options.path.kind == CameraPathKind::kInterview;
+  ProgressBar bar("render");
+  const SceneReport report = RenderScene(hair, head, options, output, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  if (preview) {
+    // Eight views side by side, for a look without a video player.
+    std::vector<cv::Mat> views;
+    for (int f = 0; f < 24; f += 3) views.push_back(cv::imread((std::filesystem::path(output) / "frames" / ("frame-" + std::string(5 - std::to_string(f).size(), '0') + std::to_string(f) + ".png")).string()));
+    cv::Mat top, bottom, sheet;
+    cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
+    cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);
+    cv::vconcat(top, bottom, sheet);
+    std::vector<std::uint8_t> bytes;
+    cv::imencode(".png", sheet, bytes);
+    WriteFileAtomically(std::filesystem::path(output) / "preview.png", std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  }
+  std::printf("%s: %d frames rendered (%d kept from an earlier run), %.2f s a frame%s\n", output.c_str(), report.frames, report.frames_kept, report.seconds_per_frame,
+              report.video_codec.empty() ? "" : ", video.mp4 (H.264)");
+  return kExitOk;
+}
+
 std::span<const Command> HairreconCommands() {
   static const Command commands[] = {
       {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
       {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
+      {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
   };
   return commands;
 }

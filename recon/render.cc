@@ -1,0 +1,387 @@
+#include "recon/render.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "formats/errors.h"
+#include "formats/example_model.h"
+
+namespace hair {
+namespace {
+
+using Vec3 = std::array<double, 3>;
+
+Vec3 Add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3 Sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 Scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 Normalized(const Vec3& a) {
+  const double n = std::sqrt(Dot(a, a));
+  return n > 0 ? Scale(a, 1.0 / n) : Vec3{0, 0, 0};
+}
+
+// Value noise: a hash per lattice point, smoothly interpolated; a few octaves for texture.
+double Hash(std::int64_t x, std::int64_t y, std::int64_t z) {
+  std::uint64_t h = std::uint64_t(x) * 0x9e3779b97f4a7c15ull ^ std::uint64_t(y) * 0xc2b2ae3d27d4eb4full ^ std::uint64_t(z) * 0x165667b19e3779f9ull;
+  h ^= h >> 31;
+  h *= 0xbf58476d1ce4e5b9ull;
+  h ^= h >> 29;
+  return double(h >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double ValueNoise(double x, double y, double z) {
+  const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+  const auto ix = std::int64_t(fx), iy = std::int64_t(fy), iz = std::int64_t(fz);
+  auto smooth = [](double t) { return t * t * (3 - 2 * t); };
+  const double tx = smooth(x - fx), ty = smooth(y - fy), tz = smooth(z - fz);
+  double value = 0;
+  for (int c = 0; c < 8; ++c) {
+    const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+    value += (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty) * (dz ? tz : 1 - tz) * Hash(ix + dx, iy + dy, iz + dz);
+  }
+  return value;
+}
+
+double Fractal(double x, double y, double z) { return 0.5 * ValueNoise(x, y, z) + 0.3 * ValueNoise(2.1 * x, 2.1 * y, 2.1 * z) + 0.2 * ValueNoise(4.3 * x, 4.3 * y, 4.3 * z); }
+
+// The room: the faces of a cube seen from inside, by the direction (it is far away): a floor of
+// tiles, a ceiling, and walls with rectangles of colour (posters, shelves) over a textured plaster,
+// corners and edges enough for feature matching.
+Vec3 Room(const Vec3& d) {
+  int axis = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (std::abs(d[k]) > std::abs(d[axis])) axis = k;
+  }
+  const double m = std::abs(d[axis]);
+  if (!(m > 0)) return {0.5, 0.5, 0.5};
+  const int u_axis = axis == 0 ? 2 : 0, v_axis = axis == 1 ? 2 : 1;
+  const double s = d[u_axis] / m, t = d[v_axis] / m;  // In [-1, 1] on the face.
+  const int face = 2 * axis + (d[axis] > 0 ? 1 : 0);
+  const double grain = 0.85 + 0.3 * Fractal(40 * s + face * 17, 40 * t, face);
+  if (axis == 1 && d[1] < 0) {  // Floor: tiles.
+    const int i = int(std::floor(4 * s)), j = int(std::floor(4 * t));
+    const double tile = ((i + j) & 1) ? 0.55 : 0.35;
+    return Scale(Vec3{tile, tile * 0.9, tile * 0.8}, grain);
+  }
+  if (axis == 1) return Scale(Vec3{0.8, 0.8, 0.78}, grain);  // Ceiling.
+  Vec3 colour = Scale(Vec3{0.62, 0.58, 0.52}, grain);
+  // Up to five rectangles per wall, placed by hash.
+  for (int r = 0; r < 5; ++r) {
+    const double cx = 1.6 * Hash(face, r, 1) - 0.8, cy = 1.2 * Hash(face, r, 2) - 0.6;
+    const double hw = 0.08 + 0.18 * Hash(face, r, 3), hh = 0.06 + 0.15 * Hash(face, r, 4);
+    if (std::abs(s - cx) < hw && std::abs(t - cy) < hh) {
+      const Vec3 paint{0.15 + 0.8 * Hash(face, r, 5), 0.15 + 0.8 * Hash(face, r, 6), 0.15 + 0.8 * Hash(face, r, 7)};
+      // Stripes inside some, for texture.
+      const double stripes = Hash(face, r, 8) > 0.5 ? 0.75 + 0.25 * std::sin(60 * (s + t)) : 1.0;
+      colour = Scale(paint, stripes * (0.9 + 0.2 * ValueNoise(90 * s, 90 * t, r)));
+    }
+  }
+  return colour;
+}
+
+struct Pose {
+  Vec3 centre;
+  Vec3 rows[3];  // Camera axes in the world: right, down, forward.
+};
+
+Pose PoseOf(const std::array<double, 16>& m) {
+  Pose pose;
+  for (int r = 0; r < 3; ++r) pose.rows[r] = {m[4 * r], m[4 * r + 1], m[4 * r + 2]};
+  for (int k = 0; k < 3; ++k) pose.centre[k] = -(m[k] * m[3] + m[4 + k] * m[7] + m[8 + k] * m[11]);
+  return pose;
+}
+
+// Between two poses: centres interpolated, axes interpolated and made orthonormal again (the
+// poses of one frame interval differ by a few degrees).
+Pose Between(const Pose& a, const Pose& b, double t) {
+  Pose p;
+  p.centre = Add(Scale(a.centre, 1 - t), Scale(b.centre, t));
+  const Vec3 forward = Normalized(Add(Scale(a.rows[2], 1 - t), Scale(b.rows[2], t)));
+  Vec3 right = Add(Scale(a.rows[0], 1 - t), Scale(b.rows[0], t));
+  right = Normalized(Sub(right, Scale(forward, Dot(right, forward))));
+  p.rows[0] = right;
+  p.rows[2] = forward;
+  p.rows[1] = {forward[1] * right[2] - forward[2] * right[1], forward[2] * right[0] - forward[0] * right[2], forward[0] * right[1] - forward[1] * right[0]};
+  return p;
+}
+
+Vec3 RayDirection(const Pose& pose, const CameraIntrinsics& k, double u, double v) {
+  const Vec3 c{(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0};
+  return Normalized(Add(Add(Scale(pose.rows[0], c[0]), Scale(pose.rows[1], c[1])), Scale(pose.rows[2], c[2])));
+}
+
+float ToSrgb8(double linear) {
+  const double c = std::clamp(linear, 0.0, 1.0);
+  const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+  return float(255.0 * s);
+}
+
+struct DeviceDeleter {
+  void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+};
+struct SceneDeleter {
+  void operator()(RTCScene s) const { rtcReleaseScene(s); }
+};
+
+}  // namespace
+
+void RenderOptions::Check() const {
+  if (!(hair_radius > 0 && hair_radius < 0.05)) throw ValueError("render: the hair radius must be in (0, 0.05) metres");
+  if (samples_per_side < 1 || samples_per_side > 8) throw ValueError("render: samples per side must be in [1, 8]");
+  if (!(exposure > 0 && exposure < 100) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure or noise");
+  if (!(light_intensity >= 0) || !(ambient >= 0) || jobs < 0) throw ValueError("render: bad light or jobs");
+  if (!(Dot(light_direction, light_direction) > 0)) throw ValueError("render: the light direction must not be zero");
+}
+
+struct HairRenderer::Impl {
+  RenderOptions options;
+  std::unique_ptr<RTCDeviceTy, DeviceDeleter> device;
+  std::unique_ptr<RTCSceneTy, SceneDeleter> scene;
+  unsigned head_geometry = RTC_INVALID_GEOMETRY_ID, hair_geometry = RTC_INVALID_GEOMETRY_ID;
+  std::vector<float> head_vertices, head_normals;
+  std::vector<unsigned> head_faces;
+  std::vector<float> hair_vertices;         // x, y, z, radius.
+  std::vector<unsigned> hair_segments;      // First vertex of each segment.
+  std::vector<float> hair_parameter;        // Per vertex: 0 at the root, 1 at the tip.
+  Vec3 light;
+
+  struct Hit {
+    enum Kind { kNone, kHead, kHair } kind = kNone;
+    double t = 0;
+    Vec3 position{}, normal{}, tangent{};
+    double parameter = 0;  // Along the strand (hair).
+  };
+
+  Hit Trace(const Vec3& origin, const Vec3& direction) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit ray{};
+    ray.ray.org_x = float(origin[0]), ray.ray.org_y = float(origin[1]), ray.ray.org_z = float(origin[2]);
+    ray.ray.dir_x = float(direction[0]), ray.ray.dir_y = float(direction[1]), ray.ray.dir_z = float(direction[2]);
+    ray.ray.tnear = 0.0f;
+    ray.ray.tfar = std::numeric_limits<float>::infinity();
+    ray.ray.mask = 0xffffffffu;
+    ray.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene.get(), &context, &ray);
+    Hit hit;
+    if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+    hit.t = ray.ray.tfar;
+    hit.position = Add(origin, Scale(direction, hit.t));
+    if (ray.hit.geomID == hair_geometry) {
+      hit.kind = Hit::kHair;
+      const unsigned v = hair_segments[ray.hit.primID];
+      const float* a = &hair_vertices[4 * std::size_t(v)];
+      const float* b = a + 4;
+      hit.tangent = Normalized({double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]});
+      hit.parameter = (1 - ray.hit.u) * hair_parameter[v] + ray.hit.u * hair_parameter[v + 1];
+    } else {
+      hit.kind = Hit::kHead;
+      const unsigned* f = &head_faces[3 * std::size_t(ray.hit.primID)];
+      const double u = ray.hit.u, w = ray.hit.v;
+      Vec3 n{};
+      for (int k = 0; k < 3; ++k) {
+        n[k] = (1 - u - w) * head_normals[3 * f[0] + k] + u * head_normals[3 * f[1] + k] + w * head_normals[3 * f[2] + k];
+      }
+      n = Normalized(n);
+      if (Dot(n, direction) > 0) n = Scale(n, -1);
+      hit.normal = n;
+    }
+    return hit;
+  }
+
+  bool Occluded(const Vec3& origin, const Vec3& direction) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray{};
+    ray.org_x = float(origin[0]), ray.org_y = float(origin[1]), ray.org_z = float(origin[2]);
+    ray.dir_x = float(direction[0]), ray.dir_y = float(direction[1]), ray.dir_z = float(direction[2]);
+    ray.tnear = 0.0f;
+    ray.tfar = std::numeric_limits<float>::infinity();
+    ray.mask = 0xffffffffu;
+    rtcOccluded1(scene.get(), &context, &ray);
+    return ray.tfar < 0;
+  }
+
+  // Linear RGB of one camera ray.
+  Vec3 Shade(const Vec3& origin, const Vec3& direction, const Pose& pose) const {
+    const Hit hit = Trace(origin, direction);
+    if (hit.kind == Hit::kNone) {
+      // The room, in the world or in the camera's frame.
+      Vec3 d = direction;
+      if (options.room_follows_camera) d = {Dot(direction, pose.rows[0]), -Dot(direction, pose.rows[1]), -Dot(direction, pose.rows[2])};
+      return Room(d);
+    }
+    const Vec3 view = Scale(direction, -1);
+    double visibility = 1;
+    if (options.shadows) {
+      // Off the surface by more than a strand's radius, so that a strand does not shadow itself.
+      const Vec3 start = Add(hit.position, Scale(hit.kind == Hit::kHair ? view : hit.normal, 2.5 * options.hair_radius + 1e-4));
+      if (Occluded(start, light)) visibility = hit.kind == Hit::kHair ? 0.35 : 0.15;  // Hair lets some light through.
+    }
+    const double lit = options.light_intensity * visibility;
+    if (hit.kind == Hit::kHair) {
+      // Kajiya-Kay: diffuse by the sine between tangent and light, specular around the cone of
+      // reflection (the half vector perpendicular to the tangent).
+      const double tl = Dot(hit.tangent, light);
+      const double diffuse = std::sqrt(std::max(0.0, 1 - tl * tl));
+      const Vec3 half = Normalized(Add(light, view));
+      const double th = Dot(hit.tangent, half);
+      const double specular = std::pow(std::sqrt(std::max(0.0, 1 - th * th)), 80.0);
+      Vec3 colour{};
+      for (int k = 0; k < 3; ++k) {
+        const double albedo = (1 - hit.parameter) * options.root_colour[k] + hit.parameter * options.tip_colour[k];
+        colour[k] = albedo * (options.ambient + 0.8 * lit * diffuse) + 0.12 * lit * specular;
+      }
+      return colour;
+    }
+    // Skin: Lambert with a texture (pores and blotches) that features can be matched on.
+    const Vec3& p = hit.position;
+    const double texture = 0.8 + 0.35 * Fractal(300 * p[0], 300 * p[1], 300 * p[2]) - (ValueNoise(900 * p[0], 900 * p[1], 900 * p[2]) > 0.82 ? 0.25 : 0.0);
+    const double lambert = std::max(0.0, Dot(hit.normal, light));
+    Vec3 colour{};
+    for (int k = 0; k < 3; ++k) colour[k] = options.skin_colour[k] * texture * (options.ambient + lit * lambert);
+    return colour;
+  }
+};
+
+HairRenderer::HairRenderer(const TriangleMesh* head, const HairModel* hair, const RenderOptions& options) : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  Impl& m = *impl_;
+  m.options = options;
+  m.light = Normalized(options.light_direction);
+  m.device.reset(rtcNewDevice(nullptr));
+  if (!m.device) throw IoError("render: Embree could not create a device");
+  m.scene.reset(rtcNewScene(m.device.get()));
+  if (head && head->num_faces() > 0) {
+    m.head_vertices = head->vertices;
+    m.head_faces.assign(head->faces.begin(), head->faces.end());
+    for (unsigned f : m.head_faces) {
+      if (f >= head->num_vertices()) throw ValueError("render: a head face refers to vertex " + std::to_string(f) + " of " + std::to_string(head->num_vertices()));
+    }
+    // Smooth normals: area-weighted face normals summed at the vertices.
+    m.head_normals.assign(m.head_vertices.size(), 0.0f);
+    for (std::size_t f = 0; f < head->num_faces(); ++f) {
+      const unsigned* v = &m.head_faces[3 * f];
+      const float* a = &m.head_vertices[3 * v[0]];
+      const float* b = &m.head_vertices[3 * v[1]];
+      const float* c = &m.head_vertices[3 * v[2]];
+      const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+      for (int corner = 0; corner < 3; ++corner) {
+        for (int k = 0; k < 3; ++k) m.head_normals[3 * v[corner] + k] += n[k];
+      }
+    }
+    RTCGeometry geometry = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m.head_vertices.data(), 0, 3 * sizeof(float), head->num_vertices());
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m.head_faces.data(), 0, 3 * sizeof(unsigned), head->num_faces());
+    rtcCommitGeometry(geometry);
+    m.head_geometry = rtcAttachGeometry(m.scene.get(), geometry);
+    rtcReleaseGeometry(geometry);
+  }
+  if (hair && hair->num_strands() > 0) {
+    for (std::size_t s = 0; s < hair->num_strands(); ++s) {
+      const std::uint32_t begin = hair->strand_begin(s), end = hair->strand_offsets[s + 1];
+      if (end - begin < 2) continue;
+      const auto first = unsigned(m.hair_vertices.size() / 4);
+      for (std::uint32_t v = begin; v < end; ++v) {
+        const float* p = hair->point(v);
+        m.hair_vertices.insert(m.hair_vertices.end(), {p[0], p[1], p[2], float(options.hair_radius)});
+        m.hair_parameter.push_back(float(v - begin) / float(end - begin - 1));
+      }
+      for (std::uint32_t k = 0; k + 1 < end - begin; ++k) m.hair_segments.push_back(first + k);
+    }
+    // Embree reads vertex buffers 16 bytes at a time: a little padding at the end.
+    m.hair_vertices.insert(m.hair_vertices.end(), 4, 0.0f);
+    if (!m.hair_segments.empty()) {
+      RTCGeometry geometry = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE);
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, m.hair_vertices.data(), 0, 4 * sizeof(float), m.hair_vertices.size() / 4 - 1);
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, m.hair_segments.data(), 0, sizeof(unsigned), m.hair_segments.size());
+      rtcCommitGeometry(geometry);
+      m.hair_geometry = rtcAttachGeometry(m.scene.get(), geometry);
+      rtcReleaseGeometry(geometry);
+    }
+  }
+  rtcCommitScene(m.scene.get());
+}
+
+HairRenderer::~HairRenderer() = default;
+
+RenderedFrame HairRenderer::Render(const CameraIntrinsics& k, const std::array<double, 16>& world_to_camera, const FrameSettings& frame) const {
+  if (k.width < 1 || k.height < 1 || !(k.fx > 0) || !(k.fy > 0)) throw ValueError("render: the camera's intrinsics are not usable");
+  const Impl& m = *impl_;
+  const Pose pose = PoseOf(world_to_camera);
+  std::vector<Pose> poses{pose};
+  if (frame.blur_to && frame.blur_samples > 1) {
+    const Pose end = PoseOf(*frame.blur_to);
+    poses.clear();
+    for (int b = 0; b < frame.blur_samples; ++b) poses.push_back(Between(pose, end, (b + 0.5) / frame.blur_samples));
+  }
+  if (!(frame.exposure > 0)) throw ValueError("render: the frame's exposure must be positive");
+  RenderedFrame out;
+  out.image.create(k.height, k.width, CV_8UC3);
+  out.hair_mask = cv::Mat::zeros(k.height, k.width, CV_8U);
+  out.person_mask = cv::Mat::zeros(k.height, k.width, CV_8U);
+  out.depth = cv::Mat::zeros(k.height, k.width, CV_32F);
+  out.orientation = cv::Mat(k.height, k.width, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  const int n = m.options.samples_per_side;
+  tbb::task_arena arena(m.options.jobs > 0 ? m.options.jobs : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, k.height, [&](int y) {
+      SplitMix64 noise(frame.noise_seed * 0x9e3779b97f4a7c15ull + std::uint64_t(y) * 7919 + 1);
+      for (int x = 0; x < k.width; ++x) {
+        // The truth: one ray through the pixel centre, first pose.
+        const Vec3 centre_ray = RayDirection(pose, k, x, y);
+        const Impl::Hit hit = m.Trace(pose.centre, centre_ray);
+        if (hit.kind != Impl::Hit::kNone) {
+          out.person_mask.at<std::uint8_t>(y, x) = 255;
+          out.depth.at<float>(y, x) = float(hit.t * Dot(centre_ray, pose.rows[2]));
+        }
+        if (hit.kind == Impl::Hit::kHair) {
+          out.hair_mask.at<std::uint8_t>(y, x) = 255;
+          // The tangent's direction in the image: the derivative of the projection along it.
+          const Vec3 rel = Sub(hit.position, pose.centre);
+          const double cz = Dot(rel, pose.rows[2]), cx = Dot(rel, pose.rows[0]), cy = Dot(rel, pose.rows[1]);
+          const double tz = Dot(hit.tangent, pose.rows[2]), tx = Dot(hit.tangent, pose.rows[0]), ty = Dot(hit.tangent, pose.rows[1]);
+          const double du = k.fx * (tx * cz - cx * tz), dv = k.fy * (ty * cz - cy * tz);
+          double angle = std::atan2(dv, du);
+          if (angle < 0) angle += M_PI;
+          if (angle >= M_PI) angle -= M_PI;
+          out.orientation.at<float>(y, x) = float(angle);
+        }
+        Vec3 sum{0, 0, 0};
+        for (const Pose& p : poses) {
+          for (int sy = 0; sy < n; ++sy) {
+            for (int sx = 0; sx < n; ++sx) {
+              const double u = x + (sx + 0.5) / n - 0.5, v = y + (sy + 0.5) / n - 0.5;
+              sum = Add(sum, m.Shade(p.centre, RayDirection(p, k, u, v), p));
+            }
+          }
+        }
+        const double scale = m.options.exposure * frame.exposure / double(poses.size() * n * n);
+        cv::Vec3b& pixel = out.image.at<cv::Vec3b>(y, x);
+        for (int c = 0; c < 3; ++c) {
+          double value = ToSrgb8(sum[c] * scale);
+          if (m.options.noise > 0) {
+            const double u1 = std::max(noise.Uniform(), 1e-300), u2 = noise.Uniform();
+            value += m.options.noise * std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+          }
+          pixel[2 - c] = cv::saturate_cast<std::uint8_t>(value);  // BGR.
+        }
+      }
+    });
+  });
+  return out;
+}
+
+std::array<double, 6> PixelRay(const CameraIntrinsics& intrinsics, const std::array<double, 16>& world_to_camera, double u, double v) {
+  const Pose pose = PoseOf(world_to_camera);
+  const Vec3 d = RayDirection(pose, intrinsics, u, v);
+  return {pose.centre[0], pose.centre[1], pose.centre[2], d[0], d[1], d[2]};
+}
+
+}  // namespace hair

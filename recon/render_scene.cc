@@ -1,0 +1,184 @@
+#include "recon/render_scene.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "formats/cameras.h"
+#include "formats/errors.h"
+#include "formats/example_model.h"
+#include "formats/file_io.h"
+#include "formats/strand_formats.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void WritePng(const cv::Mat& image, const fs::path& path) {
+  std::vector<std::uint8_t> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw IoError(path.string() + ": OpenCV could not encode the image as PNG");
+  WriteFileAtomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+std::string FrameName(const char* stem, int i) {
+  char name[48];
+  std::snprintf(name, sizeof name, "%s-%05d.png", stem, i);
+  return name;
+}
+
+json OptionsJson(const SceneOptions& o) {
+  const CameraPathOptions& p = o.path;
+  const RenderOptions& r = o.render;
+  return json{{"path", {{"kind", CameraPathKindName(p.kind)}, {"frames", p.frames}, {"width", p.width}, {"height", p.height}, {"vertical_fov", p.vertical_fov},
+                        {"azimuth_min", p.azimuth_min}, {"azimuth_max", p.azimuth_max}, {"pitch", p.pitch}, {"distance", p.distance},
+                        {"distance_jitter", p.distance_jitter}, {"shake", p.shake}, {"target", p.target}, {"fps", p.fps}, {"seed", p.seed}}},
+              {"render", {{"hair_radius", r.hair_radius}, {"root_colour", r.root_colour}, {"tip_colour", r.tip_colour}, {"skin_colour", r.skin_colour},
+                          {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
+                          {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure}}},
+              {"blur_samples", o.blur_samples}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
+}
+
+}  // namespace
+
+void SceneOptions::Check() const {
+  path.Check();
+  render.Check();
+  if (blur_samples < 1 || blur_samples > 32) throw ValueError("render: blur samples must be in [1, 32]");
+  if (!(exposure_jitter >= 0 && exposure_jitter < 0.9) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure jitter or noise");
+}
+
+SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const SceneOptions& options, const fs::path& output, const ProgressCallback& progress) {
+  options.Check();
+  if (fs::exists(output) && !fs::exists(output / "scene.json")) {
+    throw IoError(output.string() + ": exists and is not a rendered scene (no scene.json); choose another output folder");
+  }
+  const fs::path partial = output.string() + ".partial";
+  const json parameters = OptionsJson(options);
+  // Resume only what the same options and the same inputs rendered.
+  const std::string inputs = std::to_string(hair.num_points()) + "/" + std::to_string(hair.num_strands()) + "/" + std::to_string(head.num_faces());
+  const json identity{{"options", parameters}, {"inputs", inputs}, {"cameras", options.cameras ? CamerasToJson(*options.cameras) : ""}};
+  bool resume = false;
+  try {
+    if (fs::exists(partial / "partial.json")) {
+      const auto bytes = ReadFileBytes(partial / "partial.json");
+      resume = json::parse(bytes.begin(), bytes.end()) == identity;
+    }
+  } catch (const std::exception&) {
+    resume = false;
+  }
+  if (!resume) fs::remove_all(partial);
+  fs::create_directories(partial / "frames");
+  fs::create_directories(partial / "truth");
+  WriteFileAtomically(partial / "partial.json", identity.dump(1));
+
+  CameraRig rig = options.cameras ? *options.cameras : MakeCameraPath(options.path);
+  if (rig.frames.empty()) throw ValueError("render: the cameras have no frame");
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    if (rig.frames[f].intrinsics && (rig.frames[f].intrinsics->width != rig.intrinsics.width || rig.frames[f].intrinsics->height != rig.intrinsics.height)) {
+      throw ValueError("render: frame " + std::to_string(f) + " of the cameras has its own image size; a video has one");
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "frame-%05zu.png", f);
+    rig.frames[f].file = name;
+  }
+  CameraRig written = rig;
+  for (CameraFrame& f : written.frames) f.file = "frames/" + f.file;
+  WriteCamerasJson(written, partial / "cameras.json");
+  WriteHairModel(hair, partial / "truth" / "strands.hair", StrandFormat::kCemYukselHair);
+  WriteTriangleMesh(head, partial / "truth" / "head.ply");
+
+  SplitMix64 random(options.path.seed * 0x2545f4914f6cdd1dull + 11);
+  std::vector<double> exposures(rig.frames.size());
+  for (double& e : exposures) e = 1.0 + options.exposure_jitter * (2 * random.Uniform() - 1);
+
+  RenderOptions render = options.render;
+  render.noise = options.noise;
+  const HairRenderer renderer(&head, &hair, render);
+  SceneReport report;
+  double seconds = 0;
+  const int n = int(rig.frames.size());
+  for (int i = 0; i < n; ++i) {
+    const char* stems[5] = {"frame", "hair", "person", "depth", "orientation"};
+    const fs::path files[5] = {partial / "frames" / FrameName(stems[0], i), partial / "truth" / FrameName(stems[1], i), partial / "truth" / FrameName(stems[2], i),
+                               partial / "truth" / FrameName(stems[3], i), partial / "truth" / FrameName(stems[4], i)};
+    bool done = resume;
+    for (const fs::path& f : files) done = done && fs::exists(f);
+    if (done) {
+      ++report.frames_kept;
+    } else {
+      const auto start = std::chrono::steady_clock::now();
+      FrameSettings settings;
+      settings.exposure = exposures[std::size_t(i)];
+      settings.noise_seed = options.path.seed * 1000003 + std::uint64_t(i);
+      settings.blur_samples = options.blur_samples;
+      // Blur towards halfway to the next frame (a shutter open half the frame interval).
+      const auto& pose = rig.frames[std::size_t(i)].world_to_camera;
+      if (options.blur_samples > 1 && i + 1 < n) {
+        settings.blur_to = pose;
+        for (std::size_t k = 0; k < 16; ++k) (*settings.blur_to)[k] = 0.5 * (pose[k] + rig.frames[std::size_t(i) + 1].world_to_camera[k]);
+      }
+      const RenderedFrame frame = renderer.Render(rig.IntrinsicsOf(rig.frames[std::size_t(i)]), pose, settings);
+      seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ++report.frames;
+      cv::Mat depth(frame.depth.size(), CV_16U), orientation(frame.orientation.size(), CV_16U);
+      for (int y = 0; y < depth.rows; ++y) {
+        for (int x = 0; x < depth.cols; ++x) {
+          depth.at<std::uint16_t>(y, x) = cv::saturate_cast<std::uint16_t>(std::lround(frame.depth.at<float>(y, x) * 1e4));
+          const float theta = frame.orientation.at<float>(y, x);
+          orientation.at<std::uint16_t>(y, x) = std::isnan(theta) ? 0 : std::uint16_t(1 + std::lround(theta / M_PI * 65534.0) % 65535);
+        }
+      }
+      // The frame last: its presence with the truth marks the frame done.
+      WritePng(frame.hair_mask, files[1]);
+      WritePng(frame.person_mask, files[2]);
+      WritePng(depth, files[3]);
+      WritePng(orientation, files[4]);
+      WritePng(frame.image, files[0]);
+    }
+    if (progress && !progress(std::size_t(i + 1), std::size_t(n))) throw IoError(partial.string() + ": stopped after frame " + std::to_string(i) + "; rerun to resume");
+  }
+  report.seconds_per_frame = report.frames > 0 ? seconds / report.frames : 0;
+
+  if (options.write_video) {
+    // H.264 in MP4 through OpenCV's FFmpeg backend; OpenCV picks the container from the name.
+    const fs::path video = partial / "video.partial.mp4";
+    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.path.fps, cv::Size(rig.intrinsics.width, rig.intrinsics.height));
+    if (!writer.isOpened()) throw IoError(video.string() + ": OpenCV could not open an H.264 writer (is FFmpeg with libx264 installed? scripts/install-deps.sh)");
+    for (int i = 0; i < n; ++i) {
+      const cv::Mat image = cv::imread((partial / "frames" / FrameName("frame", i)).string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw IoError((partial / "frames" / FrameName("frame", i)).string() + ": cannot read the frame back for the video");
+      writer.write(image);
+    }
+    writer.release();
+    fs::rename(video, partial / "video.mp4");
+    report.video_codec = "h264";
+  }
+  json scene{{"format", "hair-toolkit rendered scene"},
+             {"version", 1},
+             {"frames", n},
+             {"options", parameters},
+             {"exposures", exposures},
+             {"video", options.write_video ? "video.mp4" : ""},
+             {"video_codec", report.video_codec},
+             {"truth",
+              {{"hair_mask", "truth/hair-NNNNN.png: 255 where the first surface is hair"},
+               {"person_mask", "truth/person-NNNNN.png: 255 where it is hair or head"},
+               {"depth", "truth/depth-NNNNN.png: uint16, camera z in units of 0.1 mm, 0 where nothing"},
+               {"orientation", "truth/orientation-NNNNN.png: uint16, 0 off the hair, else 1 + round(theta / pi * 65534), theta in [0, pi), x right, y down"},
+               {"strands", "truth/strands.hair"},
+               {"head", "truth/head.ply"}}},
+             {"seconds_per_frame", report.seconds_per_frame}};
+  WriteFileAtomically(partial / "scene.json", scene.dump(1));
+  fs::remove(partial / "partial.json");
+  if (fs::exists(output)) fs::remove_all(output);
+  fs::rename(partial, output);
+  return report;
+}
+
+}  // namespace hair
