@@ -3,7 +3,8 @@ add_library(hair_recon STATIC
   camera_summary.cc camera_summary.h
   hairrecon_commands.cc hairrecon_commands.h
   render.cc render.h
-  render_scene.cc render_scene.h)
+  render_scene.cc render_scene.h
+  scene_set.cc scene_set.h)
 target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb opencv_imgproc opencv_imgcodecs opencv_videoio)
 set_source_files_properties(render.cc PROPERTIES COMPILE_OPTIONS "-O3")
 

@@ -16,6 +16,7 @@
 #include "indexer/procedural_head.h"
 #include "recon/camera_summary.h"
 #include "recon/render_scene.h"
+#include "recon/scene_set.h"
 #include "retrieval/hair_index.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
@@ -179,12 +180,30 @@ int RunRender(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunRenderSet(int argc, char** argv) {
+  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480) with its truth.", argv[0]);
+  std::string set, output;
+  app.add_option("set", set, "ci or benchmark")->required();
+  app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  ProgressBar bar("render-set " + set);
+  RenderSceneSet(set, output, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  std::printf("%s: scene set %s (%zu scenes)\n", output.c_str(), set.c_str(), SceneSet(set).size());
+  return kExitOk;
+}
+
 std::span<const Command> HairreconCommands() {
   static const Command commands[] = {
       {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
       {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
       {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
+      {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;
 }

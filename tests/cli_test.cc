@@ -195,5 +195,28 @@ TEST_F(Cli, HairreconChecksCamerasJson) {
   EXPECT_EQ(Hairrecon("cameras " + Path("broken.json")).exit_code, kExitFormatError);
 }
 
+TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
+  ASSERT_EQ(Hairindex("example " + Path("m.hair") + " --strands 200 --vertices 12").exit_code, kExitOk);
+  const Result render = Hairrecon("render " + Path("m.hair") + " --path interview --frames 3 --width 80 --height 60 --samples 1 -o " + Path("scene"));
+  ASSERT_EQ(render.exit_code, kExitOk) << render.output;
+  const CameraRig rig = ReadCamerasJson(dir_ / "scene" / "cameras.json");
+  EXPECT_EQ(rig.frames.size(), 3u);
+  EXPECT_EQ(rig.intrinsics.width, 80);
+  for (const char* f : {"video.mp4", "scene.json", "frames/frame-00002.png", "truth/hair-00002.png", "truth/depth-00000.png", "truth/strands.hair"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "scene" / f)) << f;
+  }
+  // Following the cameras of a scene reproduces its path.
+  const Result again = Hairrecon("render " + Path("m.hair") + " --path " + Path("scene/cameras.json") + " --samples 1 --no-blur -o " + Path("again"));
+  ASSERT_EQ(again.exit_code, kExitOk) << again.output;
+  EXPECT_EQ(ReadCamerasJson(dir_ / "again" / "cameras.json").frames.size(), 3u);
+  EXPECT_EQ(Hairrecon("render " + Path("m.hair") + " --path orbit -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("render " + Path("absent.hair") + " -o " + Path("x")).exit_code, kExitIoError);
+  EXPECT_EQ(Hairrecon("render " + Path("scene/scene.json") + " -o " + Path("x")).exit_code, kExitFormatError);
+  EXPECT_EQ(Hairrecon("render " + Path("m.hair") + " --frames 2 -o " + Path("scene/frames")).exit_code, kExitIoError);  // Not a scene folder.
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+  EXPECT_FALSE(fs::exists(dir_ / "x.partial"));
+  EXPECT_EQ(Hairrecon("render-set nope -o " + Path("x")).exit_code, kExitValueError);
+}
+
 }  // namespace
 }  // namespace hair
