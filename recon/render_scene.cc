@@ -41,7 +41,7 @@ json OptionsJson(const SceneOptions& o) {
               {"render", {{"hair_radius", r.hair_radius}, {"root_colour", r.root_colour}, {"tip_colour", r.tip_colour}, {"skin_colour", r.skin_colour},
                           {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
                           {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure}}},
-              {"blur_samples", o.blur_samples}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
+              {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
 }
 
 }  // namespace
@@ -51,6 +51,7 @@ void SceneOptions::Check() const {
   render.Check();
   if (blur_samples < 1 || blur_samples > 32) throw ValueError("render: blur samples must be in [1, 32]");
   if (!(exposure_jitter >= 0 && exposure_jitter < 0.9) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure jitter or noise");
+  if (!(shutter >= 0 && shutter <= 1)) throw ValueError("render: the shutter must be a fraction of the frame interval, in [0, 1]");
 }
 
 SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const SceneOptions& options, const fs::path& output, const ProgressCallback& progress) {
@@ -117,11 +118,11 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
       settings.exposure = exposures[std::size_t(i)];
       settings.noise_seed = options.path.seed * 1000003 + std::uint64_t(i);
       settings.blur_samples = options.blur_samples;
-      // Blur towards halfway to the next frame (a shutter open half the frame interval).
+      // Blur over the shutter time towards the next frame's pose.
       const auto& pose = rig.frames[std::size_t(i)].world_to_camera;
       if (options.blur_samples > 1 && i + 1 < n) {
         settings.blur_to = pose;
-        for (std::size_t k = 0; k < 16; ++k) (*settings.blur_to)[k] = 0.5 * (pose[k] + rig.frames[std::size_t(i) + 1].world_to_camera[k]);
+        for (std::size_t k = 0; k < 16; ++k) (*settings.blur_to)[k] = (1 - options.shutter) * pose[k] + options.shutter * rig.frames[std::size_t(i) + 1].world_to_camera[k];
       }
       const RenderedFrame frame = renderer.Render(rig.IntrinsicsOf(rig.frames[std::size_t(i)]), pose, settings);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

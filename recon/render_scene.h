@@ -31,9 +31,10 @@ struct SceneOptions {
   /// Cameras read from a cameras.json, instead of `path`'s (its frame files are renamed).
   std::optional<CameraRig> cameras;
   RenderOptions render;
-  /// Motion blur: each frame averages this many views between its pose and halfway to the next
-  /// frame's (1: none).
+  /// Motion blur: each frame averages `blur_samples` views over the shutter time, a fraction of
+  /// the interval to the next frame (a 1/60 s shutter at 10 frames a second is 1/6); 1: none.
   int blur_samples = 3;
+  double shutter = 1.0 / 6.0;
   /// Exposure varies from frame to frame by up to this fraction either way (auto exposure).
   double exposure_jitter = 0.06;
   /// Sensor noise, 8-bit levels (standard deviation).

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
@@ -134,7 +135,9 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
 
   if (!options.exhaustive && candidates.size() > std::size_t(options.exact_candidates)) {
-    // Fast stage: a spread subset of the query against every candidate's coarse samples.
+    // Fast stage: a spread subset of the query against every candidate's coarse samples. (Every
+    // k-th point instead did worse on average at 35,000 styles: recall@20 0.80 against 0.85 with
+    // 300 exact candidates, 0.93 against 0.95 with 1,000; benchmarks/RESULTS.md.)
     const auto fast_start = Clock::now();
     const OrientedPoints few = CoarseSamples(query.strands, options.fast_query_points);
     std::vector<std::pair<double, std::size_t>> scores(candidates.size());
@@ -145,6 +148,9 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
     });
     std::partial_sort(scores.begin(), scores.begin() + options.exact_candidates, scores.end());
     candidates.clear();
+    // In index order: neighbouring styles share shards and file pages. (Best first, which lowers
+    // the top K's threshold sooner, measured slower at 35,000 styles: 0.58 against 0.50 s p50; the
+    // reads, not the searches, are the cost.)
     for (int c = 0; c < options.exact_candidates; ++c) candidates.push_back(scores[std::size_t(c)].second);
     std::sort(candidates.begin(), candidates.end());
     result.seconds_fast = SecondsSince(fast_start);
@@ -156,9 +162,10 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   std::atomic<std::size_t> done{0}, abandoned{0};
   std::atomic<bool> stop{false};
   std::mutex progress_mutex;
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
-      if (stop) return;
+  // Workers take candidates in list order.
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t c; !stop && (c = next++) < candidates.size();) {
       const std::size_t i = candidates[c];
       const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
       const double distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
@@ -169,7 +176,12 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
         std::lock_guard lock(progress_mutex);
         if (!progress(finished, candidates.size())) stop = true;
       }
-    });
+    }
+  };
+  arena.execute([&] {
+    tbb::task_group workers;
+    for (int w = 0; w < arena.max_concurrency(); ++w) workers.run(work);
+    workers.wait();
   });
   if (stop) throw IoError("retrieval: stopped before every candidate was ranked");
   for (const auto& [distance, i] : top.Sorted()) {

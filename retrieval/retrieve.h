@@ -40,11 +40,13 @@ struct RetrievalOptions {
   /// point nearby) cannot outweigh the rest.
   double point_cap = 0.05;
   /// The fast path: a first stage ranks every candidate by Eq. 1 between `fast_query_points` of
-  /// the query's points and the style's coarse samples (at most 512, held in memory), and only the
-  /// best `exact_candidates` go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
+  /// the query's points and the style's coarse samples (at most 2,048, held in memory), and only
+  /// the best `exact_candidates` go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
   /// (the baseline the fast path's recall is measured against).
   bool exhaustive = false;
-  int exact_candidates = 300;
+  /// Measured at 35,000 styles (benchmarks/RESULTS.md): recall@20 0.85 with 300 (0.29 s p50),
+  /// 0.95 with 1,000 (0.50 s), 0.98 with 4,000 (1.36 s).
+  int exact_candidates = 1000;
   int fast_query_points = 128;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
@@ -70,11 +72,11 @@ struct RetrievalResult {
   double seconds_prune = 0, seconds_fast = 0, seconds_rank = 0, seconds_total = 0;
 };
 
-/// Styles kept by pruning, in index order.
 /// The fast stage's score of one style: Eq. 1 from `query` (a few of the query's points) to the
 /// style's coarse samples, each point capped at `point_cap`, brute force. Metres.
 double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap);
 
+/// Styles kept by pruning, in index order.
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options);
 
 /// Deterministic. Exhaustive: every candidate's Eq. 1 distance is computed (or abandoned once it

@@ -9,7 +9,10 @@
 #      verifies the index,
 #   6. makes a video-like query from one style (hairrecon make-query: visible strands within
 #      +-75 degrees, fragmented, noisy; and X_h) and retrieves it (hairrecon query, Eq. 1),
-#   7. writes a report (report.txt) beside the outputs.
+#   7. renders the queried style on the procedural head: a selfie video of 24 frames at 320 x 240
+#      with its truth (hairrecon render: frames, video.mp4, cameras.json, masks, depth, 2D
+#      orientation) and a turntable preview (preview.png),
+#   8. writes a report (report.txt) beside the outputs.
 # Later stages (database, index, video, reconstruction) extend this script as they land.
 # Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
 set -euo pipefail
@@ -57,6 +60,9 @@ build_line=$("$hairindex" build "$out/db" -o "$out/index" --styles-per-shard 12 
 verify_line=$("$hairindex" verify "$out/index")
 query_made=$("$hairrecon" make-query --index "$out/index" --style 5 -o "$out/query.ply" --hull-output "$out/query-hull.obj" --seed 3)
 query_ranked=$("$hairrecon" query --index "$out/index" --strands "$out/query.ply" --hull "$out/query-hull.obj" -k 5)
+style_file="$out/db/$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['styles'][5]['file'])" "$out/db/manifest.json")"
+render_line=$("$hairrecon" render "$style_file" --path selfie --frames 24 --width 320 --height 240 -o "$out/scene" 2>/dev/null)
+preview_line=$("$hairrecon" render "$style_file" --preview -o "$out/preview" 2>/dev/null)
 end=$(date +%s.%N)
 {
   echo
@@ -69,6 +75,10 @@ end=$(date +%s.%N)
   echo
   echo "retrieval: $query_made"
   echo "$query_ranked" | sed 's/^/  /'
+  echo
+  echo "rendered scene: $render_line"
+  echo "  frames/, video.mp4 (H.264), cameras.json, truth/ (hair and person masks, depth, 2D orientation)"
+  echo "turntable preview: $preview_line; preview/preview.png"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
