@@ -33,7 +33,9 @@ TEST(StoredKdTree, AnswersAsFlannsTreeOnRandomSetsWithBoundsAndQueriesOutside) {
         for (float bound : {1e30f, 0.02f}) {
           const auto c = stored.NearestCompatible(p, t, bound), d = reference.NearestCompatible(p, t, bound);
           ASSERT_EQ(c.index, d.index) << "n " << n << " query " << i << " bound " << bound;
-          if (c.index != StoredKdTree::Neighbour::kNone) ASSERT_EQ(c.squared_distance, d.squared_distance);
+          if (c.index != StoredKdTree::Neighbour::kNone) {
+            ASSERT_EQ(c.squared_distance, d.squared_distance);
+          }
         }
       }
     }
