@@ -134,8 +134,8 @@ void RenderOptions::Check() const {
   if (!(hair_radius > 0 && hair_radius < 0.05)) throw ValueError("render: the hair radius must be in (0, 0.05) metres");
   if (samples_per_side < 1 || samples_per_side > 8) throw ValueError("render: samples per side must be in [1, 8]");
   if (!(exposure > 0 && exposure < 100) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure or noise");
-  if (!(light_intensity >= 0) || !(ambient >= 0) || jobs < 0) throw ValueError("render: bad light or jobs");
-  if (!(Dot(light_direction, light_direction) > 0)) throw ValueError("render: the light direction must not be zero");
+  if (!(light_intensity >= 0) || !(fill_intensity >= 0) || !(ambient >= 0) || jobs < 0) throw ValueError("render: bad light or jobs");
+  if (!(Dot(light_direction, light_direction) > 0) || !(Dot(fill_direction, fill_direction) > 0)) throw ValueError("render: a light direction must not be zero");
 }
 
 struct HairRenderer::Impl {
@@ -148,7 +148,7 @@ struct HairRenderer::Impl {
   std::vector<float> hair_vertices;         // x, y, z, radius.
   std::vector<unsigned> hair_segments;      // First vertex of each segment.
   std::vector<float> hair_parameter;        // Per vertex: 0 at the root, 1 at the tip.
-  Vec3 light;
+  Vec3 light, fill;
 
   struct Hit {
     enum Kind { kNone, kHead, kHair } kind = kNone;
@@ -227,24 +227,29 @@ struct HairRenderer::Impl {
     if (hit.kind == Hit::kHair) {
       // Kajiya-Kay: diffuse by the sine between tangent and light, specular around the cone of
       // reflection (the half vector perpendicular to the tangent).
-      const double tl = Dot(hit.tangent, light);
-      const double diffuse = std::sqrt(std::max(0.0, 1 - tl * tl));
-      const Vec3 half = Normalized(Add(light, view));
-      const double th = Dot(hit.tangent, half);
-      const double specular = std::pow(std::sqrt(std::max(0.0, 1 - th * th)), 80.0);
+      auto kajiya_kay = [&](const Vec3& to_light, double& diffuse, double& specular) {
+        const double tl = Dot(hit.tangent, to_light);
+        diffuse = std::sqrt(std::max(0.0, 1 - tl * tl));
+        const double th = Dot(hit.tangent, Normalized(Add(to_light, view)));
+        specular = std::pow(std::sqrt(std::max(0.0, 1 - th * th)), 80.0);
+      };
+      double diffuse, specular, fill_diffuse, fill_specular;
+      kajiya_kay(light, diffuse, specular);
+      kajiya_kay(fill, fill_diffuse, fill_specular);
       Vec3 colour{};
       for (int k = 0; k < 3; ++k) {
         const double albedo = (1 - hit.parameter) * options.root_colour[k] + hit.parameter * options.tip_colour[k];
-        colour[k] = albedo * (options.ambient + 0.8 * lit * diffuse) + 0.12 * lit * specular;
+        colour[k] = albedo * (options.ambient + 0.8 * (lit * diffuse + options.fill_intensity * fill_diffuse)) +
+                    0.12 * (lit * specular + options.fill_intensity * fill_specular);
       }
       return colour;
     }
     // Skin: Lambert with a texture (pores and blotches) that features can be matched on.
     const Vec3& p = hit.position;
     const double texture = 0.8 + 0.35 * Fractal(300 * p[0], 300 * p[1], 300 * p[2]) - (ValueNoise(900 * p[0], 900 * p[1], 900 * p[2]) > 0.82 ? 0.25 : 0.0);
-    const double lambert = std::max(0.0, Dot(hit.normal, light));
+    const double lambert = std::max(0.0, Dot(hit.normal, light)), fill_lambert = std::max(0.0, Dot(hit.normal, fill));
     Vec3 colour{};
-    for (int k = 0; k < 3; ++k) colour[k] = options.skin_colour[k] * texture * (options.ambient + lit * lambert);
+    for (int k = 0; k < 3; ++k) colour[k] = options.skin_colour[k] * texture * (options.ambient + lit * lambert + options.fill_intensity * fill_lambert);
     return colour;
   }
 };
@@ -254,6 +259,7 @@ HairRenderer::HairRenderer(const TriangleMesh* head, const HairModel* hair, cons
   Impl& m = *impl_;
   m.options = options;
   m.light = Normalized(options.light_direction);
+  m.fill = Normalized(options.fill_direction);
   m.device.reset(rtcNewDevice(nullptr));
   if (!m.device) throw IoError("render: Embree could not create a device");
   m.scene.reset(rtcNewScene(m.device.get()));

@@ -1,6 +1,6 @@
 // An Embree renderer for scenes with known truth (issue 6): the head mesh with a textured skin,
 // the hair as round curves with a radius and Kajiya-Kay shading (colour from root to tip), a
-// directional light with shadows, and a textured room around them, so that structure from motion
+// key light with shadows and a fill light, and a textured room around them, so that structure from motion
 // finds features as it would in a video. Per pixel it also gives the truth: hair mask, person mask
 // (head and hair), depth, and the hair's 2D orientation.
 #pragma once
@@ -25,9 +25,13 @@ struct RenderOptions {
   /// Linear RGB albedos: hair at the root and at the tip, skin.
   std::array<float, 3> root_colour{0.09f, 0.055f, 0.03f}, tip_colour{0.30f, 0.20f, 0.10f};
   std::array<float, 3> skin_colour{0.78f, 0.56f, 0.45f};
-  /// Towards the light, in the world (normalised); its intensity, and the ambient light.
+  /// Towards the key light, in the world (normalised); its intensity, and the ambient light. The
+  /// key light casts shadows.
   std::array<double, 3> light_direction{0.35, 0.75, 0.55};
   double light_intensity = 2.6, ambient = 0.30;
+  /// A fill light from the other side, without shadows (0: none).
+  std::array<double, 3> fill_direction{-0.6, 0.3, 0.5};
+  double fill_intensity = 0.6;
   bool shadows = true;
   /// The room around the scene: fixed in the world, or fixed to the camera (a fixed camera
   /// filming a turning head: the background does not move in the image).

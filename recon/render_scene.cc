@@ -39,7 +39,8 @@ json OptionsJson(const SceneOptions& o) {
                         {"azimuth_min", p.azimuth_min}, {"azimuth_max", p.azimuth_max}, {"pitch", p.pitch}, {"distance", p.distance},
                         {"distance_jitter", p.distance_jitter}, {"shake", p.shake}, {"target", p.target}, {"fps", p.fps}, {"seed", p.seed}}},
               {"render", {{"hair_radius", r.hair_radius}, {"root_colour", r.root_colour}, {"tip_colour", r.tip_colour}, {"skin_colour", r.skin_colour},
-                          {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
+                          {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"fill_direction", r.fill_direction},
+                          {"fill_intensity", r.fill_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
                           {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure}}},
               {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
 }
