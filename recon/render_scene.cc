@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "formats/cameras.h"
+#include "formats/checksum.h"
 #include "formats/errors.h"
 #include "formats/example_model.h"
 #include "formats/file_io.h"
@@ -63,7 +64,10 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   const fs::path partial = output.string() + ".partial";
   const json parameters = OptionsJson(options);
   // Resume only what the same options and the same inputs rendered.
-  const std::string inputs = std::to_string(hair.num_points()) + "/" + std::to_string(hair.num_strands()) + "/" + std::to_string(head.num_faces());
+  auto hash = [](const auto& values) {
+    return ChecksumHex(Checksum64({reinterpret_cast<const std::uint8_t*>(values.data()), values.size() * sizeof(values[0])}));
+  };
+  const std::string inputs = hash(hair.points) + hash(hair.strand_offsets) + hash(head.vertices) + hash(head.faces);
   const json identity{{"options", parameters}, {"inputs", inputs}, {"cameras", options.cameras ? CamerasToJson(*options.cameras) : ""}};
   bool resume = false;
   try {

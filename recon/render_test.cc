@@ -241,6 +241,20 @@ TEST(RenderScene, WritesFramesTruthCamerasAndAnH264VideoAndRefusesOtherFolders) 
   for (cv::Mat image; video.read(image);) ++frames;
   EXPECT_EQ(frames, 3);
   EXPECT_FALSE(fs::exists(root / "scene.partial"));
+  // Stopped after two frames: nothing under the final name; a rerun keeps the two frames.
+  fs::remove_all(root / "scene");
+  EXPECT_THROW(RenderScene(hair, moved, options, root / "scene", [](std::size_t done, std::size_t) { return done < 2; }), IoError);
+  EXPECT_FALSE(fs::exists(root / "scene"));
+  EXPECT_TRUE(fs::exists(root / "scene.partial" / "frames" / "frame-00001.png"));
+  const SceneReport resumed = RenderScene(hair, moved, options, root / "scene");
+  EXPECT_EQ(resumed.frames_kept, 2);
+  EXPECT_EQ(resumed.frames, 1);
+  EXPECT_FALSE(fs::exists(root / "scene.partial"));
+  // Other options start again.
+  options.noise = 5;
+  EXPECT_THROW(RenderScene(hair, moved, options, root / "scene", [](std::size_t done, std::size_t) { return done < 1; }), IoError);
+  options.noise = 2;
+  EXPECT_EQ(RenderScene(hair, moved, options, root / "scene").frames_kept, 0);
   // A folder that is not a scene is not replaced.
   fs::create_directories(root / "other");
   EXPECT_THROW(RenderScene(hair, moved, options, root / "other"), IoError);
