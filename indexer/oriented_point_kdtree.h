@@ -3,11 +3,12 @@
 // positive dot product with the query's. The search filters during the tree descent, so it goes
 // on until a compatible sample is found and no closer one can exist, in one traversal.
 //
-// The index stores the samples, not the tree: a tree is rebuilt on load. Measured
-// (benchmarks/RESULTS.md, "k-d trees"): a build takes 3.4 ms for 26,000 samples and loading FLANN's
-// serialised form 0.5 ms, but that form takes 17 bytes per sample against the stored samples' 7
-// (the index would be 2.4 times larger) and FLANN does not validate it, so a damaged shard could
-// crash the reader instead of being reported.
+// Retrieval does not build these: the index stores each style's samples in the order of a k-d
+// tree (indexer/stored_kdtree.h), searched as read. This FLANN tree is the reference that
+// `hairindex verify` and the tests check the stored one against, and serves point sets that are
+// not in the index (query makers, benchmarks). FLANN's serialised form was measured and not
+// stored (benchmarks/RESULTS.md, "k-d trees"): 17 bytes a sample against the samples' 9, and
+// FLANN does not validate it.
 #pragma once
 
 #include <cstdint>
