@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/measure_support.h"
 #include "formats/allocator_tuning.h"
 #include "formats/file_io.h"
 #include "formats/strand_formats.h"
@@ -30,13 +31,6 @@ namespace {
 using namespace hair;
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values.empty() ? 0.0 : values[values.size() / 2];
-}
 
 }  // namespace
 
@@ -70,11 +64,11 @@ int main(int argc, char** argv) {
   for (const fs::path& file : files) {
     auto start = Clock::now();
     const HairModel model = ReadHairModel(file);
-    read_seconds += Seconds(start);
+    read_seconds += SecondsSince(start);
     start = Clock::now();
     RoughMeshReport report;
     StyleRecord record = ComputeStyleRecord(model, options, &report);
-    record_seconds += Seconds(start);
+    record_seconds += SecondsSince(start);
     sum.attempts += report.attempts;
     sum.seconds_voxelise += report.seconds_voxelise;
     sum.seconds_level_set += report.seconds_level_set;
@@ -89,7 +83,7 @@ int main(int argc, char** argv) {
     shard.records.push_back(std::move(record));
   }
   const double n = double(files.size());
-  std::printf("# index_measure\n\n%zu styles of %s (median %.0f strands), one core\n\n", files.size(), database.c_str(), Median(strands));
+  std::printf("# index_measure\n\n%zu styles of %s (median %.0f strands), one core\n\n", files.size(), database.c_str(), Percentile(strands, 0.5));
   std::printf("## Style record, per style\n\nread %.1f ms; record %.1f ms: rough mesh %.1f ms in %.2f builds (voxelise %.1f, level set %.1f, mesh %.1f, smoothing %.1f, "
               "inner layer %.1f ms), the rest (samples, metadata) %.1f ms\n",
               1e3 * read_seconds / n, 1e3 * record_seconds / n,
@@ -97,7 +91,7 @@ int main(int argc, char** argv) {
               1e3 * sum.seconds_voxelise / n, 1e3 * sum.seconds_level_set / n, 1e3 * sum.seconds_mesh / n, 1e3 * sum.seconds_smooth / n, 1e3 * sum.seconds_inner_layer / n,
               1e3 * (record_seconds - (sum.seconds_voxelise + sum.seconds_level_set + sum.seconds_mesh + sum.seconds_smooth + sum.seconds_inner_layer)) / n);
   std::printf("rough-mesh vertices: min %.0f, median %.0f, max %.0f; samples: min %.0f, median %.0f, max %.0f\n\n", *std::min_element(vertices.begin(), vertices.end()),
-              Median(vertices), *std::max_element(vertices.begin(), vertices.end()), *std::min_element(samples.begin(), samples.end()), Median(samples),
+              Percentile(vertices, 0.5), *std::max_element(vertices.begin(), vertices.end()), *std::min_element(samples.begin(), samples.end()), Percentile(samples, 0.5),
               *std::max_element(samples.begin(), samples.end()));
 
   // Shard bytes, and the part the samples take (the same shard without them).
@@ -123,12 +117,12 @@ int main(int argc, char** argv) {
   for (const StyleRecord& r : stored.records) {
     auto start = Clock::now();
     const OrientedPointKdTree tree(r.samples);
-    build_seconds += Seconds(start);
+    build_seconds += SecondsSince(start);
     const std::vector<std::uint8_t> bytes = tree.Serialize();
     serialised_bytes += double(bytes.size());
     start = Clock::now();
     const OrientedPointKdTree loaded(r.samples, bytes, r.source_path);
-    load_seconds += Seconds(start);
+    load_seconds += SecondsSince(start);
     // Queries: the style's own samples, offset by 5 mm (a query near the style, as in retrieval).
     start = Clock::now();
     for (std::size_t j = 0; j < r.samples.size(); j += 7) {
@@ -138,7 +132,7 @@ int main(int argc, char** argv) {
       (void)found;
       ++queries;
     }
-    query_seconds += Seconds(start);
+    query_seconds += SecondsSince(start);
   }
   // The stored k-d tree (the samples as read are in its order: nothing to build), the same queries.
   double stored_query_seconds = 0;
@@ -151,14 +145,14 @@ int main(int argc, char** argv) {
       volatile auto found = tree.NearestCompatible(q, &r.samples.tangents[3 * j]).index;
       (void)found;
     }
-    stored_query_seconds += Seconds(start);
+    stored_query_seconds += SecondsSince(start);
   }
   // The uniform grid of the retrieval layer, for comparison (build and the same queries).
   double grid_build_seconds = 0, grid_query_seconds = 0;
   for (const StyleRecord& r : stored.records) {
     auto start = Clock::now();
     const OrientedPointGrid grid(r.samples, 0.01f);
-    grid_build_seconds += Seconds(start);
+    grid_build_seconds += SecondsSince(start);
     start = Clock::now();
     for (std::size_t j = 0; j < r.samples.size(); j += 7) {
       const float* p = &r.samples.positions[3 * j];
@@ -166,7 +160,7 @@ int main(int argc, char** argv) {
       volatile float found = grid.NearestCompatible(q, &r.samples.tangents[3 * j], 1.0f);
       (void)found;
     }
-    grid_query_seconds += Seconds(start);
+    grid_query_seconds += SecondsSince(start);
   }
   std::printf("## k-d trees (FLANN single k-d tree, leaf size 12)\n\nbuild %.2f ms per style; load from FLANN's serialised form %.2f ms per style; serialised form "
               "%.1f kB per style (%.1f bytes per sample; the stored samples take %.2f)\n",

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/measure_support.h"
 #include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
 #include "indexer/index_build.h"
@@ -35,12 +36,6 @@ namespace {
 
 using namespace hair;
 namespace fs = std::filesystem;
-
-double Percentile(std::vector<double> values, double q) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  return values[std::min(values.size() - 1, std::size_t(q * double(values.size())))];
-}
 
 long RankOf(const std::vector<RankedStyle>& ranked, std::size_t i) {
   const auto it = std::find_if(ranked.begin(), ranked.end(), [&](const RankedStyle& s) { return s.index == i; });

@@ -7,8 +7,6 @@
 //   --sweep: also the fast path with these exact-candidate counts, on the queries ranked exhaustively.
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
 //   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/measure_support.h"
 #include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
 #include "indexer/rough_mesh.h"
@@ -29,18 +28,6 @@ namespace {
 
 using namespace hair;
 namespace fs = std::filesystem;
-
-double Percentile(std::vector<double> values, double q) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  return values[std::min(values.size() - 1, std::size_t(q * double(values.size())))];
-}
-
-double PeakMegabytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 }  // namespace
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "benchmarks/measure_support.h"
 #include "formats/allocator_tuning.h"
 #include "formats/example_model.h"
 #include "formats/mesh.h"
@@ -26,8 +27,6 @@ namespace {
 
 using namespace hair;
 using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 // Area-uniform samples on a mesh.
 std::vector<openvdb::Vec3d> SampleSurface(const TriangleMesh& m, int count, std::uint64_t seed) {
@@ -114,7 +113,7 @@ void MeasureSpeed(const ProceduralHead& head, int styles, int vertices, const ch
     }
     points += model.num_points();
   }
-  const double seconds = Seconds(start);
+  const double seconds = SecondsSince(start);
   std::printf("%s (%zu strands x %d vertices, %d styles, one core): %.2f styles/s (%.3f s per style), %.2f MB per style; vertices inside the head: %zu "
               "of %zu (%.2g), deeper than 1 mm: %zu\n",
               label, head.num_roots(), vertices, styles, styles / seconds, seconds / styles, bytes / 1e6 / styles, inside, points, double(inside) / points,
@@ -177,7 +176,7 @@ void MeasureDiversity(int styles, int strands, int vertices, int queries) {
   };
   std::printf("\n## Diversity\n\n%d styles of the default database (seed 1), %d strands x %d vertices; Eq. 1 as the mean distance of a query point to the\n"
               "nearest target point with a compatible tangent, symmetrised ((A->B + B->A) / 2), %d query points per style; %.1f s\n",
-              styles, strands, vertices, queries, Seconds(start));
+              styles, strands, vertices, queries, SecondsSince(start));
   std::printf("pairwise distance (mm): min %.2f  p5 %.2f  p25 %.2f  median %.2f  p75 %.2f  p95 %.2f  max %.2f\n", 1000 * percentile(pair_distances, 0),
               1000 * percentile(pair_distances, 0.05), 1000 * percentile(pair_distances, 0.25), 1000 * percentile(pair_distances, 0.5),
               1000 * percentile(pair_distances, 0.75), 1000 * percentile(pair_distances, 0.95), 1000 * percentile(pair_distances, 1));
@@ -208,7 +207,7 @@ int main(int argc, char** argv) {
   const auto start = Clock::now();
   ProceduralHeadOptions options;
   const ProceduralHead head = BuildProceduralHead(options);
-  std::printf("# synth_measure\n\nhead built in %.2f s (10,000 roots)\n\n", Seconds(start));
+  std::printf("# synth_measure\n\nhead built in %.2f s (10,000 roots)\n\n", SecondsSince(start));
   MeasureHead(head);
   std::printf("## Speed, size, collisions\n\n");
   MeasureSpeed(head, quick ? 2 : 8, 100, "full size");

@@ -4,6 +4,8 @@
 // library). The full procedural hairstyle generator is `hairindex synth`.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "formats/hair_model.h"
@@ -44,6 +46,11 @@ class SplitMix64 {
   /// Uniform in [0, 1).
   double Uniform() { return static_cast<double>(Next() >> 11) * (1.0 / 9007199254740992.0); }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  /// Standard normal (Box-Muller).
+  double Gaussian() {
+    const double u = std::max(Uniform(), 1e-300), v = Uniform();
+    return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
+  }
 
  private:
   std::uint64_t state_;

@@ -8,8 +8,9 @@
 
 namespace hair {
 
-std::array<double, 3> CameraCentre(const CameraFrame& frame) {
-  const auto& m = frame.world_to_camera;
+std::array<double, 3> CameraCentre(const CameraFrame& frame) { return CameraCentre(frame.world_to_camera); }
+
+std::array<double, 3> CameraCentre(const std::array<double, 16>& m) {
   std::array<double, 3> c{};
   for (int k = 0; k < 3; ++k) c[k] = -(m[0 + k] * m[3] + m[4 + k] * m[7] + m[8 + k] * m[11]);
   return c;

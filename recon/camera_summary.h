@@ -24,6 +24,8 @@ CameraSummary SummarizeCameras(const CameraRig& rig, const std::array<double, 3>
 
 /// The camera centre -R^T t of a world-to-camera pose.
 std::array<double, 3> CameraCentre(const CameraFrame& frame);
+/// The same from a row-major world-to-camera matrix: -R^T t.
+std::array<double, 3> CameraCentre(const std::array<double, 16>& world_to_camera);
 
 std::string FormatCameraSummary(const CameraRig& rig, const CameraSummary& summary, bool json);
 

@@ -166,7 +166,8 @@ int RunRender(int argc, char** argv) {
   if (preview) {
     // Eight views side by side, for a look without a video player.
     std::vector<cv::Mat> views;
-    for (int f = 0; f < 24; f += 3) views.push_back(cv::imread((std::filesystem::path(output) / "frames" / ("frame-" + std::string(5 - std::to_string(f).size(), '0') + std::to_string(f) + ".png")).string()));
+    const CameraRig rig = ReadCamerasJson(std::filesystem::path(output) / "cameras.json");
+    for (std::size_t f = 0; f < 24; f += 3) views.push_back(cv::imread((std::filesystem::path(output) / rig.frames.at(f).file).string()));
     cv::Mat top, bottom, sheet;
     cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
     cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);

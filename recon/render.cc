@@ -10,6 +10,7 @@
 
 #include "formats/errors.h"
 #include "formats/example_model.h"
+#include "recon/camera_summary.h"
 
 namespace hair {
 namespace {
@@ -92,7 +93,7 @@ struct Pose {
 Pose PoseOf(const std::array<double, 16>& m) {
   Pose pose;
   for (int r = 0; r < 3; ++r) pose.rows[r] = {m[4 * r], m[4 * r + 1], m[4 * r + 2]};
-  for (int k = 0; k < 3; ++k) pose.centre[k] = -(m[k] * m[3] + m[4 + k] * m[7] + m[8 + k] * m[11]);
+  pose.centre = CameraCentre(m);
   return pose;
 }
 
@@ -373,8 +374,7 @@ RenderedFrame HairRenderer::Render(const CameraIntrinsics& k, const std::array<d
         for (int c = 0; c < 3; ++c) {
           double value = ToSrgb8(sum[c] * scale);
           if (m.options.noise > 0) {
-            const double u1 = std::max(noise.Uniform(), 1e-300), u2 = noise.Uniform();
-            value += m.options.noise * std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+            value += m.options.noise * noise.Gaussian();
           }
           pixel[2 - c] = cv::saturate_cast<std::uint8_t>(value);  // BGR.
         }

@@ -15,11 +15,6 @@ double AzimuthDegrees(const float* p, const std::array<double, 3>& centre) {
   return std::atan2(double(p[0]) - centre[0], double(p[2]) - centre[2]) * 180.0 / M_PI;
 }
 
-double Gaussian(SplitMix64& random) {
-  const double u = std::max(random.Uniform(), 1e-300), v = random.Uniform();
-  return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
-}
-
 // Pieces shorter than this are dropped, metres (a buzz cut's strands are about a centimetre).
 constexpr double kShortestFragment = 0.003;
 
@@ -107,14 +102,14 @@ MadeQuery MakeVideoLikeQuery(const HairModel& style, const TriangleMesh& rough_m
     // offset drawn at each end and blended along the fragment, plus a fifth of it per vertex.
     double head[3], tail[3];
     for (int k = 0; k < 3; ++k) {
-      head[k] = sigma * Gaussian(random);
-      tail[k] = sigma * Gaussian(random);
+      head[k] = sigma * random.Gaussian();
+      tail[k] = sigma * random.Gaussian();
     }
     std::vector<float> points;
     const double last = double(f.end - f.begin - 1);
     for (std::uint32_t v = f.begin; v < f.end; ++v) {
       const double t = last > 0 ? double(v - f.begin) / last : 0.0;
-      for (int k = 0; k < 3; ++k) points.push_back(float(style.point(v)[k] + (1 - t) * head[k] + t * tail[k] + 0.2 * sigma * Gaussian(random)));
+      for (int k = 0; k < 3; ++k) points.push_back(float(style.point(v)[k] + (1 - t) * head[k] + t * tail[k] + 0.2 * sigma * random.Gaussian()));
     }
     if (flip) {
       for (std::size_t a = 0, b = points.size() / 3 - 1; a < b; ++a, --b) {

@@ -2,7 +2,6 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
@@ -162,10 +161,9 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   std::atomic<std::size_t> done{0}, abandoned{0};
   std::atomic<bool> stop{false};
   std::mutex progress_mutex;
-  // Workers take candidates in list order.
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t c; !stop && (c = next++) < candidates.size();) {
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
+      if (stop) return;
       const std::size_t i = candidates[c];
       const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
       const double distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
@@ -176,12 +174,7 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
         std::lock_guard lock(progress_mutex);
         if (!progress(finished, candidates.size())) stop = true;
       }
-    }
-  };
-  arena.execute([&] {
-    tbb::task_group workers;
-    for (int w = 0; w < arena.max_concurrency(); ++w) workers.run(work);
-    workers.wait();
+    });
   });
   if (stop) throw IoError("retrieval: stopped before every candidate was ranked");
   for (const auto& [distance, i] : top.Sorted()) {

@@ -10,6 +10,7 @@
 
 #include "formats/errors.h"
 #include "indexer/oriented_point_kdtree.h"
+#include "retrieval/strand_distance.h"
 #include "retrieval/top_k.h"
 
 namespace hair {
@@ -81,14 +82,9 @@ double StrandDistance2D(const std::vector<ProjectedView>& query, const std::vect
   double sum = 0;
   for (std::size_t v = 0; v < query.size(); ++v) {
     if (query[v].size() == 0) continue;
-    const OrientedPointKdTree tree(style[v]);
-    for (std::size_t i = 0; i < query[v].size(); ++i) {
-      const double budget = give_up_above - sum;
-      const double bound = std::isfinite(budget) ? std::min(budget, point_cap) : point_cap;
-      const auto nearest = tree.NearestCompatible(&query[v].positions[3 * i], &query[v].tangents[3 * i], float(bound * 1.0001));
-      sum += nearest.index == OrientedPointKdTree::Neighbour::kNone ? point_cap : std::min(std::sqrt(double(nearest.squared_distance)), point_cap);
-      if (sum > give_up_above) return std::numeric_limits<double>::infinity();
-    }
+    // Eq. 1 within the frame, with what is left of the budget.
+    sum += StrandDistance(query[v], OrientedPointKdTree(style[v]), point_cap, give_up_above - sum);
+    if (sum > give_up_above) return std::numeric_limits<double>::infinity();
   }
   return sum;
 }
