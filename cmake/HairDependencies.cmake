@@ -13,7 +13,9 @@ if(NOT HAIR_FORMATS_ONLY)
   find_package(TBB REQUIRED)  # Before OpenVDB: its module folder has a FindTBB of its own.
   list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
   find_package(OpenVDB REQUIRED)
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)
+  find_package(dlib REQUIRED CONFIG)
+  find_package(Eigen3 3.4 REQUIRED CONFIG)
   find_package(embree 3 REQUIRED CONFIG)
   find_package(flann REQUIRED CONFIG)
   # FLANN's serialisation (flann/util/serialization.h) calls LZ4, but flann::flann_cpp does not link it.

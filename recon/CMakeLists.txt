@@ -1,12 +1,20 @@
 add_library(hair_recon STATIC
   camera_path.cc camera_path.h
   camera_summary.cc camera_summary.h
+  colmap_sfm.cc colmap_sfm.h
+  depth_maps.cc depth_maps.h
+  face_landmarks.cc face_landmarks.h
+  frontend.cc frontend.h
+  head_alignment.cc head_alignment.h
+  person_mask.cc person_mask.h
+  video_frames.cc video_frames.h
+  visual_hull.cc visual_hull.h
   hairrecon_commands.cc hairrecon_commands.h
   render.cc render.h
   render_scene.cc render_scene.h
   scene_set.cc scene_set.h)
-target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb opencv_imgproc opencv_imgcodecs opencv_videoio)
-set_source_files_properties(render.cc PROPERTIES COMPILE_OPTIONS "-O3")
+target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn)
+set_source_files_properties(render.cc depth_maps.cc visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 add_executable(hairrecon hairrecon_main.cc)
 target_link_libraries(hairrecon PRIVATE hair_recon)

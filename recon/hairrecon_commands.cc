@@ -15,6 +15,7 @@
 #include "formats/progress_bar.h"
 #include "indexer/procedural_head.h"
 #include "recon/camera_summary.h"
+#include "recon/frontend.h"
 #include "recon/render_scene.h"
 #include "recon/scene_set.h"
 #include "retrieval/hair_index.h"
@@ -144,7 +145,14 @@ int RunRender(int argc, char** argv) {
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   const HairModel hair = ReadHairModel(model_path);
-  const TriangleMesh head = head_path.empty() ? BuildProceduralHead(ProceduralHeadOptions()).mesh : ReadTriangleMesh(head_path);
+  TriangleMesh head;
+  if (head_path.empty()) {
+    ProceduralHead procedural = BuildProceduralHead(ProceduralHeadOptions());
+    head = std::move(procedural.mesh);
+    options.render.face_landmarks = std::move(procedural.landmarks);
+  } else {
+    head = ReadTriangleMesh(head_path);
+  }
   if (no_blur) options.blur_samples = 1;
   if (preview) {
     options.path.kind = CameraPathKind::kTurntable;
@@ -198,12 +206,58 @@ int RunRenderSet(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunRun(int argc, char** argv) {
+  CLI::App app("Reconstruct from a video (stage A so far: frames, person masks, COLMAP cameras, head frame, visual hull, depth maps). "
+               "A rerun reuses the stages whose inputs did not change.", argv[0]);
+  std::string video, output, index;
+  FrontEndOptions options;
+  bool no_depth = false;
+  app.add_option("video", video, "The video (mp4, avi, mkv, mov; a turn of the head)")->required();
+  app.add_option("--index", index, "Hairstyle index (used from stage B on)");
+  app.add_option("-o,--output", output, "Output folder")->required();
+  app.add_option("--fps", options.frames.fps, "Frames per second taken from the video")->capture_default_str();
+  app.add_option("--max-frames", options.frames.max_frames, "At most this many frames, spread over the video (0: all)")->capture_default_str();
+  app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
+  app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
+  app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
+  app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
+  app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
+  app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
+  app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  options.depth_maps = !no_depth;
+  std::unique_ptr<ProgressBar> bar;
+  FrontEndCallbacks callbacks;
+  callbacks.stage = [&](const std::string& stage) {
+    if (bar) bar->Finish();
+    bar = std::make_unique<ProgressBar>(stage);
+  };
+  callbacks.progress = [&](std::size_t done, std::size_t total) {
+    if (bar) bar->Update(done, total);
+    return true;
+  };
+  const FrontEndResult result = RunFrontEnd(video, output, options, callbacks);
+  if (bar) bar->Finish();
+  for (const std::string& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  double total = 0;
+  for (const StageRecord& s : result.stages) {
+    std::printf("  %-11s %7.1f s%s\n", s.name.c_str(), s.seconds, s.reused ? " (reused)" : "");
+    total += s.seconds;
+  }
+  std::printf("%s: %zu of %zu frames registered, views span %.0f degrees, hull %zu vertices, %.1f s\n", output.c_str(), result.alignment.cameras.frames.size(),
+              result.images.size(), result.coverage_degrees, result.hull.mesh.num_vertices(), total);
+  if (!index.empty()) std::printf("(retrieval with %s comes with stage B)\n", index.c_str());
+  return kExitOk;
+}
+
 std::span<const Command> HairreconCommands() {
   static const Command commands[] = {
       {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
       {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
       {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
+      {"run", "Reconstruct from a video: frames, masks, COLMAP cameras, head frame, visual hull, depth maps (stage A)", &RunRun},
       {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;

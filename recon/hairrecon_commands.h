@@ -12,6 +12,7 @@ int RunQuery(int argc, char** argv);
 int RunMakeQuery(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunRenderSet(int argc, char** argv);
+int RunRun(int argc, char** argv);
 
 /// The table `hairrecon` dispatches on.
 std::span<const Command> HairreconCommands();

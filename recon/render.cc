@@ -129,6 +129,92 @@ struct SceneDeleter {
   void operator()(RTCScene s) const { rtcReleaseScene(s); }
 };
 
+// Painted eyes, brows, lips and nostrils around a head's landmarks. Distances are measured in 3D
+// on the surface, which is close enough to the surface distance at these sizes.
+struct FacePaint {
+  bool valid = false;
+  Vec3 eye_centre[2]{}, eye_axis[2]{};
+  double eye_half_width[2]{}, eye_half_height = 0.0058, iris_radius = 0.0056;
+  std::vector<std::array<Vec3, 2>> brow_segments;
+  Vec3 mouth_centre{}, mouth_axis{};
+  double mouth_half_width = 0, mouth_half_height = 0, mouth_line_y = 0;
+  Vec3 nostril[2]{};
+
+  FacePaint() = default;
+  explicit FacePaint(const std::vector<Landmark>& landmarks) {
+    std::array<std::optional<Vec3>, 68> at;
+    for (const Landmark& l : landmarks) {
+      if (l.dlib_index >= 0 && l.dlib_index < 68) at[l.dlib_index] = Vec3{l.position[0], l.position[1], l.position[2]};
+    }
+    auto have = [&](int a, int b) {
+      for (int i = a; i <= b; ++i) if (!at[i]) return false;
+      return true;
+    };
+    if (!have(17, 59) || !at[62]) return;
+    for (int e = 0; e < 2; ++e) {
+      const int first = e == 0 ? 36 : 42;
+      Vec3 c{};
+      for (int i = first; i < first + 6; ++i) c = Add(c, Scale(*at[i], 1.0 / 6));
+      eye_centre[e] = c;
+      const Vec3 along = Sub(*at[first + 3], *at[first]);
+      eye_axis[e] = Normalized(along);
+      eye_half_width[e] = 0.5 * std::sqrt(Dot(along, along));
+    }
+    for (int b : {17, 18, 19, 20, 22, 23, 24, 25}) brow_segments.push_back({*at[b], *at[b + 1]});
+    mouth_centre = Scale(Add(Add(*at[48], *at[54]), Add(*at[51], *at[57])), 0.25);
+    const Vec3 across = Sub(*at[54], *at[48]);
+    mouth_axis = Normalized(across);
+    mouth_half_width = 0.5 * std::sqrt(Dot(across, across));
+    mouth_half_height = 0.5 * std::abs((*at[51])[1] - (*at[57])[1]);
+    mouth_line_y = (*at[62])[1];
+    nostril[0] = *at[32], nostril[1] = *at[34];
+    valid = true;
+  }
+
+  static double SegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
+    const Vec3 ab = Sub(b, a), ap = Sub(p, a);
+    const double t = std::clamp(Dot(ap, ab) / std::max(1e-12, Dot(ab, ab)), 0.0, 1.0);
+    const Vec3 d = Sub(ap, Scale(ab, t));
+    return std::sqrt(Dot(d, d));
+  }
+
+  void Paint(const Vec3& p, Vec3& albedo) const {
+    auto set = [&](double r, double g, double b) { albedo = {r, g, b}; };
+    for (int e = 0; e < 2; ++e) {
+      const Vec3 d = Sub(p, eye_centre[e]);
+      if (Dot(d, d) > 0.03 * 0.03) continue;
+      const double u = Dot(d, eye_axis[e]) / eye_half_width[e], v = d[1] / eye_half_height;
+      const double r = std::sqrt(u * u + v * v);
+      if (r < 1.0) {
+        if (std::sqrt(Dot(d, d)) < iris_radius) return set(0.05, 0.035, 0.025);  // Iris and pupil.
+        return set(0.75, 0.72, 0.70);                                              // White of the eye.
+      }
+      if (r < 1.35 && v > -0.2) return set(0.10, 0.06, 0.05);  // Upper lid and lashes.
+    }
+    // Eye sockets: the shade that face detectors key on.
+    for (int e = 0; e < 2; ++e) {
+      const Vec3 d = Sub(p, eye_centre[e]);
+      const double r = std::sqrt(d[0] * d[0] + 1.6 * d[1] * d[1] + d[2] * d[2]) / 0.02;
+      if (r < 1) albedo = Scale(albedo, 0.55 + 0.45 * r * r);
+    }
+    for (const auto& s : brow_segments) {
+      if (SegmentDistance(p, s[0], s[1]) < 0.0045) return set(0.07, 0.045, 0.03);
+    }
+    const Vec3 m = Sub(p, mouth_centre);
+    if (Dot(m, m) < 0.04 * 0.04) {
+      const double u = Dot(m, mouth_axis) / mouth_half_width, v = m[1] / mouth_half_height;
+      if (u * u + v * v < 1.0) {
+        if (std::abs(p[1] - mouth_line_y) < 0.0012) return set(0.12, 0.04, 0.04);
+        return set(0.55, 0.20, 0.20);
+      }
+    }
+    for (const Vec3& n : nostril) {
+      const Vec3 d = Sub(p, n);
+      if (Dot(d, d) < 0.0035 * 0.0035) return set(0.10, 0.05, 0.04);
+    }
+  }
+};
+
 }  // namespace
 
 void RenderOptions::Check() const {
@@ -150,6 +236,7 @@ struct HairRenderer::Impl {
   std::vector<unsigned> hair_segments;      // First vertex of each segment.
   std::vector<float> hair_parameter;        // Per vertex: 0 at the root, 1 at the tip.
   Vec3 light, fill;
+  FacePaint face;
 
   struct Hit {
     enum Kind { kNone, kHead, kHair } kind = kNone;
@@ -248,9 +335,11 @@ struct HairRenderer::Impl {
     // Skin: Lambert with a texture (pores and blotches) that features can be matched on.
     const Vec3& p = hit.position;
     const double texture = 0.8 + 0.35 * Fractal(300 * p[0], 300 * p[1], 300 * p[2]) - (ValueNoise(900 * p[0], 900 * p[1], 900 * p[2]) > 0.82 ? 0.25 : 0.0);
+    Vec3 albedo{options.skin_colour[0] * texture, options.skin_colour[1] * texture, options.skin_colour[2] * texture};
+    if (face.valid) face.Paint(p, albedo);
     const double lambert = std::max(0.0, Dot(hit.normal, light)), fill_lambert = std::max(0.0, Dot(hit.normal, fill));
     Vec3 colour{};
-    for (int k = 0; k < 3; ++k) colour[k] = options.skin_colour[k] * texture * (options.ambient + lit * lambert + options.fill_intensity * fill_lambert);
+    for (int k = 0; k < 3; ++k) colour[k] = albedo[k] * (options.ambient + lit * lambert + options.fill_intensity * fill_lambert);
     return colour;
   }
 };
@@ -261,6 +350,7 @@ HairRenderer::HairRenderer(const TriangleMesh* head, const HairModel* hair, cons
   m.options = options;
   m.light = Normalized(options.light_direction);
   m.fill = Normalized(options.fill_direction);
+  m.face = FacePaint(options.face_landmarks);
   m.device.reset(rtcNewDevice(nullptr));
   if (!m.device) throw IoError("render: Embree could not create a device");
   m.scene.reset(rtcNewScene(m.device.get()));

@@ -15,6 +15,7 @@
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
 #include "formats/mesh.h"
+#include "indexer/procedural_head.h"
 
 namespace hair {
 
@@ -42,6 +43,10 @@ struct RenderOptions {
   double exposure = 1.0, noise = 0.0;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
+  /// Facial landmarks of the head (dlib numbering, metres): when given, eyes, brows, lips and
+  /// nostrils are painted on the skin around them, so that a face detector finds the face as it
+  /// would on a person (issue 7 detects dlib's 68 landmarks on the frames).
+  std::vector<Landmark> face_landmarks;
 
   void Check() const;
 };

@@ -13,6 +13,7 @@
 #include "formats/errors.h"
 #include "formats/example_model.h"
 #include "formats/file_io.h"
+#include "recon/depth_maps.h"
 #include "formats/strand_formats.h"
 
 namespace hair {
@@ -42,7 +43,8 @@ json OptionsJson(const SceneOptions& o) {
               {"render", {{"hair_radius", r.hair_radius}, {"root_colour", r.root_colour}, {"tip_colour", r.tip_colour}, {"skin_colour", r.skin_colour},
                           {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"fill_direction", r.fill_direction},
                           {"fill_intensity", r.fill_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
-                          {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure}}},
+                          {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure},
+                          {"face_landmarks", r.face_landmarks.size()}}},
               {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
 }
 
@@ -98,6 +100,12 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   WriteCamerasJson(written, partial / "cameras.json");
   WriteHairModel(hair, partial / "truth" / "strands.hair", StrandFormat::kCemYukselHair);
   WriteTriangleMesh(head, partial / "truth" / "head.ply");
+  if (!options.render.face_landmarks.empty()) {
+    // The true 3D landmarks, for measuring the head-frame alignment of issue 7.
+    json landmarks = json::array();
+    for (const Landmark& l : options.render.face_landmarks) landmarks.push_back({{"dlib_index", l.dlib_index}, {"position", l.position}});
+    WriteFileAtomically(partial / "truth" / "landmarks.json", json{{"units", "metres"}, {"landmarks", landmarks}}.dump(1));
+  }
 
   SplitMix64 random(options.path.seed * 0x2545f4914f6cdd1dull + 11);
   std::vector<double> exposures(rig.frames.size());
@@ -132,10 +140,10 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
       const RenderedFrame frame = renderer.Render(rig.IntrinsicsOf(rig.frames[std::size_t(i)]), pose, settings);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ++report.frames;
-      cv::Mat depth(frame.depth.size(), CV_16U), orientation(frame.orientation.size(), CV_16U);
-      for (int y = 0; y < depth.rows; ++y) {
-        for (int x = 0; x < depth.cols; ++x) {
-          depth.at<std::uint16_t>(y, x) = cv::saturate_cast<std::uint16_t>(std::lround(frame.depth.at<float>(y, x) * 1e4));
+      const cv::Mat depth = DepthToPng16(frame.depth);
+      cv::Mat orientation(frame.orientation.size(), CV_16U);
+      for (int y = 0; y < orientation.rows; ++y) {
+        for (int x = 0; x < orientation.cols; ++x) {
           const float theta = frame.orientation.at<float>(y, x);
           orientation.at<std::uint16_t>(y, x) = std::isnan(theta) ? 0 : std::uint16_t(1 + std::lround(theta / M_PI * 65534.0) % 65535);
         }

@@ -76,7 +76,9 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
       }
       HairGrowthOptions growth;
       growth.vertices_per_strand = s.vertices;
-      RenderScene(GrowHairstyle(head, style, growth), head.mesh, s.Options(), output / s.name);
+      SceneOptions scene_options = s.Options();
+      scene_options.render.face_landmarks = head.landmarks;
+      RenderScene(GrowHairstyle(head, style, growth), head.mesh, scene_options, output / s.name);
     }
     if (progress && !progress(i + 1, set.size())) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");
   }

@@ -1,0 +1,95 @@
+// Stage A of `hairrecon run` (the paper, section A; issue 7): video -> sharp frames -> faces and
+// landmarks -> person masks -> cameras by COLMAP -> the canonical head frame -> visual hull ->
+// depth maps. Every stage writes what it made into the output folder for inspection; a stage
+// whose outputs exist and were made from the same inputs and options is loaded instead of redone.
+//
+// Output folder:
+//   frames/frame-NNNNN.png   the kept frames;  frames.json  the frame table
+//   faces.json               per kept frame: face box, score, 68 landmarks
+//   masks/mask-NNNNN.png     person masks (255 person)
+//   colmap/                  COLMAP's workspace and logs; colmap/model the text model
+//   cameras.json             registered frames, in the head frame (formats/README.md)
+//   hull.ply, hull.vdb       the visual hull (mesh; OpenVDB bool grid "hull")
+//   hull.json                azimuths, confident ranges, per-vertex confidence
+//   depth/depth-NNNNN.png    uint16 camera z in 0.1 mm per registered frame (0: none)
+//   run.json                 stages with timings, parameters, warnings, measures
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formats/cameras.h"
+#include "formats/progress.h"
+#include "recon/colmap_sfm.h"
+#include "recon/depth_maps.h"
+#include "recon/face_landmarks.h"
+#include "recon/head_alignment.h"
+#include "recon/person_mask.h"
+#include "recon/video_frames.h"
+#include "recon/visual_hull.h"
+
+namespace hair {
+
+struct FrontEndOptions {
+  FrameSamplingOptions frames;
+  FaceOptions faces;
+  PersonMaskOptions masks;
+  ColmapOptions colmap;
+  HeadAlignmentOptions alignment;
+  VisualHullOptions hull;
+  DepthOptions depth;
+  /// Fewer kept frames than this is an error.
+  int min_frames = 8;
+  /// Fewer registered frames than this (or than this fraction of the kept ones) is an error.
+  int min_registered = 6;
+  double min_registered_fraction = 0.3;
+  /// Views spanning less than this are an error, degrees; below `warn_coverage` a warning (the
+  /// paper needs 90 degrees; below it the database fills in what is unseen).
+  double min_coverage = 15;
+  double warn_coverage = 90;
+  /// Skip the depth maps (they are only needed from stage B on).
+  bool depth_maps = true;
+
+  void Check() const;
+};
+
+struct StageRecord {
+  std::string name;
+  double seconds = 0;
+  bool reused = false;  // Loaded from an earlier run's outputs.
+};
+
+struct FrontEndResult {
+  FrameTable frame_table;
+  std::vector<cv::Mat> images;                       // Kept frames.
+  std::vector<std::optional<FaceDetection>> faces;   // Per kept frame.
+  std::vector<cv::Mat> masks;                        // Per kept frame.
+  std::vector<int> registered;                       // Per kept frame: 1 when COLMAP placed it.
+  ColmapResult sfm;                                  // Model frame.
+  HeadAlignment alignment;                           // Cameras in the head frame.
+  std::vector<std::size_t> camera_frame;             // Per camera: its kept frame.
+  VisualHull hull;
+  std::vector<cv::Mat> depths;                       // Per camera (empty when not computed).
+  std::vector<StageRecord> stages;
+  std::vector<std::string> warnings;
+  double coverage_degrees = 0;
+};
+
+struct FrontEndCallbacks {
+  std::function<void(const std::string& stage)> stage;  // A stage begins.
+  ProgressCallback progress;                           // Within the stage.
+};
+
+/// Runs stage A on `video` into `output`. Throws IoError (unreadable video, COLMAP missing or
+/// failing), FormatError (no frames), ValueError (no face, too few frames or registrations, views
+/// too narrow), each naming the reason and what would fix it; run.json is then written with the
+/// error and nothing is presented as a result (cameras.json and the hull are written last).
+FrontEndResult RunFrontEnd(const std::filesystem::path& video, const std::filesystem::path& output, const FrontEndOptions& options,
+                           const FrontEndCallbacks& callbacks = {});
+
+}  // namespace hair

@@ -1,0 +1,183 @@
+#include "recon/person_mask.h"
+
+#include <opencv2/dnn.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "formats/errors.h"
+
+namespace hair {
+
+void PersonMaskOptions::Check() const {
+  if (work_width < 64 || work_width > 4096) throw ValueError("masks: the work width must be in [64, 4096] pixels");
+  if (iterations < 1 || iterations > 20) throw ValueError("masks: GrabCut iterations must be in [1, 20]");
+  if (!(propagation_band > 0 && propagation_band < 0.5)) throw ValueError("masks: the propagation band must be in (0, 0.5)");
+}
+
+double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
+  CV_Assert(a.size() == b.size());
+  const int inter = cv::countNonZero((a > 0) & (b > 0)), uni = cv::countNonZero((a > 0) | (b > 0));
+  return uni == 0 ? 1.0 : double(inter) / uni;
+}
+
+namespace {
+
+// The largest connected region, holes filled: a person is one piece.
+cv::Mat LargestRegionFilled(const cv::Mat& mask) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  int best = 0, best_area = 0;
+  for (int l = 1; l < n; ++l) {
+    if (stats.at<int>(l, cv::CC_STAT_AREA) > best_area) best = l, best_area = stats.at<int>(l, cv::CC_STAT_AREA);
+  }
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
+  if (best == 0) return out;
+  out.setTo(255, labels == best);
+  // Holes: background regions that do not touch the border.
+  cv::Mat inverse = out == 0, hole_labels, hole_stats, hole_centroids;
+  const int holes = cv::connectedComponentsWithStats(inverse, hole_labels, hole_stats, hole_centroids, 4, CV_32S);
+  for (int l = 1; l < holes; ++l) {
+    const int x = hole_stats.at<int>(l, cv::CC_STAT_LEFT), y = hole_stats.at<int>(l, cv::CC_STAT_TOP);
+    const int w = hole_stats.at<int>(l, cv::CC_STAT_WIDTH), h = hole_stats.at<int>(l, cv::CC_STAT_HEIGHT);
+    if (x > 0 && y > 0 && x + w < mask.cols && y + h < mask.rows) out.setTo(255, hole_labels == l);
+  }
+  return out;
+}
+
+void FillRect(cv::Mat& m, cv::Rect r, unsigned char value) {
+  r &= cv::Rect(0, 0, m.cols, m.rows);
+  if (r.area() > 0) m(r).setTo(value);
+}
+
+// GrabCut seeds from a face box (work scale).
+cv::Mat SeedsFromFace(cv::Size size, const cv::Rect& face) {
+  cv::Mat seeds(size, CV_8U, cv::Scalar(cv::GC_BGD));
+  const int cx = face.x + face.width / 2, w = face.width, h = face.height;
+  // Unknown, leaning background: a wide region around the head, to the bottom (neck, shoulders, long hair).
+  FillRect(seeds, cv::Rect(cx - int(2.4 * w), face.y - int(1.6 * h), int(4.8 * w), size.height), cv::GC_PR_BGD);
+  // Unknown, leaning person: the head with its hair and what hangs below it.
+  FillRect(seeds, cv::Rect(cx - int(1.15 * w), face.y - int(0.85 * h), int(2.3 * w), size.height), cv::GC_PR_FGD);
+  // Person: the inner face (eyes to mouth).
+  FillRect(seeds, cv::Rect(face.x + int(0.2 * w), face.y + int(0.25 * h), int(0.6 * w), int(0.6 * h)), cv::GC_FGD);
+  return seeds;
+}
+
+// GrabCut seeds from a neighbouring frame's mask (work scale).
+cv::Mat SeedsFromMask(const cv::Mat& previous, int band) {
+  cv::Mat seeds(previous.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * band + 1, 2 * band + 1));
+  cv::Mat grown, shrunk;
+  cv::dilate(previous, grown, kernel);
+  cv::erode(previous, shrunk, kernel);
+  seeds.setTo(cv::GC_PR_BGD, grown);
+  seeds.setTo(cv::GC_PR_FGD, previous);
+  seeds.setTo(cv::GC_FGD, shrunk);
+  return seeds;
+}
+
+cv::Mat Cut(const cv::Mat& image, cv::Mat seeds, int iterations) {
+  cv::Mat background, foreground;
+  // GrabCut needs both kinds present in the seeds.
+  if (cv::countNonZero((seeds == cv::GC_BGD) | (seeds == cv::GC_PR_BGD)) == 0 || cv::countNonZero((seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD)) == 0) {
+    return cv::Mat::zeros(image.size(), CV_8U);
+  }
+  cv::grabCut(image, seeds, cv::Rect(), background, foreground, iterations, cv::GC_INIT_WITH_MASK);
+  cv::Mat mask = (seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD);
+  cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  return LargestRegionFilled(mask);
+}
+
+std::vector<cv::Mat> NetworkMasks(const std::vector<cv::Mat>& images, const PersonMaskOptions& options) {
+  cv::dnn::Net net;
+  try {
+    net = cv::dnn::readNet(options.network);
+  } catch (const cv::Exception& e) {
+    throw IoError(options.network + ": OpenCV's dnn module cannot read it as an ONNX or Caffe model (" + e.what() + ")");
+  }
+  if (net.empty()) throw IoError(options.network + ": OpenCV's dnn module read an empty network");
+  std::vector<cv::Mat> masks;
+  for (const cv::Mat& image : images) {
+    net.setInput(cv::dnn::blobFromImage(image, 1.0 / 255, cv::Size(options.network_input, options.network_input), cv::Scalar(), true, false));
+    const cv::Mat out = net.forward();  // 1 x C x H x W.
+    if (out.dims != 4) throw FormatError(options.network + ": expected an output of 1 x classes x height x width");
+    const int classes = out.size[1], h = out.size[2], w = out.size[3];
+    cv::Mat probability(h, w, CV_32F);
+    if (classes == 1) {
+      std::memcpy(probability.data, out.ptr<float>(0, 0), sizeof(float) * std::size_t(h) * w);
+    } else {
+      // The person class wins the pixel.
+      const int c = std::min(options.person_class, classes - 1);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          float best = -1e30f;
+          int arg = 0;
+          for (int k = 0; k < classes; ++k) {
+            const float v = out.ptr<float>(0, k)[y * w + x];
+            if (v > best) best = v, arg = k;
+          }
+          probability.at<float>(y, x) = arg == c ? 1.0f : 0.0f;
+        }
+      }
+    }
+    cv::Mat resized;
+    cv::resize(probability, resized, image.size(), 0, 0, cv::INTER_LINEAR);
+    masks.push_back(LargestRegionFilled(resized > 0.5f));
+  }
+  return masks;
+}
+
+}  // namespace
+
+std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, const std::vector<std::optional<FaceDetection>>& faces,
+                                        const PersonMaskOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  if (faces.size() != images.size()) throw ValueError("masks: one face entry per image is needed");
+  if (!options.network.empty()) return NetworkMasks(images, options);
+  if (std::none_of(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); })) {
+    throw ValueError("masks: no face was found in any frame, so nothing seeds the person masks (film the face, with the head filling a good part of the frame)");
+  }
+  const std::size_t n = images.size();
+  std::vector<cv::Mat> small(n), work(n);
+  double scale = 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    scale = std::min(1.0, double(options.work_width) / images[i].cols);
+    cv::resize(images[i], small[i], cv::Size(), scale, scale, cv::INTER_AREA);
+  }
+  std::size_t done = 0;
+  // Frames with a face, in parallel.
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    if (!faces[i]) return;
+    const cv::Rect& b = faces[i]->box;
+    const cv::Rect face(int(b.x * scale), int(b.y * scale), std::max(4, int(b.width * scale)), std::max(4, int(b.height * scale)));
+    work[i] = Cut(small[i], SeedsFromFace(small[i].size(), face), options.iterations);
+  });
+  for (std::size_t i = 0; i < n; ++i) done += faces[i] ? 1 : 0;
+  if (progress) progress(done, n);
+  // The rest, from their neighbours in time: forward, then backward for the frames before the first face.
+  const int band = std::max(2, int(std::lround(options.propagation_band * small[0].cols)));
+  for (std::size_t i = 1; i < n; ++i) {
+    if (work[i].empty() && !work[i - 1].empty()) {
+      work[i] = Cut(small[i], SeedsFromMask(work[i - 1], band), options.iterations);
+      if (progress) progress(++done, n);
+    }
+  }
+  for (std::size_t i = n - 1; i-- > 0;) {
+    if (work[i].empty() && !work[i + 1].empty()) {
+      work[i] = Cut(small[i], SeedsFromMask(work[i + 1], band), options.iterations);
+      if (progress) progress(++done, n);
+    }
+  }
+  std::vector<cv::Mat> masks(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cv::Mat up;
+    cv::resize(work[i], up, images[i].size(), 0, 0, cv::INTER_LINEAR);
+    masks[i] = up > 127;
+  }
+  return masks;
+}
+
+}  // namespace hair
