@@ -18,6 +18,8 @@ void ColmapOptions::Check() const {
   if (max_features < 64 || max_features > 65536) throw ValueError("colmap: max_features must be in [64, 65536]");
   if (sequential_overlap < 1 || sequential_overlap > 100) throw ValueError("colmap: the sequential overlap must be in [1, 100]");
   if (max_image_size < 64) throw ValueError("colmap: max_image_size must be at least 64 pixels");
+  if (!(peak_threshold > 0 && peak_threshold < 0.1)) throw ValueError("colmap: the peak threshold must be in (0, 0.1)");
+  if (init_min_inliers < 10 || !(init_min_tri_angle > 0 && init_min_tri_angle < 60)) throw ValueError("colmap: bad mapper initialisation thresholds");
 }
 
 namespace {
@@ -178,7 +180,8 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
   std::string extract = "--database_path " + database + " --image_path " + Quoted(image_folder.string()) +
                         " --ImageReader.single_camera 1 --ImageReader.camera_model SIMPLE_PINHOLE --SiftExtraction.use_gpu 0" +
                         " --SiftExtraction.num_threads " + threads + " --SiftExtraction.max_num_features " + std::to_string(options.max_features) +
-                        " --SiftExtraction.max_image_size " + std::to_string(options.max_image_size);
+                        " --SiftExtraction.max_image_size " + std::to_string(options.max_image_size) +
+                        " --SiftExtraction.peak_threshold " + std::to_string(options.peak_threshold);
   if (options.use_masks && !masks.empty()) extract += " --ImageReader.mask_path " + Quoted(mask_folder.string());
   result.seconds_features = Step(options.binary, "feature_extractor", extract, work / "features.log");
   if (progress && !progress(1, 3)) throw IoError("colmap: stopped");
@@ -189,7 +192,9 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
   if (progress && !progress(2, 3)) throw IoError("colmap: stopped");
   result.seconds_mapping = Step(options.binary, "mapper",
                                 "--database_path " + database + " --image_path " + Quoted(image_folder.string()) + " --output_path " + Quoted(sparse.string()) +
-                                    " --Mapper.num_threads " + threads + " --Mapper.ba_refine_principal_point 0",
+                                    " --Mapper.num_threads " + threads + " --Mapper.ba_refine_principal_point 0" +
+                                    " --Mapper.init_min_num_inliers " + std::to_string(options.init_min_inliers) +
+                                    " --Mapper.init_min_tri_angle " + std::to_string(options.init_min_tri_angle),
                                 work / "mapping.log");
   if (progress) progress(3, 3);
   // The largest model (the mapper numbers them 0, 1, ...).

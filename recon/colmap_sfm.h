@@ -26,6 +26,14 @@ struct ColmapOptions {
   int threads = -1;
   /// Whether features are limited to the person masks.
   bool use_masks = true;
+  /// SIFT's peak threshold (COLMAP's default 0.0067): lower finds features on low-contrast skin
+  /// and hair, which a webcam's compressed video of a face needs.
+  double peak_threshold = 0.004;
+  /// The mapper's first pair needs this many inliers (COLMAP's default 100) and this angle
+  /// between rays, degrees (default 16): a head filmed by one camera gives few features and
+  /// small baselines between neighbouring frames.
+  int init_min_inliers = 50;
+  double init_min_tri_angle = 6;
 
   void Check() const;
 };

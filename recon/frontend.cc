@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -152,7 +153,8 @@ json OptionsJson(const FrontEndOptions& o) {
           {"faces", {{"landmark_model", o.faces.landmark_model}, {"min_score", o.faces.min_score}}},
           {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}}},
           {"colmap", {{"binary", o.colmap.binary}, {"max_features", o.colmap.max_features}, {"sequential_overlap", o.colmap.sequential_overlap},
-                      {"max_image_size", o.colmap.max_image_size}, {"use_masks", o.colmap.use_masks}}},
+                      {"max_image_size", o.colmap.max_image_size}, {"use_masks", o.colmap.use_masks}, {"peak_threshold", o.colmap.peak_threshold},
+                      {"init_min_inliers", o.colmap.init_min_inliers}, {"init_min_tri_angle", o.colmap.init_min_tri_angle}}},
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
@@ -197,7 +199,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
     if (reused) {
       r.frame_table = FrameTableFromJson(ReadJsonFile(output / "frames.json"));
     } else {
-      keys.Forget("frames");
+      for (const char* stage : {"frames", "masks", "cameras", "depth"}) keys.Forget(stage);  // This stage and all after it.
       fs::remove_all(frames_folder);
       r.frame_table = ExtractFrames(video, options.frames, frames_folder, callbacks.progress);
       WriteFileAtomically(output / "frames.json", FrameTableJson(r.frame_table).dump(1));
@@ -222,7 +224,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
       for (const json& f : faces) r.faces.push_back(FaceFromJson(f));
       for (std::size_t i = 0; i < kept.size(); ++i) r.masks.push_back(ReadImage(masks_folder / NumberedName("mask", i), cv::IMREAD_GRAYSCALE));
     } else {
-      keys.Forget("masks");
+      for (const char* stage : {"masks", "cameras", "depth"}) keys.Forget(stage);
       r.faces = DetectFaces(r.images, options.faces);
       r.masks = ComputePersonMasks(r.images, r.faces, options.masks, callbacks.progress);
       fs::remove_all(masks_folder);
@@ -250,9 +252,30 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
       const json timings = ReadJsonFile(colmap_folder / "timings.json");
       r.sfm.seconds_features = timings.value("features", 0.0), r.sfm.seconds_matching = timings.value("matching", 0.0), r.sfm.seconds_mapping = timings.value("mapping", 0.0);
     } else {
-      keys.Forget("cameras");
+      for (const char* stage : {"cameras", "depth"}) keys.Forget(stage);
+      // Features on the head only: the person mask above the chin. Shoulders and body do not turn
+      // with the head, and in a fixed-camera video they would pull the solution to a still camera.
+      // Frames without a face take the chin line of the nearest frame with one.
+      const fs::path feature_folder = colmap_folder.parent_path() / "feature_masks";
+      fs::remove_all(feature_folder);
+      fs::create_directories(feature_folder);
       std::vector<fs::path> image_files, mask_files;
-      for (std::size_t i = 0; i < kept.size(); ++i) image_files.push_back(frames_folder / kept[i]->file), mask_files.push_back(masks_folder / NumberedName("mask", i));
+      for (std::size_t i = 0; i < kept.size(); ++i) {
+        std::size_t nearest = i;
+        for (std::size_t d = 0; d < kept.size() && !r.faces[nearest]; ++d) {
+          if (i >= d && r.faces[i - d]) nearest = i - d;
+          else if (i + d < kept.size() && r.faces[i + d]) nearest = i + d;
+        }
+        cv::Mat feature_mask = r.masks[i].clone();
+        if (r.faces[nearest]) {
+          const cv::Rect& box = r.faces[nearest]->box;
+          const int chin = std::clamp(box.y + box.height + box.height / 6, 0, feature_mask.rows);
+          feature_mask.rowRange(chin, feature_mask.rows).setTo(0);
+        }
+        image_files.push_back(frames_folder / kept[i]->file);
+        mask_files.push_back(feature_folder / NumberedName("mask", i));
+        WritePngAtomically(feature_mask, mask_files.back());
+      }
       r.sfm = RunColmap(image_files, mask_files, options.colmap, colmap_folder, callbacks.progress);
       WriteFileAtomically(colmap_folder / "timings.json",
                           json{{"features", r.sfm.seconds_features}, {"matching", r.sfm.seconds_matching}, {"mapping", r.sfm.seconds_mapping}}.dump(1));

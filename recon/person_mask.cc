@@ -61,6 +61,12 @@ cv::Mat SeedsFromFace(cv::Size size, const cv::Rect& face) {
   FillRect(seeds, cv::Rect(cx - int(2.4 * w), face.y - int(1.6 * h), int(4.8 * w), size.height), cv::GC_PR_BGD);
   // Unknown, leaning person: the head with its hair and what hangs below it.
   FillRect(seeds, cv::Rect(cx - int(1.15 * w), face.y - int(0.85 * h), int(2.3 * w), size.height), cv::GC_PR_FGD);
+  // Background: the frame's top edge, and its side edges down to the chin (below it, shoulders
+  // may reach the sides). A head filling the frame leaves no other sure background.
+  const int strip = std::max(2, size.width / 40), chin = face.y + h;
+  FillRect(seeds, cv::Rect(0, 0, size.width, strip), cv::GC_BGD);
+  FillRect(seeds, cv::Rect(0, 0, strip, chin), cv::GC_BGD);
+  FillRect(seeds, cv::Rect(size.width - strip, 0, strip, chin), cv::GC_BGD);
   // Person: the inner face (eyes to mouth).
   FillRect(seeds, cv::Rect(face.x + int(0.2 * w), face.y + int(0.25 * h), int(0.6 * w), int(0.6 * h)), cv::GC_FGD);
   return seeds;
