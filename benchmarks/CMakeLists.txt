@@ -21,4 +21,4 @@ target_link_libraries(retrieval_ablation PRIVATE hair_retrieval)
 
 # Stage A of the reconstruction against a rendered scene's truth: `frontend_measure SCENE RUN` (RESULTS.md).
 add_executable(frontend_measure frontend_measure.cc)
-target_link_libraries(frontend_measure PRIVATE hair_recon opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
+target_link_libraries(frontend_measure PRIVATE hair_recon nlohmann_json::nlohmann_json)

@@ -5,6 +5,7 @@ add_library(hair_recon STATIC
   depth_maps.cc depth_maps.h
   face_landmarks.cc face_landmarks.h
   frontend.cc frontend.h
+  frontend_accuracy.cc frontend_accuracy.h
   head_alignment.cc head_alignment.h
   person_mask.cc person_mask.h
   video_frames.cc video_frames.h
@@ -21,7 +22,7 @@ target_link_libraries(hairrecon PRIVATE hair_recon)
 install(TARGETS hairrecon RUNTIME DESTINATION bin)
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_recon_tests camera_summary_test.cc render_test.cc)
+  add_executable(hair_recon_tests camera_summary_test.cc frontend_test.cc render_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon GTest::gtest_main)
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

@@ -223,6 +223,7 @@ int RunRun(int argc, char** argv) {
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
   app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
+  app.add_option("--depth-band", options.depth.band, "Depth maps: search band behind the hull, metres (0: the hull's depth)")->capture_default_str();
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;

@@ -47,7 +47,7 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
   if (!fs::is_regular_file(video)) throw IoError(video.string() + ": no such video file");
   cv::VideoCapture capture;
   if (!capture.open(video.string(), cv::CAP_FFMPEG) || !capture.isOpened()) {
-    throw IoError(video.string() + ": OpenCV's FFmpeg backend cannot open it as a video (expected mp4, avi, mkv or mov that ffmpeg decodes)");
+    throw IoError(video.string() + ": OpenCV's FFmpeg backend cannot open it as a video (not a video, or truncated or corrupt; expected an mp4, avi, mkv or mov that ffmpeg decodes)");
   }
   // Rotation metadata (phones) is applied by the FFmpeg backend (its default; asked for anyway).
   capture.set(cv::CAP_PROP_ORIENTATION_AUTO, 1);
