@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <chrono>
 #include <algorithm>
@@ -16,6 +17,9 @@
 #include "formats/file_io.h"
 #include "formats/mesh.h"
 #include "indexer/procedural_head.h"
+#include "recon/camera_path.h"
+#include "recon/camera_summary.h"
+#include "recon/render.h"
 
 namespace hair {
 namespace fs = std::filesystem;
@@ -159,11 +163,61 @@ json OptionsJson(const FrontEndOptions& o) {
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
                          {"level_max_tilt", o.alignment.level_max_tilt}}},
-          {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views}}},
+          {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
+                    {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
           {"depth", {{"enabled", o.depth_maps}, {"band", o.depth.band}, {"steps", o.depth.steps}, {"patch_radius", o.depth.patch_radius},
                      {"neighbours", o.depth.neighbours}, {"min_correlation", o.depth.min_correlation}, {"stride", o.depth.stride}}},
           {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
           {"min_coverage", o.min_coverage}, {"warn_coverage", o.warn_coverage}};
+}
+
+// A picture to look at: the middle frame with its mask outline and landmarks, and the hull seen
+// from above the front with the estimated camera centres (blue to red along the video).
+void WritePreview(const FrontEndResult& r, const fs::path& path) {
+  const std::size_t camera = r.camera_frame.size() / 2;
+  cv::Mat frame = r.images[r.camera_frame[camera]].clone();
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(r.masks[r.camera_frame[camera]].clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(frame, contours, -1, cv::Scalar(60, 220, 60), 2);
+  if (const auto& face = r.faces[r.camera_frame[camera]]) {
+    for (const cv::Point2f& p : face->landmarks) cv::circle(frame, p, 2, cv::Scalar(40, 40, 230), cv::FILLED);
+  }
+  CameraIntrinsics k;
+  k.width = frame.cols, k.height = frame.rows;
+  k.fx = k.fy = 0.5 * k.height / std::tan(25 * std::numbers::pi / 180);
+  k.cx = 0.5 * (k.width - 1), k.cy = 0.5 * (k.height - 1);
+  const std::array<double, 3> centre{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]};
+  const double eye_azimuth = 0.6;
+  const std::array<double, 3> eye{centre[0] + 0.95 * std::sin(eye_azimuth), centre[1] + 0.85, centre[2] + 0.95 * std::cos(eye_azimuth)};
+  const auto pose = LookAt(eye, centre);
+  RenderOptions options;
+  options.shadows = false;
+  options.room = false;
+  options.skin_colour = {0.30f, 0.40f, 0.58f};
+  const HairRenderer renderer(&r.hull.mesh, nullptr, options);
+  cv::Mat view = renderer.Render(k, pose).image;
+  CameraRig rig;
+  rig.intrinsics = k;
+  CameraFrame f;
+  f.world_to_camera = pose;
+  rig.frames.push_back(f);
+  cv::Point previous(-1, -1);
+  const std::size_t n = r.alignment.cameras.frames.size();
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto p = rig.Project(0, CameraCentre(r.alignment.cameras.frames[c]));
+    if (p[2] <= 0) continue;
+    const cv::Point q(int(std::lround(p[0])), int(std::lround(p[1])));
+    const double t = n > 1 ? double(c) / double(n - 1) : 0;
+    const cv::Scalar colour(255 * (1 - t), 60, 255 * t);
+    if (previous.x >= 0) cv::line(view, previous, q, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    cv::circle(view, q, 4, colour, cv::FILLED, cv::LINE_AA);
+    previous = q;
+  }
+  const auto head = rig.Project(0, centre);
+  cv::drawMarker(view, cv::Point(int(head[0]), int(head[1])), cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 10, 1);
+  cv::Mat sheet;
+  cv::hconcat(frame, view, sheet);
+  WritePngAtomically(sheet, path);
 }
 
 }  // namespace
@@ -173,7 +227,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
   if (!fs::is_regular_file(video)) throw IoError(video.string() + ": no such video file");
   fs::create_directories(output);
   // Results of an earlier run are withdrawn until this run completes them again.
-  for (const char* name : {"cameras.json", "hull.ply", "hull.vdb", "hull.json", "run.json"}) fs::remove(output / name);
+  for (const char* name : {"cameras.json", "hull.ply", "hull.vdb", "hull.json", "preview.png", "run.json"}) fs::remove(output / name);
   FrontEndResult r;
   StageKeys keys(output / "stages.json");
   const json parameters = OptionsJson(options);
@@ -367,6 +421,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
                                                    r.alignment.confident_ranges[2] * 180 / std::numbers::pi, r.alignment.confident_ranges[3] * 180 / std::numbers::pi}},
                              {"landmarks", landmarks}, {"vertex_confidence", confidence}}
                             .dump());
+    WritePreview(r, output / "preview.png");
     WriteCamerasJson(r.alignment.cameras, output / "cameras.json");
     run["coverage_degrees"] = r.coverage_degrees;
     run["landmarks_used"] = r.alignment.landmarks.size();

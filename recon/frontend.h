@@ -12,6 +12,7 @@
 //   hull.ply, hull.vdb       the visual hull (mesh; OpenVDB bool grid "hull")
 //   hull.json                azimuths, confident ranges, per-vertex confidence
 //   depth/depth-NNNNN.png    uint16 camera z in 0.1 mm per registered frame (0: none)
+//   preview.png              the middle frame with its mask and landmarks beside the hull and cameras
 //   run.json                 stages with timings, parameters, warnings, measures
 #pragma once
 

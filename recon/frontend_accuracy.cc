@@ -127,6 +127,7 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   VisualHullOptions o;
   const json& h = run_json.at("parameters").at("hull");
   o.voxel_size = h.at("voxel_size").get<double>(), o.tolerance = h.at("tolerance").get<double>(), o.min_views = h.at("min_views").get<int>();
+  o.min_view_fraction = h.at("min_view_fraction").get<double>(), o.largest_piece = h.at("largest_piece").get<bool>();
   o.box_min = h.at("box_min").get<std::array<double, 3>>(), o.box_max = h.at("box_max").get<std::array<double, 3>>();
   std::vector<cv::Mat> masks, true_masks;
   for (const CameraFrame& f : estimate.frames) {

@@ -299,6 +299,7 @@ struct HairRenderer::Impl {
   Vec3 Shade(const Vec3& origin, const Vec3& direction, const Pose& pose) const {
     const Hit hit = Trace(origin, direction);
     if (hit.kind == Hit::kNone) {
+      if (!options.room) return {0.8, 0.8, 0.8};
       // The room, in the world or in the camera's frame.
       Vec3 d = direction;
       if (options.room_follows_camera) d = {Dot(direction, pose.rows[0]), -Dot(direction, pose.rows[1]), -Dot(direction, pose.rows[2])};

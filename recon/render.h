@@ -37,6 +37,8 @@ struct RenderOptions {
   /// The room around the scene: fixed in the world, or fixed to the camera (a fixed camera
   /// filming a turning head: the background does not move in the image).
   bool room_follows_camera = false;
+  /// Without the room the background is a plain light grey (pictures of meshes).
+  bool room = true;
   /// Antialiasing: n x n samples per pixel.
   int samples_per_side = 2;
   /// Exposure multiplier, and Gaussian sensor noise (standard deviation, 8-bit levels).

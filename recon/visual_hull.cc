@@ -24,6 +24,7 @@ void VisualHullOptions::Check() const {
   if (voxels > 4e8) throw ValueError("hull: more than 400 million voxels; use a larger voxel size");
   if (!(tolerance >= 0 && tolerance < 0.5)) throw ValueError("hull: the tolerance must be in [0, 0.5)");
   if (min_views < 1) throw ValueError("hull: min_views must be at least 1");
+  if (!(min_view_fraction >= 0 && min_view_fraction <= 1)) throw ValueError("hull: min_view_fraction must be in [0, 1]");
 }
 
 std::size_t VisualHull::num_occupied() const { return std::size_t(std::count(occupied.begin(), occupied.end(), std::uint8_t(1))); }
@@ -74,10 +75,42 @@ VisualHull CarveVisualHull(const CameraRig& rig, const std::vector<cv::Mat>& mas
           if (v.mask->at<unsigned char>(r, u) == 0) ++outside;
         }
         const int allowed = options.tolerance == 0 ? 0 : std::max(1, int(std::floor(options.tolerance * seen)));
-        if (seen >= options.min_views && outside <= allowed) hull.occupied[hull.Index(x, y, z)] = 1;
+        if (seen >= options.min_views && seen >= options.min_view_fraction * double(views.size()) && outside <= allowed) hull.occupied[hull.Index(x, y, z)] = 1;
       }
     }
   });
+  if (options.largest_piece) {
+    // 6-connected pieces by flood fill; all but the largest are removed.
+    std::vector<int> piece(hull.occupied.size(), -1);
+    std::vector<std::size_t> sizes, stack;
+    for (std::size_t start = 0; start < hull.occupied.size(); ++start) {
+      if (!hull.occupied[start] || piece[start] >= 0) continue;
+      const int label = int(sizes.size());
+      std::size_t size = 0;
+      stack.assign(1, start);
+      piece[start] = label;
+      while (!stack.empty()) {
+        const std::size_t i = stack.back();
+        stack.pop_back();
+        ++size;
+        const int x = int(i % std::size_t(hull.dims[0])), y = int(i / std::size_t(hull.dims[0]) % std::size_t(hull.dims[1])),
+                  z = int(i / (std::size_t(hull.dims[0]) * std::size_t(hull.dims[1])));
+        const int next[6][3] = {{x - 1, y, z}, {x + 1, y, z}, {x, y - 1, z}, {x, y + 1, z}, {x, y, z - 1}, {x, y, z + 1}};
+        for (const auto& n : next) {
+          if (n[0] < 0 || n[1] < 0 || n[2] < 0 || n[0] >= hull.dims[0] || n[1] >= hull.dims[1] || n[2] >= hull.dims[2]) continue;
+          const std::size_t j = hull.Index(n[0], n[1], n[2]);
+          if (hull.occupied[j] && piece[j] < 0) piece[j] = label, stack.push_back(j);
+        }
+      }
+      sizes.push_back(size);
+    }
+    if (!sizes.empty()) {
+      const int keep = int(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+      for (std::size_t i = 0; i < hull.occupied.size(); ++i) {
+        if (piece[i] != keep) hull.occupied[i] = 0;
+      }
+    }
+  }
   if (hull.num_occupied() == 0) {
     throw ValueError("hull: carving left nothing (the person masks and the cameras disagree, or the person is outside the head box)");
   }

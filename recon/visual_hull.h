@@ -24,8 +24,12 @@ struct VisualHullOptions {
   double voxel_size = 0.004;
   /// A voxel may be outside this fraction of the views that see it (at least one view).
   double tolerance = 0.05;
-  /// A voxel must be seen by at least this many views.
+  /// A voxel must be seen by at least this many views, and by this fraction of them (a voxel
+  /// that most frames do not see, beyond the frames' edges, is not carved by them).
   int min_views = 3;
+  double min_view_fraction = 0.5;
+  /// Only the largest connected piece is kept (stray voxels of a wrong mask are dropped).
+  bool largest_piece = true;
 
   void Check() const;
 };
