@@ -90,6 +90,7 @@ ColmapResult ReadColmapTextModel(const fs::path& model_folder, const std::vector
       } else {
         fail("camera model " + model + " with " + std::to_string(params.size()) + " parameters is not supported");
       }
+      if (!(k.fx > 0 && k.fy > 0 && std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) && std::isfinite(k.cy))) fail("the focal length must be positive");
       // COLMAP puts the centre of the top-left pixel at (0.5, 0.5), cameras.json at (0, 0).
       k.cx -= 0.5, k.cy -= 0.5;
       cameras[id] = k;
@@ -117,6 +118,9 @@ ColmapResult ReadColmapTextModel(const fs::path& model_folder, const std::vector
       if (found == position.end()) throw FormatError(file.string() + ":" + std::to_string(numbers[i]) + ": image " + name + " is not one of the frames");
       if (!cameras.count(camera)) throw FormatError(file.string() + ":" + std::to_string(numbers[i]) + ": unknown camera " + std::to_string(camera));
       const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+      if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
+        throw FormatError(file.string() + ":" + std::to_string(numbers[i]) + ": the translation is not finite");
+      }
       if (!(n > 0.5 && n < 2)) throw FormatError(file.string() + ":" + std::to_string(numbers[i]) + ": the rotation is not a unit quaternion");
       const double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
       CameraFrame frame;

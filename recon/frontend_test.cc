@@ -204,6 +204,45 @@ TEST(Colmap, ReadsATextModelAndNamesTheLineOfAnError) {
   fs::remove_all(dir);
 }
 
+TEST(Colmap, MutatedModelsGiveFormatErrorsNotCrashes) {
+  const fs::path dir = TestFolder("colmap_fuzz");
+  const std::string cameras = "# Camera list\n1 SIMPLE_PINHOLE 640 480 600 320 240\n";
+  const std::string images = "# Image list\n1 1 0 0 0 0.1 0 1 1 frame-00000.png\n10 20 -1\n2 1 0 0 0 0 0 2 1 frame-00001.png\n\n";
+  const std::string points = "# 3D points\n1 0 0 1 255 255 255 0.5 1 0\n";
+  SplitMix64 random(11);
+  int parsed = 0, refused = 0;
+  for (int round = 0; round < 300; ++round) {
+    std::string texts[3] = {cameras, images, points};
+    std::string& victim = texts[round % 3];
+    // Flip, delete or insert a few characters, sometimes a whole line.
+    for (int edit = 0; edit < 1 + round % 4; ++edit) {
+      const std::size_t at = std::size_t(random.Uniform() * double(victim.size()));
+      const int kind = int(random.Uniform() * 3);
+      const char c = " 0123456789.-e\nxNAN#"[std::size_t(random.Uniform() * 21)];
+      if (kind == 0 && at < victim.size()) victim[at] = c;
+      if (kind == 1 && at < victim.size()) victim.erase(at, 1 + std::size_t(random.Uniform() * 8));
+      if (kind == 2) victim.insert(at, 1, c);
+    }
+    std::ofstream(dir / "cameras.txt") << texts[0];
+    std::ofstream(dir / "images.txt") << texts[1];
+    std::ofstream(dir / "points3D.txt") << texts[2];
+    try {
+      const ColmapResult model = ReadColmapTextModel(dir, {"frame-00000.png", "frame-00001.png"});
+      for (const CameraFrame& f : model.rig.frames) {
+        for (double v : f.world_to_camera) ASSERT_TRUE(std::isfinite(v));
+      }
+      ++parsed;
+    } catch (const FormatError&) {
+      ++refused;
+    } catch (const IoError&) {
+      ++refused;
+    }
+  }
+  EXPECT_GT(parsed, 0);
+  EXPECT_GT(refused, 0);
+  fs::remove_all(dir);
+}
+
 // A textured test video: a pattern that moves, with one frame smeared.
 fs::path WriteVideo(const fs::path& dir, int frames, int blurred_frame) {
   const fs::path path = dir / "clip.avi";

@@ -225,9 +225,15 @@ int RunRun(int argc, char** argv) {
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
   app.add_option("--depth-band", options.depth.band, "Depth maps: search band behind the hull, metres (0: the hull's depth)")->capture_default_str();
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  bool colmap_defaults = false;
+  app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   options.depth_maps = !no_depth;
+  if (colmap_defaults) {
+    options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
+    options.colmap.peak_threshold = 0.0067, options.colmap.init_min_inliers = 100, options.colmap.init_min_tri_angle = 16;
+  }
   std::unique_ptr<ProgressBar> bar;
   FrontEndCallbacks callbacks;
   callbacks.stage = [&](const std::string& stage) {

@@ -61,7 +61,9 @@ verify_line=$("$hairindex" verify "$out/index")
 query_made=$("$hairrecon" make-query --index "$out/index" --style 5 -o "$out/query.ply" --hull-output "$out/query-hull.obj" --seed 3)
 query_ranked=$("$hairrecon" query --index "$out/index" --strands "$out/query.ply" --hull "$out/query-hull.obj" -k 5)
 style_file="$out/db/$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['styles'][5]['file'])" "$out/db/manifest.json")"
-render_line=$("$hairrecon" render "$style_file" --path selfie --frames 24 --width 320 --height 240 -o "$out/scene" 2>/dev/null)
+render_line=$("$hairrecon" render "$style_file" --path selfie --frames 36 --width 480 --height 360 -o "$out/scene" 2>/dev/null)
+# Reconstruction, stage A, from the rendered video: frames, masks, COLMAP cameras, head frame, hull, depth.
+run_report=$("$hairrecon" run "$out/scene/video.mp4" -o "$out/run" 2>/dev/null) || { echo "demo: hairrecon run failed (see $out/run/run.json)" >&2; status=1; }
 preview_line=$("$hairrecon" render "$style_file" --preview -o "$out/preview" 2>/dev/null)
 end=$(date +%s.%N)
 {
@@ -79,6 +81,10 @@ end=$(date +%s.%N)
   echo "rendered scene: $render_line"
   echo "  frames/, video.mp4 (H.264), cameras.json, truth/ (hair and person masks, depth, 2D orientation)"
   echo "turntable preview: $preview_line; preview/preview.png"
+  echo
+  echo "reconstruction from scene/video.mp4 (stage A):"
+  echo "$run_report" | sed 's/^/  /'
+  echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/run.json; run/preview.png"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
