@@ -298,6 +298,22 @@ TEST(VideoFrames, SamplesTheRateDropsBlurredFramesAndRefusesBadFiles) {
   fs::remove_all(dir);
 }
 
+TEST(VideoFrames, AppliesRotationMetadata) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh installs it)";
+  const fs::path dir = TestFolder("rotation");
+  const fs::path video = WriteVideo(dir, 12, -1);
+  // A phone's portrait video: landscape pixels with a rotation of 90 degrees in the metadata.
+  // (ffmpeg writes the rotation when it copies a stream, not when it encodes one.)
+  const std::string command = "ffmpeg -loglevel error -y -i '" + video.string() + "' -c:v libx264 '" + (dir / "landscape.mp4").string() +
+                              "' && ffmpeg -loglevel error -y -i '" + (dir / "landscape.mp4").string() + "' -c copy -metadata:s:v rotate=90 '" +
+                              (dir / "portrait.mp4").string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const FrameTable table = ExtractFrames(dir / "portrait.mp4", FrameSamplingOptions(), dir / "frames");
+  EXPECT_EQ(table.width, 240);
+  EXPECT_EQ(table.height, 320);
+  fs::remove_all(dir);
+}
+
 TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
   // A textured grey background and a "person": a skin-coloured head with dark hair above it, a
   // neck and a shirt below.

@@ -48,42 +48,40 @@ json ReadJson(const fs::path& p) {
   return json::parse(in);
 }
 
+// Each test is its own process under ctest: each renders the scenes it needs.
 class FrontEnd : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  void SetUp() override {
     root_ = fs::temp_directory_path() / ("hair_frontend_e2e_" + std::to_string(::getpid()));
     fs::remove_all(root_);
     fs::create_directories(root_);
     const Result synth = RunShell(std::string(HAIRINDEX_BINARY) + " synth -o " + (root_ / "db").string() + " --count 3 --strands 1500");
     ASSERT_EQ(synth.exit_code, 0) << synth.output;
     style_ = (root_ / "db" / "styles" / "style-000002.hair").string();  // A bob.
-    const Result render = Hairrecon("render " + style_ + " --path selfie --frames 36 --width 480 --height 360 -o " + Scene());
-    ASSERT_EQ(render.exit_code, 0) << render.output;
-    first_run_ = Hairrecon("run " + Scene() + "/video.mp4 -o " + Run());
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
-  static std::string Scene() { return (root_ / "scene").string(); }
-  static std::string Run() { return (root_ / "run").string(); }
-  // A small scene of the same style along another arc.
-  static std::string Render(const std::string& name, const std::string& options) {
+  void TearDown() override { fs::remove_all(root_); }
+  // A scene of the style along a selfie arc.
+  std::string Render(const std::string& name, const std::string& options) const {
     const std::string scene = (root_ / name).string();
     const Result r = Hairrecon("render " + style_ + " --path selfie " + options + " -o " + scene);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return scene;
   }
   static void ExpectNoResults(const fs::path& out) {
-    for (const char* name : {"cameras.json", "hull.ply", "hull.vdb", "hull.json"}) EXPECT_FALSE(fs::exists(out / name)) << name;
+    for (const char* name : {"cameras.json", "hull.ply", "hull.vdb", "hull.json", "preview.png"}) EXPECT_FALSE(fs::exists(out / name)) << name;
     ASSERT_TRUE(fs::exists(out / "run.json"));
     EXPECT_TRUE(ReadJson(out / "run.json").contains("error"));
   }
-  static inline fs::path root_;
-  static inline std::string style_;
-  static inline Result first_run_;
+  fs::path root_;
+  std::string style_;
 };
 
-TEST_F(FrontEnd, CamerasHullAndDepthAgreeWithTheTruth) {
-  ASSERT_EQ(first_run_.exit_code, 0) << first_run_.output;
-  const FrontEndAccuracy a = MeasureFrontEnd(Scene(), Run());
+TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunReusesThem) {
+  const std::string scene = Render("scene", "--frames 36 --width 480 --height 360");
+  const std::string out = (root_ / "run").string();
+  const Result first = Hairrecon("run " + scene + "/video.mp4 -o " + out);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const FrontEndAccuracy a = MeasureFrontEnd(scene, out);
   std::printf("registered %d of %d; aligned %.2f deg %.1f mm; scale %.4f; head frame %.2f deg; azimuths %.1f..%.1f (true %.1f..%.1f); "
               "mask IoU %.3f; hull IoU %.3f; skin depth %.1f mm\n",
               a.registered, a.kept, a.aligned.rotation_mean_deg, a.aligned.position_mean_mm, a.alignment_scale, a.head_frame.rotation_mean_deg,
@@ -103,32 +101,31 @@ TEST_F(FrontEnd, CamerasHullAndDepthAgreeWithTheTruth) {
   EXPECT_NEAR(a.azimuth_min_deg, a.true_azimuth_min_deg, 8.0);
   EXPECT_NEAR(a.azimuth_max_deg, a.true_azimuth_max_deg, 8.0);
   // Masks and hull: the hull from the estimate against the hull the true masks and cameras give
-  // (0.81 measured; 0.6 leaves room for COLMAP's run-to-run differences while a wrong head frame
-  // of 10 degrees or a 10% scale error would already fall below it).
+  // (0.81 to 0.85 measured; 0.6 leaves room for COLMAP's run-to-run differences while a head
+  // frame 10 degrees off or a badly wrong mask already falls below it).
   EXPECT_GT(a.mask_iou_mean, 0.8);
   EXPECT_GT(a.hull_iou_true_mask_hull, 0.6);
-  // Depth on the skin within 3 cm (median) once the scale is corrected (measured 9 mm).
+  // Depth on the skin within 3 cm (median) once the scale is corrected (measured 9 to 14 mm).
   EXPECT_GT(a.skin_depth_scaled.pixels, 1000u);
   EXPECT_LT(a.skin_depth_scaled.median_mm, 30.0);
   // The outputs read back with the project's own readers.
-  const CameraRig cameras = ReadCamerasJson(fs::path(Run()) / "cameras.json");
+  const CameraRig cameras = ReadCamerasJson(fs::path(out) / "cameras.json");
   EXPECT_EQ(int(cameras.frames.size()), a.registered);
-  EXPECT_TRUE(fs::exists(fs::path(Run()) / cameras.frames[0].file));
-  const TriangleMesh hull = ReadTriangleMesh(fs::path(Run()) / "hull.ply");
+  EXPECT_TRUE(fs::exists(fs::path(out) / cameras.frames[0].file));
+  const TriangleMesh hull = ReadTriangleMesh(fs::path(out) / "hull.ply");
   EXPECT_GT(hull.num_vertices(), 1000u);
-  const json hull_json = ReadJson(fs::path(Run()) / "hull.json");
+  const json hull_json = ReadJson(fs::path(out) / "hull.json");
   EXPECT_EQ(hull_json["vertex_confidence"].size(), hull.num_vertices());
-  const json run = ReadJson(fs::path(Run()) / "run.json");
+  EXPECT_TRUE(fs::exists(fs::path(out) / "preview.png"));
+  json run = ReadJson(fs::path(out) / "run.json");
   EXPECT_FALSE(run.contains("error"));
   EXPECT_EQ(run["stages"].size(), 6u);
   EXPECT_GT(run["coverage_degrees"].get<double>(), 120);
-}
 
-TEST_F(FrontEnd, ARerunReusesEveryStage) {
-  ASSERT_EQ(first_run_.exit_code, 0) << first_run_.output;
-  const Result again = Hairrecon("run " + Scene() + "/video.mp4 -o " + Run());
+  // A rerun: every costly stage is loaded, not redone.
+  const Result again = Hairrecon("run " + scene + "/video.mp4 -o " + out);
   ASSERT_EQ(again.exit_code, 0) << again.output;
-  const json run = ReadJson(fs::path(Run()) / "run.json");
+  run = ReadJson(fs::path(out) / "run.json");
   for (const json& stage : run["stages"]) {
     const std::string name = stage["name"];
     if (name == "frames" || name == "masks" || name == "cameras" || name == "depth") {
@@ -136,11 +133,17 @@ TEST_F(FrontEnd, ARerunReusesEveryStage) {
     }
   }
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
+
+  // COLMAP missing.
+  const Result no_colmap = Hairrecon("run " + scene + "/video.mp4 --colmap /nonexistent/colmap -o " + (root_ / "no_colmap").string());
+  EXPECT_EQ(no_colmap.exit_code, kExitIoError) << no_colmap.output;
+  EXPECT_NE(no_colmap.output.find("install Debian's colmap"), std::string::npos) << no_colmap.output;
+  ExpectNoResults(root_ / "no_colmap");
 }
 
-TEST_F(FrontEnd, BadVideosGiveTheirErrors) {
+TEST_F(FrontEnd, BadVideosTooFewFramesNoFaceAndNarrowViewsGiveTheirErrors) {
   const fs::path out = root_ / "bad";
-  // Missing, not a video, truncated.
+  // Missing, not a video.
   Result r = Hairrecon("run " + (root_ / "missing.mp4").string() + " -o " + out.string());
   EXPECT_EQ(r.exit_code, kExitIoError) << r.output;
   EXPECT_NE(r.output.find("no such video"), std::string::npos) << r.output;
@@ -148,21 +151,19 @@ TEST_F(FrontEnd, BadVideosGiveTheirErrors) {
   r = Hairrecon("run " + (root_ / "notes.mp4").string() + " -o " + out.string());
   EXPECT_EQ(r.exit_code, kExitIoError) << r.output;
   EXPECT_NE(r.output.find("cannot open it as a video"), std::string::npos) << r.output;
-  fs::copy_file(fs::path(Scene()) / "video.mp4", root_ / "cut.mp4");
-  fs::resize_file(root_ / "cut.mp4", fs::file_size(root_ / "cut.mp4") / 2);
-  r = Hairrecon("run " + (root_ / "cut.mp4").string() + " -o " + out.string());
-  EXPECT_TRUE(r.exit_code == kExitIoError || r.exit_code == kExitFormatError) << r.output;
-  EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
   ExpectNoResults(out);
-}
-
-TEST_F(FrontEnd, TooFewFramesNoFaceNarrowViewsAndNoColmapGiveTheirErrors) {
   // Four frames (one or two may count as blurred among so few).
   const std::string few = Render("few", "--frames 4 --width 320 --height 240");
-  Result r = Hairrecon("run " + few + "/video.mp4 -o " + (root_ / "few_run").string());
+  r = Hairrecon("run " + few + "/video.mp4 -o " + (root_ / "few_run").string());
   EXPECT_EQ(r.exit_code, kExitValueError) << r.output;
   EXPECT_NE(r.output.find("sharp frames in"), std::string::npos) << r.output;
   ExpectNoResults(root_ / "few_run");
+  // Truncated.
+  fs::copy_file(fs::path(few) / "video.mp4", root_ / "cut.mp4");
+  fs::resize_file(root_ / "cut.mp4", fs::file_size(root_ / "cut.mp4") / 2);
+  r = Hairrecon("run " + (root_ / "cut.mp4").string() + " -o " + (root_ / "cut_run").string());
+  EXPECT_TRUE(r.exit_code == kExitIoError || r.exit_code == kExitFormatError) << r.output;
+  EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
   // The back of the head only: no face to start from.
   const std::string back = Render("back", "--frames 10 --width 320 --height 240 --azimuth-min 150 --azimuth-max 210");
   r = Hairrecon("run " + back + "/video.mp4 -o " + (root_ / "back_run").string());
@@ -175,11 +176,6 @@ TEST_F(FrontEnd, TooFewFramesNoFaceNarrowViewsAndNoColmapGiveTheirErrors) {
   EXPECT_EQ(r.exit_code, kExitValueError) << r.output;
   EXPECT_TRUE(r.output.find("turn the head further") != std::string::npos || r.output.find("registered only") != std::string::npos) << r.output;
   ExpectNoResults(root_ / "narrow_run");
-  // COLMAP missing.
-  r = Hairrecon("run " + Scene() + "/video.mp4 --colmap /nonexistent/colmap -o " + (root_ / "no_colmap").string());
-  EXPECT_EQ(r.exit_code, kExitIoError) << r.output;
-  EXPECT_NE(r.output.find("install Debian's colmap"), std::string::npos) << r.output;
-  ExpectNoResults(root_ / "no_colmap");
 }
 
 }  // namespace
