@@ -383,7 +383,8 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
     // 6. Depth maps.
     if (options.depth_maps) {
       clock = begin("depth");
-      const std::string depth_key = Key(cameras_key, {parameters["hull"], parameters["alignment"], parameters["depth"]});
+      // Keyed on the cameras themselves too: depth is camera z, and the head frame's scale sets it.
+      const std::string depth_key = Key(cameras_key, {parameters["hull"], parameters["alignment"], parameters["depth"], Key("", CamerasToJson(r.alignment.cameras))});
       const fs::path depth_folder = output / "depth";
       reused = keys.Matches("depth", depth_key);
       if (reused) {

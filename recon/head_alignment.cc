@@ -141,36 +141,52 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     for (std::size_t f = 0; f < faces.size(); ++f) {
       if (faces[f]) views.push_back(f);
     }
-    // Triangulate, drop the worst observations, again.
-    for (int round = 0; round < 3 && int(views.size()) >= options.min_views; ++round) {
-      std::vector<Eigen::Matrix<double, 3, 4>> p;
-      std::vector<cv::Point2f> x;
-      for (std::size_t f : views) p.push_back(projections[f]), x.push_back(faces[f]->landmarks[std::size_t(target.dlib_index)]);
-      const Vec3 point = Triangulate(p, x);
-      std::vector<std::size_t> inliers;
+    if (int(views.size()) < options.min_views) continue;
+    const auto k = std::size_t(target.dlib_index);
+    // RANSAC over pairs of views: a wrong detection in some frames (a face found in the hair, a
+    // landmark model thrown by a turned head) must not drag the point. The pair whose point most
+    // views agree with wins; the point is then triangulated from all of them.
+    auto inliers_of = [&](const Vec3& point) {
+      std::vector<std::size_t> in;
       for (std::size_t f : views) {
-        if (ReprojectionError(projections[f], point, faces[f]->landmarks[std::size_t(target.dlib_index)]) <= options.max_reprojection_error) inliers.push_back(f);
+        if (ReprojectionError(projections[f], point, faces[f]->landmarks[k]) <= options.max_reprojection_error) in.push_back(f);
       }
-      if (inliers.size() == views.size() || int(inliers.size()) < options.min_views) {
-        if (inliers.size() != views.size()) break;
-        // Wide enough a baseline for depth.
-        double widest = 0;
-        for (std::size_t a : inliers) {
-          for (std::size_t b : inliers) {
-            const Vec3 ra{centres[a][0] - point[0], centres[a][1] - point[1], centres[a][2] - point[2]};
-            const Vec3 rb{centres[b][0] - point[0], centres[b][1] - point[1], centres[b][2] - point[2]};
-            widest = std::max(widest, AngleBetween(ra, rb));
-          }
+      return in;
+    };
+    auto widest_angle = [&](const std::vector<std::size_t>& in, const Vec3& point) {
+      double widest = 0;
+      for (std::size_t a : in) {
+        for (std::size_t b : in) {
+          const Vec3 ra{centres[a][0] - point[0], centres[a][1] - point[1], centres[a][2] - point[2]};
+          const Vec3 rb{centres[b][0] - point[0], centres[b][1] - point[1], centres[b][2] - point[2]};
+          widest = std::max(widest, AngleBetween(ra, rb));
         }
-        if (widest * 180 / std::numbers::pi >= options.min_ray_angle) {
-          model_points.push_back(point);
-          generic_points.push_back({target.position[0], target.position[1], target.position[2]});
-          ids.push_back(target.dlib_index);
-        }
-        break;
       }
-      views = inliers;
+      return widest * 180 / std::numbers::pi;
+    };
+    std::vector<std::size_t> best;
+    // Every pair when there are few views, otherwise a fixed sample of pairs (deterministic).
+    const std::size_t n = views.size(), pairs = n * (n - 1) / 2, step = std::max<std::size_t>(1, pairs / 600);
+    std::size_t pair = 0;
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n; ++b, ++pair) {
+        if (pair % step != 0) continue;
+        const Vec3 point = Triangulate({projections[views[a]], projections[views[b]]}, {faces[views[a]]->landmarks[k], faces[views[b]]->landmarks[k]});
+        if (widest_angle({views[a], views[b]}, point) < options.min_ray_angle) continue;
+        std::vector<std::size_t> in = inliers_of(point);
+        if (in.size() > best.size()) best = std::move(in);
+      }
     }
+    if (int(best.size()) < options.min_views) continue;
+    std::vector<Eigen::Matrix<double, 3, 4>> p;
+    std::vector<cv::Point2f> x;
+    for (std::size_t f : best) p.push_back(projections[f]), x.push_back(faces[f]->landmarks[k]);
+    const Vec3 point = Triangulate(p, x);
+    const std::vector<std::size_t> in = inliers_of(point);
+    if (int(in.size()) < options.min_views || widest_angle(in, point) < options.min_ray_angle) continue;
+    model_points.push_back(point);
+    generic_points.push_back({target.position[0], target.position[1], target.position[2]});
+    ids.push_back(target.dlib_index);
   }
   if (int(model_points.size()) < options.min_landmarks) {
     throw ValueError("head frame: only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
