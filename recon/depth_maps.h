@@ -16,9 +16,10 @@
 namespace hair {
 
 struct DepthOptions {
-  /// The search band behind the hull, metres, and its steps.
-  double band = 0.03;
-  int steps = 16;
+  /// The search band behind the hull, metres, and its steps. The hull cannot carve concavities
+  /// (a face between curtains of long hair lies several centimetres behind it), hence 8 cm.
+  double band = 0.08;
+  int steps = 20;
   /// Patch half-size, pixels (a (2r+1)^2 patch), and the neighbours on each side in time.
   int patch_radius = 2;
   int neighbours = 2;

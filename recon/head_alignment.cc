@@ -236,7 +236,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     if (normal.y() < 0) normal = -normal;
     const double tilt = std::acos(std::clamp(normal.y(), -1.0, 1.0)) * 180 / std::numbers::pi;
     // Planar: the thinnest spread well below the others.
-    const bool planar = eigen.eigenvalues()[0] < 0.1 * eigen.eigenvalues()[1];
+    const bool planar = eigen.eigenvalues()[0] < 0.3 * eigen.eigenvalues()[1];
     if ((hi - lo) * 180 / std::numbers::pi >= options.level_min_span && planar && tilt <= options.level_max_tilt && tilt > 0) {
       // The smallest rotation taking the normal to +y, applied after the fit, about the origin;
       // then scale and translation refitted with the rotation fixed.
