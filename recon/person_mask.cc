@@ -79,8 +79,12 @@ cv::Mat SeedsFromMask(const cv::Mat& previous, int band) {
   cv::Mat grown, shrunk;
   cv::dilate(previous, grown, kernel);
   cv::erode(previous, shrunk, kernel);
-  seeds.setTo(cv::GC_PR_BGD, grown);
-  seeds.setTo(cv::GC_PR_FGD, previous);
+  cv::Mat wide;
+  cv::dilate(grown, wide, kernel);
+  // Unknown, leaning person, out to the band around the previous mask (so that a mask can grow
+  // back where the last cut lost some hair); leaning background beyond.
+  seeds.setTo(cv::GC_PR_BGD, wide);
+  seeds.setTo(cv::GC_PR_FGD, grown);
   seeds.setTo(cv::GC_FGD, shrunk);
   return seeds;
 }
@@ -153,30 +157,38 @@ std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, cons
     scale = std::min(1.0, double(options.work_width) / images[i].cols);
     cv::resize(images[i], small[i], cv::Size(), scale, scale, cv::INTER_AREA);
   }
-  std::size_t done = 0;
-  // Frames with a face, in parallel.
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
-    if (!faces[i]) return;
+  // The surest face seeds its frame's cut; every other frame is cut from its neighbour's mask,
+  // outwards in time from there, with its own face (when found) as sure person. Measured on the
+  // benchmark scenes, a neighbour's mask is a better prior than a box around a face: hair that
+  // reaches the shoulders leaves the box.
+  std::size_t seed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (faces[i] && (!faces[seed] || faces[i]->score > faces[seed]->score)) seed = i;
+  }
+  auto face_at_work_scale = [&](std::size_t i) {
     const cv::Rect& b = faces[i]->box;
-    const cv::Rect face(int(b.x * scale), int(b.y * scale), std::max(4, int(b.width * scale)), std::max(4, int(b.height * scale)));
-    work[i] = Cut(small[i], SeedsFromFace(small[i].size(), face), options.iterations);
-  });
-  for (std::size_t i = 0; i < n; ++i) done += faces[i] ? 1 : 0;
+    return cv::Rect(int(b.x * scale), int(b.y * scale), std::max(4, int(b.width * scale)), std::max(4, int(b.height * scale)));
+  };
+  work[seed] = Cut(small[seed], SeedsFromFace(small[seed].size(), face_at_work_scale(seed)), options.iterations);
+  std::size_t done = 1;
   if (progress) progress(done, n);
-  // The rest, from their neighbours in time: forward, then backward for the frames before the first face.
   const int band = std::max(2, int(std::lround(options.propagation_band * small[0].cols)));
-  for (std::size_t i = 1; i < n; ++i) {
-    if (work[i].empty() && !work[i - 1].empty()) {
-      work[i] = Cut(small[i], SeedsFromMask(work[i - 1], band), options.iterations);
-      if (progress) progress(++done, n);
+  // A cut that loses or gains more than a third of its neighbour's area has failed (a head
+  // does not change size between frames): the neighbour's mask stands in for it, so that one bad
+  // cut does not drift down the rest of the video.
+  auto propagate = [&](std::size_t i, std::size_t from) {
+    cv::Mat seeds = SeedsFromMask(work[from], band);
+    if (faces[i]) {
+      const cv::Rect face = face_at_work_scale(i);
+      FillRect(seeds, cv::Rect(face.x + int(0.2 * face.width), face.y + int(0.25 * face.height), int(0.6 * face.width), int(0.6 * face.height)), cv::GC_FGD);
     }
-  }
-  for (std::size_t i = n - 1; i-- > 0;) {
-    if (work[i].empty() && !work[i + 1].empty()) {
-      work[i] = Cut(small[i], SeedsFromMask(work[i + 1], band), options.iterations);
-      if (progress) progress(++done, n);
-    }
-  }
+    cv::Mat cut = Cut(small[i], seeds, options.iterations);
+    const double area = cv::countNonZero(cut), previous = cv::countNonZero(work[from]);
+    work[i] = area < 0.75 * previous || area > 1.33 * previous ? work[from].clone() : cut;
+    if (progress) progress(++done, n);
+  };
+  for (std::size_t i = seed + 1; i < n; ++i) propagate(i, i - 1);
+  for (std::size_t i = seed; i-- > 0;) propagate(i, i + 1);
   std::vector<cv::Mat> masks(n);
   for (std::size_t i = 0; i < n; ++i) {
     cv::Mat up;

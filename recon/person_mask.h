@@ -1,10 +1,10 @@
 // Person masks S_i (the paper, section A, uses a semantic segmentation network): automatic, from
-// the face and graph cuts. A frame with a face is cut by GrabCut (colour models of person and
-// background, a graph cut between them) seeded by the face box: the inner face is person, the
-// frame's borders far from the head are background. A frame without a face (side and back views)
-// is seeded by the mask of its neighbour in time, eroded (person) and dilated (unknown): the
-// temporal model. Optionally a user-supplied segmentation network (ONNX or Caffe, through
-// OpenCV's dnn module) replaces the cut.
+// the face and graph cuts. The frame with the surest face is cut by GrabCut (colour models of
+// person and background, a graph cut between them) seeded by the face box: the inner face is
+// person, the frame's edges away from the head are background. Every other frame is cut from its
+// neighbour's mask, outwards in time (eroded: person; dilated: unknown), its own face, when found,
+// held as person: the temporal model. Optionally a user-supplied segmentation network (ONNX or
+// Caffe, through OpenCV's dnn module) replaces the cut.
 #pragma once
 
 #include <opencv2/core.hpp>
