@@ -7,6 +7,7 @@ add_library(hair_recon STATIC
   frontend.cc frontend.h
   frontend_accuracy.cc frontend_accuracy.h
   head_alignment.cc head_alignment.h
+  image_files.cc image_files.h
   person_mask.cc person_mask.h
   video_frames.cc video_frames.h
   visual_hull.cc visual_hull.h

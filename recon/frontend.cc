@@ -19,6 +19,7 @@
 #include "indexer/procedural_head.h"
 #include "recon/camera_path.h"
 #include "recon/camera_summary.h"
+#include "recon/image_files.h"
 #include "recon/render.h"
 
 namespace hair {
@@ -44,22 +45,15 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-std::string NumberedName(const char* stem, std::size_t i) {
-  char name[48];
-  std::snprintf(name, sizeof name, "%s-%05zu.png", stem, i);
-  return name;
-}
+std::string NumberedName(const char* stem, std::size_t i) { return NumberedPngName(stem, long(i)); }
 
-void WritePngAtomically(const cv::Mat& image, const fs::path& path) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw IoError(path.string() + ": PNG encoding failed");
-  WriteFileAtomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-}
-
+// An image an earlier run wrote.
 cv::Mat ReadImage(const fs::path& path, int flags) {
-  cv::Mat image = cv::imread(path.string(), flags);
-  if (image.empty()) throw IoError(path.string() + ": cannot read the image of an earlier run (delete the output folder to start again)");
-  return image;
+  try {
+    return ReadImageFile(path, flags);
+  } catch (const IoError& e) {
+    throw IoError(std::string(e.what()) + " (written by an earlier run: delete the output folder to start again)");
+  }
 }
 
 std::string FileChecksum(const fs::path& path) {

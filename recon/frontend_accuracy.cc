@@ -17,6 +17,7 @@
 #include "recon/camera_summary.h"
 #include "recon/depth_maps.h"
 #include "recon/head_alignment.h"
+#include "recon/image_files.h"
 #include "recon/person_mask.h"
 #include "recon/visual_hull.h"
 
@@ -61,17 +62,6 @@ CameraAccuracy CompareCameras(const CameraRig& estimate, const CameraRig& truth,
   return {Mean(position), Quantile(position, 0.95), Mean(rotation), Quantile(rotation, 0.95)};
 }
 
-cv::Mat ReadImageFile(const fs::path& p) {
-  cv::Mat m = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty()) throw IoError(p.string() + ": cannot read the image");
-  return m;
-}
-
-std::string Numbered(const char* stem, long i) {
-  char name[48];
-  std::snprintf(name, sizeof name, "%s-%05ld.png", stem, i);
-  return name;
-}
 
 json ReadJson(const fs::path& p) {
   std::ifstream in(p);
@@ -118,7 +108,7 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
 
   std::vector<double> mask_iou;
   for (std::size_t i = 0; i < kept_index.size(); ++i) {
-    mask_iou.push_back(MaskIoU(ReadImageFile(run / "masks" / Numbered("mask", long(i))), ReadImageFile(scene / "truth" / Numbered("person", kept_index[i]))));
+    mask_iou.push_back(MaskIoU(ReadImageFile(run / "masks" / NumberedPngName("mask", long(i)), cv::IMREAD_UNCHANGED), ReadImageFile(scene / "truth" / NumberedPngName("person", kept_index[i]), cv::IMREAD_UNCHANGED)));
   }
   a.mask_iou_mean = Mean(mask_iou), a.mask_iou_p10 = Quantile(mask_iou, 0.1);
   a.mask_iou_min = mask_iou.empty() ? 0 : *std::min_element(mask_iou.begin(), mask_iou.end());
@@ -132,8 +122,8 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   std::vector<cv::Mat> masks, true_masks;
   for (const CameraFrame& f : estimate.frames) {
     const auto kept_position = std::find(kept_index.begin(), kept_index.end(), f.index) - kept_index.begin();
-    masks.push_back(ReadImageFile(run / "masks" / Numbered("mask", long(kept_position))));
-    true_masks.push_back(ReadImageFile(scene / "truth" / Numbered("person", f.index)));
+    masks.push_back(ReadImageFile(run / "masks" / NumberedPngName("mask", long(kept_position)), cv::IMREAD_UNCHANGED));
+    true_masks.push_back(ReadImageFile(scene / "truth" / NumberedPngName("person", f.index), cv::IMREAD_UNCHANGED));
   }
   VisualHull estimated = CarveVisualHull(estimate, masks, o), true_mask_hull = CarveVisualHull(true_registered, true_masks, o);
   // The true volume: inside the procedural head, or within a voxel of a strand.
@@ -183,10 +173,10 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   if (fs::exists(run / "depth")) {
     std::vector<double> hair_error, skin_error, hair_scaled, skin_scaled;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-      const cv::Mat d = DepthFromPng16(ReadImageFile(run / "depth" / Numbered("depth", long(c))));
+      const cv::Mat d = DepthFromPng16(ReadImageFile(run / "depth" / NumberedPngName("depth", long(c)), cv::IMREAD_UNCHANGED));
       const int index = estimate.frames[c].index;
-      const cv::Mat td = DepthFromPng16(ReadImageFile(scene / "truth" / Numbered("depth", index)));
-      const cv::Mat hair_mask = ReadImageFile(scene / "truth" / Numbered("hair", index)), person = ReadImageFile(scene / "truth" / Numbered("person", index));
+      const cv::Mat td = DepthFromPng16(ReadImageFile(scene / "truth" / NumberedPngName("depth", index), cv::IMREAD_UNCHANGED));
+      const cv::Mat hair_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", index), cv::IMREAD_UNCHANGED), person = ReadImageFile(scene / "truth" / NumberedPngName("person", index), cv::IMREAD_UNCHANGED);
       for (int y = 0; y < d.rows; y += 2) {
         for (int x = 0; x < d.cols; x += 2) {
           const float e = d.at<float>(y, x), t = td.at<float>(y, x);

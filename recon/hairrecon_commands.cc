@@ -16,6 +16,7 @@
 #include "indexer/procedural_head.h"
 #include "recon/camera_summary.h"
 #include "recon/frontend.h"
+#include "recon/image_files.h"
 #include "recon/render_scene.h"
 #include "recon/scene_set.h"
 #include "retrieval/hair_index.h"
@@ -180,9 +181,7 @@ int RunRender(int argc, char** argv) {
     cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
     cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);
     cv::vconcat(top, bottom, sheet);
-    std::vector<std::uint8_t> bytes;
-    cv::imencode(".png", sheet, bytes);
-    WriteFileAtomically(std::filesystem::path(output) / "preview.png", std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    WritePngAtomically(sheet, std::filesystem::path(output) / "preview.png");
   }
   std::printf("%s: %d frames rendered (%d kept from an earlier run), %.2f s a frame%s\n", output.c_str(), report.frames, report.frames_kept, report.seconds_per_frame,
               report.video_codec.empty() ? "" : ", video.mp4 (H.264)");

@@ -14,6 +14,7 @@
 #include "formats/example_model.h"
 #include "formats/file_io.h"
 #include "recon/depth_maps.h"
+#include "recon/image_files.h"
 #include "formats/strand_formats.h"
 
 namespace hair {
@@ -22,17 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-void WritePng(const cv::Mat& image, const fs::path& path) {
-  std::vector<std::uint8_t> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw IoError(path.string() + ": OpenCV could not encode the image as PNG");
-  WriteFileAtomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-}
-
-std::string FrameName(const char* stem, int i) {
-  char name[48];
-  std::snprintf(name, sizeof name, "%s-%05d.png", stem, i);
-  return name;
-}
 
 json OptionsJson(const SceneOptions& o) {
   const CameraPathOptions& p = o.path;
@@ -119,8 +109,8 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   const int n = int(rig.frames.size());
   for (int i = 0; i < n; ++i) {
     const char* stems[5] = {"frame", "hair", "person", "depth", "orientation"};
-    const fs::path files[5] = {partial / "frames" / FrameName(stems[0], i), partial / "truth" / FrameName(stems[1], i), partial / "truth" / FrameName(stems[2], i),
-                               partial / "truth" / FrameName(stems[3], i), partial / "truth" / FrameName(stems[4], i)};
+    const fs::path files[5] = {partial / "frames" / NumberedPngName(stems[0], i), partial / "truth" / NumberedPngName(stems[1], i), partial / "truth" / NumberedPngName(stems[2], i),
+                               partial / "truth" / NumberedPngName(stems[3], i), partial / "truth" / NumberedPngName(stems[4], i)};
     bool done = resume;
     for (const fs::path& f : files) done = done && fs::exists(f);
     if (done) {
@@ -149,11 +139,11 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
         }
       }
       // The frame last: its presence with the truth marks the frame done.
-      WritePng(frame.hair_mask, files[1]);
-      WritePng(frame.person_mask, files[2]);
-      WritePng(depth, files[3]);
-      WritePng(orientation, files[4]);
-      WritePng(frame.image, files[0]);
+      WritePngAtomically(frame.hair_mask, files[1]);
+      WritePngAtomically(frame.person_mask, files[2]);
+      WritePngAtomically(depth, files[3]);
+      WritePngAtomically(orientation, files[4]);
+      WritePngAtomically(frame.image, files[0]);
     }
     if (progress && !progress(std::size_t(i + 1), std::size_t(n))) throw IoError(partial.string() + ": stopped after frame " + std::to_string(i) + "; rerun to resume");
   }
@@ -165,8 +155,8 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
     cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.path.fps, cv::Size(rig.intrinsics.width, rig.intrinsics.height));
     if (!writer.isOpened()) throw IoError(video.string() + ": OpenCV could not open an H.264 writer (is FFmpeg with libx264 installed? scripts/install-deps.sh)");
     for (int i = 0; i < n; ++i) {
-      const cv::Mat image = cv::imread((partial / "frames" / FrameName("frame", i)).string(), cv::IMREAD_COLOR);
-      if (image.empty()) throw IoError((partial / "frames" / FrameName("frame", i)).string() + ": cannot read the frame back for the video");
+      const cv::Mat image = cv::imread((partial / "frames" / NumberedPngName("frame", i)).string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw IoError((partial / "frames" / NumberedPngName("frame", i)).string() + ": cannot read the frame back for the video");
       writer.write(image);
     }
     writer.release();

@@ -9,7 +9,7 @@
 #include <cstdio>
 
 #include "formats/errors.h"
-#include "formats/file_io.h"
+#include "recon/image_files.h"
 
 namespace hair {
 namespace fs = std::filesystem;
@@ -118,12 +118,8 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
     std::nth_element(window.begin(), window.begin() + std::ptrdiff_t(window.size() / 2), window.end());
     record.blurred = sharpness[i] < options.blur_fraction * window[window.size() / 2];
     if (!record.blurred) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame-%05d.png", written++);
-      record.file = name;
-      std::vector<unsigned char> png;
-      cv::imencode(".png", images[i], png);
-      WriteFileAtomically(output_folder / name, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      record.file = NumberedPngName("frame", written++);
+      WritePngAtomically(images[i], output_folder / record.file);
     }
     table.frames.push_back(record);
   }

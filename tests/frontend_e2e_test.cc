@@ -15,6 +15,7 @@
 
 #include "formats/cameras.h"
 #include "formats/errors.h"
+#include "tests/run_shell.h"
 #include "formats/mesh.h"
 #include "recon/frontend_accuracy.h"
 
@@ -24,22 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result RunShell(const std::string& command) {
-  Result result;
-  std::FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer;
-  std::size_t got;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), got);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using Result = ShellResult;
 
 Result Hairrecon(const std::string& args) { return RunShell(std::string(HAIRRECON_BINARY) + " " + args); }
 

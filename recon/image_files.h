@@ -1,0 +1,20 @@
+// Image files of scenes and runs: numbered PNG names, atomic PNG writes, reads that fail loudly.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <string>
+
+namespace hair {
+
+/// "STEM-NNNNN.png".
+std::string NumberedPngName(const char* stem, long index);
+
+/// Encodes `image` as PNG and writes it atomically; throws IoError naming `path`.
+void WritePngAtomically(const cv::Mat& image, const std::filesystem::path& path);
+
+/// cv::imread with `flags`; throws IoError naming `path` when it cannot be read.
+cv::Mat ReadImageFile(const std::filesystem::path& path, int flags);
+
+}  // namespace hair
