@@ -22,3 +22,11 @@ target_link_libraries(retrieval_ablation PRIVATE hair_retrieval)
 # Stage A of the reconstruction against a rendered scene's truth: `frontend_measure SCENE RUN` (RESULTS.md).
 add_executable(frontend_measure frontend_measure.cc)
 target_link_libraries(frontend_measure PRIVATE hair_recon nlohmann_json::nlohmann_json)
+
+# Hair segmentation on the real labelled photos: `hair_segmentation_measure [DATA]` (RESULTS.md).
+add_executable(hair_segmentation_measure hair_segmentation_measure.cc)
+target_link_libraries(hair_segmentation_measure PRIVATE hair_recon opencv_imgproc opencv_imgcodecs)
+
+# Stage B against a rendered scene's truth: `hair_measure SCENE RUN` (RESULTS.md).
+add_executable(hair_measure hair_measure.cc)
+target_link_libraries(hair_measure PRIVATE hair_recon nlohmann_json::nlohmann_json)

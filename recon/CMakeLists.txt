@@ -6,9 +6,16 @@ add_library(hair_recon STATIC
   face_landmarks.cc face_landmarks.h
   frontend.cc frontend.h
   frontend_accuracy.cc frontend_accuracy.h
+  hair_accuracy.cc hair_accuracy.h
+  hair_segmentation.cc hair_segmentation.h
+  hair_stage.cc hair_stage.h
   head_alignment.cc head_alignment.h
   image_files.cc image_files.h
+  orientation_map.cc orientation_map.h
   person_mask.cc person_mask.h
+  query_strands.cc query_strands.h
+  segmentation_network.cc segmentation_network.h
+  strands_2d.cc strands_2d.h
   video_frames.cc video_frames.h
   visual_hull.cc visual_hull.h
   hairrecon_commands.cc hairrecon_commands.h

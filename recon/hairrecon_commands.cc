@@ -1,5 +1,6 @@
 #include "recon/hairrecon_commands.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "indexer/procedural_head.h"
 #include "recon/camera_summary.h"
 #include "recon/frontend.h"
+#include "recon/hair_stage.h"
 #include "recon/image_files.h"
 #include "recon/render_scene.h"
 #include "recon/scene_set.h"
@@ -206,13 +208,14 @@ int RunRenderSet(int argc, char** argv) {
 }
 
 int RunRun(int argc, char** argv) {
-  CLI::App app("Reconstruct from a video (stage A so far: frames, person masks, COLMAP cameras, head frame, visual hull, depth maps). "
-               "A rerun reuses the stages whose inputs did not change.", argv[0]);
+  CLI::App app("Reconstruct the hair from a video: frames, person masks, COLMAP cameras, head frame, visual hull, depth maps (stage A; a rerun "
+               "reuses the stages whose inputs did not change), then hair masks, X_h, 2D and 3D strands and, with --index, the best style (stage B).",
+               argv[0]);
   std::string video, output, index;
   FrontEndOptions options;
   bool no_depth = false;
   app.add_option("video", video, "The video (mp4, avi, mkv, mov; a turn of the head)")->required();
-  app.add_option("--index", index, "Hairstyle index (used from stage B on)");
+  app.add_option("--index", index, "Hairstyle index to retrieve from (hairindex build)");
   app.add_option("-o,--output", output, "Output folder")->required();
   app.add_option("--fps", options.frames.fps, "Frames per second taken from the video")->capture_default_str();
   app.add_option("--max-frames", options.frames.max_frames, "At most this many frames, spread over the video (0: all)")->capture_default_str();
@@ -224,6 +227,12 @@ int RunRun(int argc, char** argv) {
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
   app.add_option("--depth-band", options.depth.band, "Depth maps: search band behind the hull, metres (0: the hull's depth)")->capture_default_str();
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  HairStageOptions hair_options;
+  app.add_option("--database", hair_options.database, "Database folder of the index's style files (default: the one the index records)");
+  app.add_option("--hair-network", hair_options.segmentation.network, "A hair segmentation network (ONNX or Caffe) instead of the graph cut");
+  app.add_option("--hair-class", hair_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
+  app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
+  app.add_option("-k,--top-k", hair_options.retrieval.top_k, "Styles ranked")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   int code = 0;
@@ -253,7 +262,29 @@ int RunRun(int argc, char** argv) {
   }
   std::printf("%s: %zu of %zu frames registered, views span %.0f degrees, hull %zu vertices, %.1f s\n", output.c_str(), result.alignment.cameras.frames.size(),
               result.images.size(), result.coverage_degrees, result.hull.mesh.num_vertices(), total);
-  if (!index.empty()) std::printf("(retrieval with %s comes with stage B)\n", index.c_str());
+  if (no_depth) {
+    std::printf("(stage B, the hair, needs the depth maps: run without --no-depth)\n");
+    return kExitOk;
+  }
+  const HairStageResult hair = RunHairStage(result, output, index, hair_options, callbacks);
+  if (bar) bar->Finish();
+  bar.reset();
+  for (const std::string& w : hair.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const StageRecord& s : hair.stages) {
+    std::printf("  %-11s %7.1f s\n", s.name.c_str(), s.seconds);
+    total += s.seconds;
+  }
+  std::size_t used = std::size_t(std::count(hair.used.begin(), hair.used.end(), 1)), traced = 0;
+  for (std::size_t n : hair.strands_2d) traced += n;
+  std::printf("%s: hair in %zu frames, X_h %zu faces, %zu 2D strands in %zu frames, %zu query strands", output.c_str(), used, hair.hair_hull.num_faces(), traced,
+              hair.strand_cameras.size(), hair.query.num_strands());
+  if (hair.retrieval) {
+    std::printf(", best style %llu (%s) of %zu, mean distance %.1f mm", static_cast<unsigned long long>(hair.retrieval->ranked[0].style_id),
+                hair.retrieval->ranked[0].source_path.c_str(), hair.retrieval->styles, hair.retrieval->ranked[0].mean_distance * 1000);
+  } else {
+    std::printf(" (no --index: no retrieval)");
+  }
+  std::printf("; %.1f s in all\n", total);
   return kExitOk;
 }
 
@@ -263,7 +294,7 @@ std::span<const Command> HairreconCommands() {
       {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
       {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
-      {"run", "Reconstruct from a video: frames, masks, COLMAP cameras, head frame, visual hull, depth maps (stage A)", &RunRun},
+      {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
       {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;

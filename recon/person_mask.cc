@@ -1,6 +1,5 @@
 #include "recon/person_mask.h"
 
-#include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
 
@@ -9,6 +8,7 @@
 #include <cstring>
 
 #include "formats/errors.h"
+#include "recon/segmentation_network.h"
 
 namespace hair {
 
@@ -102,40 +102,10 @@ cv::Mat Cut(const cv::Mat& image, cv::Mat seeds, int iterations) {
 }
 
 std::vector<cv::Mat> NetworkMasks(const std::vector<cv::Mat>& images, const PersonMaskOptions& options) {
-  cv::dnn::Net net;
-  try {
-    net = cv::dnn::readNet(options.network);
-  } catch (const cv::Exception& e) {
-    throw IoError(options.network + ": OpenCV's dnn module cannot read it as an ONNX or Caffe model (" + e.what() + ")");
-  }
-  if (net.empty()) throw IoError(options.network + ": OpenCV's dnn module read an empty network");
+  cv::dnn::Net net = ReadSegmentationNetwork(options.network);
   std::vector<cv::Mat> masks;
   for (const cv::Mat& image : images) {
-    net.setInput(cv::dnn::blobFromImage(image, 1.0 / 255, cv::Size(options.network_input, options.network_input), cv::Scalar(), true, false));
-    const cv::Mat out = net.forward();  // 1 x C x H x W.
-    if (out.dims != 4) throw FormatError(options.network + ": expected an output of 1 x classes x height x width");
-    const int classes = out.size[1], h = out.size[2], w = out.size[3];
-    cv::Mat probability(h, w, CV_32F);
-    if (classes == 1) {
-      std::memcpy(probability.data, out.ptr<float>(0, 0), sizeof(float) * std::size_t(h) * w);
-    } else {
-      // The person class wins the pixel.
-      const int c = std::min(options.person_class, classes - 1);
-      for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-          float best = -1e30f;
-          int arg = 0;
-          for (int k = 0; k < classes; ++k) {
-            const float v = out.ptr<float>(0, k)[y * w + x];
-            if (v > best) best = v, arg = k;
-          }
-          probability.at<float>(y, x) = arg == c ? 1.0f : 0.0f;
-        }
-      }
-    }
-    cv::Mat resized;
-    cv::resize(probability, resized, image.size(), 0, 0, cv::INTER_LINEAR);
-    masks.push_back(LargestRegionFilled(resized > 0.5f));
+    masks.push_back(LargestRegionFilled(NetworkClassProbability(net, image, options.network_input, options.person_class, options.network) > 0.5f));
   }
   return masks;
 }

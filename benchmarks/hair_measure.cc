@@ -1,0 +1,60 @@
+// Stage B of the reconstruction against a rendered scene's truth (issue 8):
+//   hair_measure SCENE RUN [--style ID] [--sigma S --wavelength L --kernel K --smoothing R]  (orientation filters)
+// SCENE: a `hairrecon render` folder; RUN: `hairrecon run SCENE/video.mp4 --index IDX -o RUN`.
+// --style: the scene's style id in the index (a scene set's style_index; default: read from
+// SCENE/../set.json when the scene is in a set).
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+
+#include "recon/hair_accuracy.h"
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: hair_measure SCENE RUN [--style ID]\n");
+    return 2;
+  }
+  const std::filesystem::path scene = argv[1], run = argv[2];
+  std::optional<std::uint64_t> style;
+  hair::OrientationOptions orientation;
+  for (int i = 3; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--style") style = std::stoull(argv[i + 1]);
+    else if (a == "--sigma") orientation.sigma = std::stod(argv[i + 1]);
+    else if (a == "--wavelength") orientation.wavelength = std::stod(argv[i + 1]);
+    else if (a == "--kernel") orientation.kernel_size = std::stoi(argv[i + 1]);
+    else if (a == "--smoothing") orientation.response_smoothing = std::stod(argv[i + 1]);
+  }
+  const std::filesystem::path set = scene.parent_path() / "set.json";
+  if (!style && std::filesystem::exists(set)) {
+    std::ifstream in(set);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    for (const auto& s : j.at("scenes"))
+      if (s.at("name").get<std::string>() == scene.filename().string()) style = s.at("style_index").get<std::uint64_t>();
+  }
+  try {
+    const hair::HairAccuracy a = hair::MeasureHair(scene, run, style, orientation);
+    std::printf("%s\n", scene.filename().c_str());
+    std::printf("  hair mask IoU %.3f mean, %.3f min; accuracy %.3f\n", a.mask_iou_mean, a.mask_iou_min, a.mask_accuracy_mean);
+    std::string worst;
+    for (std::size_t c = 0; c < a.mask_iou.size(); ++c)
+      if (a.mask_iou[c] < 0.5) worst += " " + std::to_string(c) + ":" + std::to_string(int(100 * a.mask_iou[c]));
+    if (!worst.empty()) std::printf("  frames with hair mask IoU below 0.5 (camera:percent):%s\n", worst.c_str());
+    std::printf("  orientation error %.1f deg mean, %.1f median; %.1f mean on the %.0f%% of pixels with confidence >= 0.3\n", a.orientation_mean_deg,
+                a.orientation_median_deg, a.orientation_confident_mean_deg, 100 * a.orientation_confident_fraction);
+    std::printf("  query strands: %.3f of points within 5 mm / 30 deg of the truth; %.3f of the matched ones point backwards\n", a.query_precision,
+                a.query_flipped_fraction);
+    std::printf("  true style rank %d%s\n", a.true_style_rank, a.true_style_rank == 0 ? " (not in the top K or unknown)" : "");
+    std::printf("  Table 1 hair IoU %.3f +- %.3f\n", a.table1_iou_mean, a.table1_iou_sd);
+    for (const hair::PrecisionRecall& p : a.strands)
+      std::printf("  strands at %.0f mm / %.0f deg: precision %.3f recall %.3f F1 %.3f\n", p.distance_mm, p.angle_deg, p.precision, p.recall, p.f1);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hair_measure: %s\n", e.what());
+    return 4;
+  }
+  return 0;
+}

@@ -1,0 +1,264 @@
+#include "recon/hair_stage.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+#include "formats/errors.h"
+#include "formats/file_io.h"
+#include "formats/oriented_points.h"
+#include "formats/strand_formats.h"
+#include "recon/image_files.h"
+#include "retrieval/hair_index.h"
+
+namespace hair {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void HairStageOptions::Check() const {
+  segmentation.Check();
+  orientation.Check();
+  strands_2d.Check();
+  query.Check();
+  retrieval.Check();
+  if (!(min_hair_area >= 0 && min_hair_area < 1)) throw ValueError("hair: the least hair area must be in [0, 1) of the mean");
+  if (!(strand_frame_step >= 1 && strand_frame_step <= 180)) throw ValueError("hair: the strand frame step must be in [1, 180] degrees");
+  if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
+}
+
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The generic head's parts that seed the hair cut in a frame without a detected face.
+constexpr std::array<double, 3> kCraniumCentre{0.0, 1.745, -0.01};
+constexpr double kCraniumRadius = 0.095;  // Metres: the procedural head's half width above the ears.
+
+HairCues CuesFor(const FrontEndResult& front, std::size_t camera) {
+  const CameraRig& rig = front.alignment.cameras;
+  const std::size_t frame = front.camera_frame[camera];
+  HairCues cues;
+  cues.person = front.masks[frame];
+  const double azimuth = std::abs(front.alignment.azimuths[camera]) * 180 / std::numbers::pi;
+  const std::array<double, 3> centre = rig.Project(camera, kCraniumCentre);
+  if (centre[2] > 0) {
+    cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
+    cues.head_radius = rig.IntrinsicsOf(rig.frames[camera]).fx * kCraniumRadius / centre[2];
+  }
+  if (front.faces[frame]) {
+    cues.face.assign(front.faces[frame]->landmarks.begin(), front.faces[frame]->landmarks.end());
+  }
+  // Without a detected face only the head's position is used: the generic head's landmarks,
+  // projected with a head frame a few degrees off, put the skin model on hair.
+  cues.back_view = azimuth > 110;
+  return cues;
+}
+
+// X_h: the hull's vertices whose mean hair probability over the frames that see them is above 0.5.
+TriangleMesh HairHull(const FrontEndResult& front, const HairStageResult& r, double tolerance) {
+  const TriangleMesh& hull = front.hull.mesh;
+  const CameraRig& rig = front.alignment.cameras;
+  const std::size_t n = hull.num_vertices();
+  std::vector<int> hair(n, 0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t v) {
+    double sum = 0;
+    int seen = 0;
+    for (std::size_t c = 0; c < rig.frames.size(); ++c) {
+      if (!r.used[c]) continue;
+      const auto p = rig.Project(c, {hull.vertices[3 * v], hull.vertices[3 * v + 1], hull.vertices[3 * v + 2]});
+      const int x = int(std::lround(p[0])), y = int(std::lround(p[1]));
+      const cv::Mat& depth = front.depths[c];
+      if (p[2] <= 0 || x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) continue;
+      const float d = depth.at<float>(y, x);
+      if (d <= 0 || p[2] > d + tolerance) continue;
+      sum += r.hair[c].at<float>(y, x);
+      ++seen;
+    }
+    hair[v] = seen > 0 && sum / seen > 0.5;
+  });
+  TriangleMesh out;
+  std::vector<std::int64_t> remap(n, -1);
+  for (std::size_t f = 0; f < hull.num_faces(); ++f) {
+    const std::uint32_t* t = &hull.faces[3 * f];
+    if (!hair[t[0]] || !hair[t[1]] || !hair[t[2]]) continue;
+    for (int k = 0; k < 3; ++k) {
+      if (remap[t[k]] < 0) {
+        remap[t[k]] = std::int64_t(out.num_vertices());
+        out.vertices.insert(out.vertices.end(), {hull.vertices[3 * t[k]], hull.vertices[3 * t[k] + 1], hull.vertices[3 * t[k] + 2]});
+      }
+      out.faces.push_back(std::uint32_t(remap[t[k]]));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output, const fs::path& index_path, const HairStageOptions& options,
+                             const FrontEndCallbacks& callbacks) {
+  options.Check();
+  HairStageResult r;
+  const CameraRig& rig = front.alignment.cameras;
+  const std::size_t cameras = rig.frames.size();
+  for (const char* name : {"hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"}) fs::remove(output / name);
+  json report{{"parameters",
+               {{"min_hair_area", options.min_hair_area}, {"strand_frame_step_degrees", options.strand_frame_step},
+                {"segmentation", {{"work_width", options.segmentation.work_width}, {"network", options.segmentation.network}}},
+                {"orientation", {{"filters", options.orientation.orientations}, {"sigma", options.orientation.sigma}, {"wavelength", options.orientation.wavelength}}},
+                {"query", {{"target_strands", options.query.target_strands}, {"peak_distance", options.query.peak_distance}}},
+                {"retrieval", {{"top_k", options.retrieval.top_k}, {"exact_candidates", options.retrieval.exact_candidates}}}}}};
+  auto begin = [&](const std::string& name) {
+    if (callbacks.stage) callbacks.stage(name);
+    return std::chrono::steady_clock::now();
+  };
+  auto finish = [&](const std::string& name, std::chrono::steady_clock::time_point start) { r.stages.push_back({name, SecondsSince(start), false}); };
+  auto write_report = [&] {
+    json stages = json::array();
+    for (const StageRecord& s : r.stages) stages.push_back({{"name", s.name}, {"seconds", s.seconds}});
+    report["stages"] = stages;
+    report["warnings"] = r.warnings;
+    json run = json::object();
+    try {
+      const std::vector<std::uint8_t> bytes = ReadFileBytes(output / "run.json");
+      run = json::parse(bytes.begin(), bytes.end());
+    } catch (const std::exception&) {
+      // No stage A report (it failed or was removed): the hair report stands alone.
+    }
+    run["hair"] = report;
+    WriteFileAtomically(output / "run.json", run.dump(1));
+  };
+  try {
+    if (front.depths.size() != cameras) throw ValueError("hair: stage B needs stage A's depth maps (run without --no-depth)");
+
+    // 1. Hair probabilities.
+    auto clock = begin("hair masks");
+    r.hair.resize(cameras);
+    std::size_t done = 0;
+    tbb::parallel_for(std::size_t(0), cameras, [&](std::size_t c) {
+      r.hair[c] = SegmentHair(front.images[front.camera_frame[c]], CuesFor(front, c), options.segmentation);
+      if (callbacks.progress) callbacks.progress(++done, cameras);
+    });
+    fs::remove_all(output / "hair_masks");
+    fs::create_directories(output / "hair_masks");
+    std::vector<double> areas(cameras);
+    for (std::size_t c = 0; c < cameras; ++c) {
+      cv::Mat png;
+      r.hair[c].convertTo(png, CV_8U, 255);
+      WritePngAtomically(png, output / "hair_masks" / NumberedPngName("hair", long(c)));
+      areas[c] = cv::countNonZero(r.hair[c] > 0.5f);
+    }
+    const double mean_area = std::accumulate(areas.begin(), areas.end(), 0.0) / double(std::max<std::size_t>(1, cameras));
+    if (mean_area <= 0) throw ValueError("hair: no hair found in any frame");
+    r.used.resize(cameras);
+    for (std::size_t c = 0; c < cameras; ++c) r.used[c] = areas[c] >= options.min_hair_area * mean_area;
+    const std::size_t dropped = std::size_t(std::count(r.used.begin(), r.used.end(), 0));
+    report["frames_dropped"] = dropped;
+    report["mean_hair_pixels"] = mean_area;
+    finish("hair masks", clock);
+
+    // 2. X_h.
+    clock = begin("hair hull");
+    r.hair_hull = HairHull(front, r, options.visibility_tolerance);
+    report["hair_hull"] = {{"vertices", r.hair_hull.num_vertices()}, {"faces", r.hair_hull.num_faces()}, {"area_m2", SurfaceArea(r.hair_hull)}};
+    if (r.hair_hull.num_faces() == 0) r.warnings.push_back("no hull face is hair in most views that see it; X_h is empty and retrieval prunes by the strands");
+    finish("hair hull", clock);
+
+    // 3. 2D strands: one frame every pi/8 over the covered azimuths.
+    clock = begin("strands 2d");
+    const double step = options.strand_frame_step * std::numbers::pi / 180;
+    for (double target = front.alignment.azimuth_min; target <= front.alignment.azimuth_max + 1e-9; target += step) {
+      std::size_t best = cameras;
+      for (std::size_t c = 0; c < cameras; ++c) {
+        if (r.used[c] && (best == cameras || std::abs(front.alignment.azimuths[c] - target) < std::abs(front.alignment.azimuths[best] - target))) best = c;
+      }
+      if (best < cameras && std::find(r.strand_cameras.begin(), r.strand_cameras.end(), best) == r.strand_cameras.end()) r.strand_cameras.push_back(best);
+    }
+    fs::remove_all(output / "strands_2d");
+    fs::create_directories(output / "strands_2d");
+    std::vector<std::vector<Strand2d>> traced(r.strand_cameras.size());
+    tbb::parallel_for(std::size_t(0), r.strand_cameras.size(), [&](std::size_t i) {
+      const std::size_t c = r.strand_cameras[i];
+      const cv::Mat& image = front.images[front.camera_frame[c]];
+      const OrientationMap map = ComputeOrientationMap(image, options.orientation);
+      traced[i] = TraceStrands2d(map, r.hair[c], options.strands_2d);
+      WritePngAtomically(OrientationPicture(map, r.hair[c] > 0.5f), output / "strands_2d" / NumberedPngName("orientation", long(c)));
+      WritePngAtomically(StrandsPicture(image, traced[i]), output / "strands_2d" / NumberedPngName("strands", long(c)));
+    });
+    for (const auto& t : traced) r.strands_2d.push_back(t.size());
+    finish("strands 2d", clock);
+
+    // 4. 3D query strands.
+    clock = begin("strands 3d");
+    std::vector<std::vector<std::array<double, 3>>> lifted;
+    for (std::size_t i = 0; i < traced.size(); ++i) {
+      auto pieces = LiftStrands(traced[i], front.depths[r.strand_cameras[i]], rig, r.strand_cameras[i], options.query);
+      lifted.insert(lifted.end(), std::make_move_iterator(pieces.begin()), std::make_move_iterator(pieces.end()));
+    }
+    const std::size_t lifted_count = lifted.size();
+    r.flipped = OrientStrands(lifted, options.query);
+    r.query = MergeStrands(std::move(lifted), options.query);
+    if (r.query.num_strands() == 0) throw ValueError("hair: no 3D strand could be lifted (no hair with depth in the strand frames)");
+    report["strand_frames"] = r.strand_cameras;
+    report["strands_2d"] = r.strands_2d;
+    report["strands_lifted"] = lifted_count;
+    report["strands_flipped"] = r.flipped;
+    report["query_strands"] = r.query.num_strands();
+    finish("strands 3d", clock);
+
+    // 5. Retrieval.
+    if (!index_path.empty()) {
+      clock = begin("retrieval");
+      const HairIndex index(index_path);
+      RetrievalQuery query;
+      query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
+      if (r.hair_hull.num_faces() > 0) query.hull = r.hair_hull;
+      r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+      if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
+      const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
+      const StyleRecord& style = index.style(r.retrieval->ranked[0].index);
+      // The styles live in the generic head's frame, which stage A's head frame is aligned to.
+      r.best = ReadHairModel(database / style.source_path);
+      json ranked = json::array();
+      for (const RankedStyle& s : r.retrieval->ranked) {
+        ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}});
+      }
+      const json retrieval{{"index", index_path.string()}, {"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"exact", r.retrieval->exact},
+                           {"query_points", r.retrieval->query_points}, {"pruned_by", query.hull ? "X_h" : "query strands"},
+                           {"seconds", r.retrieval->seconds_total}, {"ranked", ranked}};
+      WriteFileAtomically(output / "retrieval.json", retrieval.dump(1));
+      report["retrieval"] = {{"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"best_style_id", style.style_id},
+                             {"best_source", style.source_path}, {"best_mean_distance_m", r.retrieval->ranked[0].mean_distance}};
+      finish("retrieval", clock);
+    }
+
+    // 6. Results, last.
+    WriteTriangleMesh(r.hair_hull, output / "hair_hull.ply");
+    WriteHairModel(r.query, output / "query_strands.ply", StrandFormat::kPly);
+    if (!r.best.points.empty()) {
+      WriteHairModel(r.best, output / "hair.hair", StrandFormat::kCemYukselHair);
+      WriteHairModel(r.best, output / "hair.data", StrandFormat::kUscData);
+      WriteHairModel(r.best, output / "hair.usda", StrandFormat::kUsda);
+      WriteHairModel(r.best, output / "hair.ply", StrandFormat::kPly);
+    }
+    double total = 0;
+    for (const StageRecord& s : r.stages) total += s.seconds;
+    report["seconds"] = total;
+    write_report();
+  } catch (const std::exception& e) {
+    report["error"] = e.what();
+    write_report();
+    throw;
+  }
+  return r;
+}
+
+}  // namespace hair
