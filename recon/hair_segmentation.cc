@@ -20,6 +20,37 @@ void HairSegmentationOptions::Check() const {
   orientation.Check();
 }
 
+std::optional<SkinColour> FaceSkinColour(const std::vector<cv::Point2f>& face, double scale, const cv::Mat& image) {
+  if (face.size() != 68) return std::nullopt;
+  // The cheeks and nose: the diamond between landmarks 2, 14, 28 and 33.
+  std::vector<cv::Point> corners;
+  for (int k : {2, 14, 28, 33}) corners.push_back(face[std::size_t(k)] * float(scale));
+  std::vector<cv::Point> hull;
+  cv::convexHull(corners, hull);
+  cv::Mat inside = cv::Mat::zeros(image.size(), CV_8U), lab;
+  cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+  cv::cvtColor(image, lab, cv::COLOR_BGR2Lab);
+  std::array<std::vector<float>, 3> channels;
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x)
+      if (inside.at<std::uint8_t>(y, x))
+        for (int c = 0; c < 3; ++c) channels[std::size_t(c)].push_back(float(lab.at<cv::Vec3b>(y, x)[c]));
+  if (channels[0].size() < 20) return std::nullopt;
+  // Robust per channel (median, MAD): cheeks hold shadows, stubble and nostrils too. The spread
+  // is capped: shading spreads lightness, and hair differs from skin mostly in lightness.
+  SkinColour skin;
+  const float floors[3] = {6.0f, 2.5f, 2.5f};  // Lab units (OpenCV's 8-bit scaling).
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::vector<float>& v = channels[c];
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    skin.median[c] = v[v.size() / 2];
+    for (float& x : v) x = std::abs(x - skin.median[c]);
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    skin.spread[c] = std::clamp(1.4826f * v[v.size() / 2], floors[c], 2 * floors[c]);
+  }
+  return skin;
+}
+
 MaskScore ScoreHairMask(const cv::Mat& probability, const cv::Mat& truth) {
   CV_Assert(probability.size() == truth.size());
   const cv::Mat estimate = probability > 0.5f, real = truth > 0;
@@ -57,6 +88,19 @@ void TextureSeeds(const cv::Mat& work, const HairSegmentationOptions& options, c
   }
 }
 
+cv::Mat SkinDistance(const cv::Mat& work, const SkinColour& skin) {
+  cv::Mat lab, distance(work.size(), CV_32F);
+  cv::cvtColor(work, lab, cv::COLOR_BGR2Lab);
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x) {
+      const cv::Vec3b v = lab.at<cv::Vec3b>(y, x);
+      float d = 0;
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(float(v[c]) - skin.median[std::size_t(c)]) / skin.spread[std::size_t(c)]);
+      distance.at<float>(y, x) = d;
+    }
+  return distance;
+}
+
 // Seeds from the person mask, the face and the head's projected position.
 bool HeadSeeds(const cv::Mat& work, const HairCues& cues, double scale, const HairSegmentationOptions& options, cv::Mat& seeds) {
   const bool has_face = cues.face.size() == 68;
@@ -91,46 +135,10 @@ bool HeadSeeds(const cv::Mat& work, const HairCues& cues, double scale, const Ha
     chin = cues.face[8].y * scale;
     hairline = brows - options.hairline_above_brows * (chin - brows);
   }
-  // Skin: the colour of the cheeks and nose (the diamond between landmarks 2, 14, 28, 33) (Mahalanobis distance in Lab). A forehead or a bald
-  // crown is skin, whatever the hairline guess says.
+  // Skin: this face's cheeks, or the video's skin colour when the face is not seen.
   cv::Mat skin_distance;
-  if (has_face) {
-    std::vector<cv::Point> cheeks;
-    for (int k : {2, 14, 28, 33}) cheeks.push_back(cues.face[std::size_t(k)] * float(scale));
-    std::vector<cv::Point> hull;
-    cv::convexHull(cheeks, hull);
-    cv::Mat inside = cv::Mat::zeros(seeds.size(), CV_8U), lab;
-    cv::fillConvexPoly(inside, hull, cv::Scalar(255));
-    cv::cvtColor(work, lab, cv::COLOR_BGR2Lab);
-    lab.convertTo(lab, CV_32FC3);
-    std::vector<cv::Vec3f> samples;
-    for (int y = 0; y < lab.rows; ++y)
-      for (int x = 0; x < lab.cols; ++x)
-        if (inside.at<std::uint8_t>(y, x)) samples.push_back(lab.at<cv::Vec3f>(y, x));
-    if (samples.size() >= 20) {
-      // Robust per channel (median, MAD): cheeks hold shadows, stubble and nostrils too.
-      float median[3], spread[3];
-      const float floors[3] = {6.0f, 2.5f, 2.5f};  // Lab units (L in 0..255 as OpenCV scales it).
-      for (int c = 0; c < 3; ++c) {
-        std::vector<float> v;
-        for (const cv::Vec3f& s : samples) v.push_back(s[c]);
-        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-        median[c] = v[v.size() / 2];
-        for (float& x : v) x = std::abs(x - median[c]);
-        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-        // Capped: shading spreads lightness, and hair differs from skin mostly in lightness.
-        spread[c] = std::clamp(1.4826f * v[v.size() / 2], floors[c], 2 * floors[c]);
-      }
-      skin_distance.create(seeds.size(), CV_32F);
-      for (int y = 0; y < lab.rows; ++y)
-        for (int x = 0; x < lab.cols; ++x) {
-          const cv::Vec3f v = lab.at<cv::Vec3f>(y, x);
-          float d = 0;
-          for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(v[c] - median[c]) / spread[c]);
-          skin_distance.at<float>(y, x) = d;
-        }
-    }
-  }
+  std::optional<SkinColour> skin = has_face ? FaceSkinColour(cues.face, scale, work) : cues.skin;
+  if (skin) skin_distance = SkinDistance(work, *skin);
   for (int y = 0; y < seeds.rows; ++y) {
     for (int x = 0; x < seeds.cols; ++x) {
       std::uint8_t& label = seeds.at<std::uint8_t>(y, x);

@@ -10,6 +10,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +42,14 @@ struct HairSegmentationOptions {
   void Check() const;
 };
 
+/// A skin colour: per Lab channel (OpenCV's 8-bit scaling) a median and a robust spread.
+struct SkinColour {
+  std::array<float, 3> median{}, spread{};
+};
+
+/// The skin colour of a face's cheeks and nose (68 landmarks times `scale` in `image`'s pixels).
+std::optional<SkinColour> FaceSkinColour(const std::vector<cv::Point2f>& face, double scale, const cv::Mat& image);
+
 /// What is known about one image.
 struct HairCues {
   cv::Mat person;                          // CV_8U, 255 person; empty: unknown.
@@ -49,6 +58,7 @@ struct HairCues {
   double head_radius = 0;                  // The head's radius projected, pixels.
   bool back_view = false;                  // The camera sees the back of the head.
   bool person_is_sure = true;              // Outside `person` is surely not hair.
+  std::optional<SkinColour> skin;          // The person's skin, for frames without a face.
 };
 
 /// A hair probability per pixel, CV_32F in [0, 1], of the image's size. Throws IoError when the

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -43,11 +44,12 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 constexpr std::array<double, 3> kCraniumCentre{0.0, 1.745, -0.01};
 constexpr double kCraniumRadius = 0.095;  // Metres: the procedural head's half width above the ears.
 
-HairCues CuesFor(const FrontEndResult& front, std::size_t camera) {
+HairCues CuesFor(const FrontEndResult& front, std::size_t camera, const std::optional<SkinColour>& skin) {
   const CameraRig& rig = front.alignment.cameras;
   const std::size_t frame = front.camera_frame[camera];
   HairCues cues;
   cues.person = front.masks[frame];
+  cues.skin = skin;
   const double azimuth = std::abs(front.alignment.azimuths[camera]) * 180 / std::numbers::pi;
   const std::array<double, 3> centre = rig.Project(camera, kCraniumCentre);
   if (centre[2] > 0) {
@@ -142,9 +144,18 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
     // 1. Hair probabilities.
     auto clock = begin("hair masks");
     r.hair.resize(cameras);
-    std::size_t done = 0;
+    // The video's skin colour, from its surest face, for the frames without one.
+    std::optional<SkinColour> skin;
+    double surest = -1e9;
+    for (std::size_t k = 0; k < front.faces.size(); ++k) {
+      if (front.faces[k] && front.faces[k]->score > surest) {
+        surest = front.faces[k]->score;
+        skin = FaceSkinColour(std::vector<cv::Point2f>(front.faces[k]->landmarks.begin(), front.faces[k]->landmarks.end()), 1.0, front.images[k]);
+      }
+    }
+    std::atomic<std::size_t> done{0};
     tbb::parallel_for(std::size_t(0), cameras, [&](std::size_t c) {
-      r.hair[c] = SegmentHair(front.images[front.camera_frame[c]], CuesFor(front, c), options.segmentation);
+      r.hair[c] = SegmentHair(front.images[front.camera_frame[c]], CuesFor(front, c, skin), options.segmentation);
       if (callbacks.progress) callbacks.progress(++done, cameras);
     });
     fs::remove_all(output / "hair_masks");

@@ -68,7 +68,8 @@ OrientationMap ComputeOrientationMap(const cv::Mat& image, const OrientationOpti
   std::vector<float> peaks(best.begin<float>(), best.end<float>());
   std::nth_element(peaks.begin(), peaks.begin() + std::ptrdiff_t(peaks.size() * 99 / 100), peaks.end());
   const float strong = std::max(1e-6f, peaks[peaks.size() * 99 / 100]);
-  const float damping = 0.05f * strong;
+  // 0.02: a faint texture (grey levels in [0, 1]) is not an orientation.
+  const float damping = std::max(0.05f * strong, 0.02f);
   for (int y = 0; y < grey.rows; ++y) {
     for (int x = 0; x < grey.cols; ++x) {
       const float peak = best.at<float>(y, x), mean = sum.at<float>(y, x) / float(n);

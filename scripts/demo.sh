@@ -12,8 +12,10 @@
 #   7. renders the queried style on the procedural head: a selfie video of 24 frames at 320 x 240
 #      with its truth (hairrecon render: frames, video.mp4, cameras.json, masks, depth, 2D
 #      orientation) and a turntable preview (preview.png),
-#   8. writes a report (report.txt) beside the outputs.
-# Later stages (database, index, video, reconstruction) extend this script as they land.
+#   8. reconstructs the hair from a 36-frame 480 x 360 selfie video of that style (hairrecon run
+#      --index: stage A cameras, hull and depth; stage B hair masks, orientation maps, 2D and 3D
+#      strands, X_h, retrieval from the index, the best style as .hair .data .usda .ply),
+#   9. writes a report (report.txt) beside the outputs.
 # Usage: scripts/demo.sh [OUTPUT_DIR=demo-out]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -62,8 +64,9 @@ query_made=$("$hairrecon" make-query --index "$out/index" --style 5 -o "$out/que
 query_ranked=$("$hairrecon" query --index "$out/index" --strands "$out/query.ply" --hull "$out/query-hull.obj" -k 5)
 style_file="$out/db/$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['styles'][5]['file'])" "$out/db/manifest.json")"
 render_line=$("$hairrecon" render "$style_file" --path selfie --frames 36 --width 480 --height 360 -o "$out/scene" 2>/dev/null)
-# Reconstruction, stage A, from the rendered video: frames, masks, COLMAP cameras, head frame, hull, depth.
-run_report=$("$hairrecon" run "$out/scene/video.mp4" -o "$out/run" 2>/dev/null) || { echo "demo: hairrecon run failed (see $out/run/run.json)" >&2; status=1; }
+# Reconstruction from the rendered video: stage A (frames, masks, COLMAP cameras, head frame, hull,
+# depth) and stage B (hair masks, strands, retrieval from the index, the hair files).
+run_report=$("$hairrecon" run "$out/scene/video.mp4" --index "$out/index" -o "$out/run" 2>/dev/null) || { echo "demo: hairrecon run failed (see $out/run/run.json)" >&2; status=1; }
 preview_line=$("$hairrecon" render "$style_file" --preview -o "$out/preview" 2>/dev/null)
 end=$(date +%s.%N)
 {
@@ -82,9 +85,11 @@ end=$(date +%s.%N)
   echo "  frames/, video.mp4 (H.264), cameras.json, truth/ (hair and person masks, depth, 2D orientation)"
   echo "turntable preview: $preview_line; preview/preview.png"
   echo
-  echo "reconstruction from scene/video.mp4 (stage A):"
+  echo "reconstruction from scene/video.mp4 (the true style is style 5 of the index):"
   echo "$run_report" | sed 's/^/  /'
-  echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/run.json; run/preview.png"
+  echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/preview.png (stage A)"
+  echo "  run/hair_masks/, run/strands_2d/ (orientation maps, traced strands), run/query_strands.ply, run/hair_hull.ply (X_h),"
+  echo "  run/retrieval.json, run/hair.{hair,data,usda,ply} (the best style), run/run.json (stage B)"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'

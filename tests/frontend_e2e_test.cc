@@ -1,6 +1,7 @@
-// Stage A of `hairrecon run` end to end, as a user runs it: a scene rendered by `hairrecon render`
-// (a bob, a selfie arc of 150 degrees, 36 frames at 480 x 360) goes through frames, masks,
-// COLMAP, the head frame, the hull and depth; the results are bounded against the scene's truth,
+// `hairrecon run` end to end, as a user runs it: a scene rendered by `hairrecon render` (a bob of a
+// 40-style database, a selfie arc of 150 degrees, 36 frames at 480 x 360) goes through frames,
+// masks, COLMAP, the head frame, the hull and depth (stage A), then hair masks, strands and
+// retrieval from the database's index (stage B); the results are bounded against the scene's truth,
 // a rerun reuses every stage, and each kind of bad input gives its error and exit code.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -17,7 +18,10 @@
 #include "formats/errors.h"
 #include "tests/run_shell.h"
 #include "formats/mesh.h"
+#include "formats/hair_model.h"
+#include "formats/strand_formats.h"
 #include "recon/frontend_accuracy.h"
+#include "recon/hair_accuracy.h"
 
 namespace hair {
 namespace {
@@ -34,6 +38,9 @@ json ReadJson(const fs::path& p) {
   return json::parse(in);
 }
 
+// The database the scenes' style comes from, indexed for stage B's retrieval.
+constexpr int kStyles = 40;
+
 // Each test is its own process under ctest: each renders the scenes it needs.
 class FrontEnd : public ::testing::Test {
  protected:
@@ -41,7 +48,7 @@ class FrontEnd : public ::testing::Test {
     root_ = fs::temp_directory_path() / ("hair_frontend_e2e_" + std::to_string(::getpid()));
     fs::remove_all(root_);
     fs::create_directories(root_);
-    const Result synth = RunShell(std::string(HAIRINDEX_BINARY) + " synth -o " + (root_ / "db").string() + " --count 3 --strands 1500");
+    const Result synth = RunShell(std::string(HAIRINDEX_BINARY) + " synth -o " + (root_ / "db").string() + " --count " + std::to_string(kStyles) + " --strands 1500");
     ASSERT_EQ(synth.exit_code, 0) << synth.output;
     style_ = (root_ / "db" / "styles" / "style-000002.hair").string();  // A bob.
   }
@@ -65,7 +72,10 @@ class FrontEnd : public ::testing::Test {
 TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunReusesThem) {
   const std::string scene = Render("scene", "--frames 36 --width 480 --height 360");
   const std::string out = (root_ / "run").string();
-  const Result first = Hairrecon("run " + scene + "/video.mp4 -o " + out);
+  const std::string index = (root_ / "index").string();
+  const Result build = RunShell(std::string(HAIRINDEX_BINARY) + " build " + (root_ / "db").string() + " -o " + index);
+  ASSERT_EQ(build.exit_code, 0) << build.output;
+  const Result first = Hairrecon("run " + scene + "/video.mp4 --index " + index + " -o " + out);
   ASSERT_EQ(first.exit_code, 0) << first.output;
   const FrontEndAccuracy a = MeasureFrontEnd(scene, out);
   std::printf("registered %d of %d; aligned %.2f deg %.1f mm; scale %.4f; head frame %.2f deg; azimuths %.1f..%.1f (true %.1f..%.1f); "
@@ -107,6 +117,36 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_FALSE(run.contains("error"));
   EXPECT_EQ(run["stages"].size(), 6u);
   EXPECT_GT(run["coverage_degrees"].get<double>(), 120);
+
+  // Stage B: the hair files, the query strands and X_h read back with the project's readers.
+  for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
+    const HairModel model = ReadHairModel(fs::path(out) / name);
+    EXPECT_GT(model.num_strands(), 1000u) << name;
+  }
+  EXPECT_EQ(ReadHairModel(fs::path(out) / "hair.hair").num_points(), ReadHairModel(fs::path(out) / "hair.usda").num_points());
+  const HairModel query = ReadHairModel(fs::path(out) / "query_strands.ply");
+  EXPECT_GE(query.num_strands(), 20u);
+  EXPECT_LE(query.num_strands(), 100u);
+  EXPECT_GT(ReadTriangleMesh(fs::path(out) / "hair_hull.ply").num_faces(), 100u);
+  const json retrieval = ReadJson(fs::path(out) / "retrieval.json");
+  EXPECT_EQ(retrieval["styles"].get<int>(), kStyles);
+  EXPECT_EQ(retrieval["ranked"].size(), 20u);
+  EXPECT_TRUE(fs::exists(fs::path(out) / "strands_2d"));
+  const HairAccuracy h = MeasureHair(scene, out, 2);
+  std::printf("hair mask IoU %.3f; orientation %.1f deg; query precision %.3f; true style rank %d; Table 1 IoU %.3f; F1 at 4 mm %.3f\n", h.mask_iou_mean,
+              h.orientation_mean_deg, h.query_precision, h.true_style_rank, h.table1_iou_mean, h.strands.empty() ? 0.0 : h.strands.back().f1);
+  // Bounds under what this small, sparse scene (1,500 strands, 480 x 360) measures (hair mask IoU
+  // 0.47 to 0.49, Table 1 IoU 0.45, orientation error 30 degrees): a broken stage B, hair masks
+  // that miss the hair or strands drawn elsewhere, falls below them. The true style's rank is
+  // printed, not bounded: on this scene it is not yet in the top 20 (issue 8's note).
+  EXPECT_GT(h.mask_iou_mean, 0.35);
+  EXPECT_GT(h.table1_iou_mean, 0.3);
+  EXPECT_LT(h.orientation_mean_deg, 40.0);
+  EXPECT_EQ(h.strands.size(), 3u);  // Precision and recall are printed: with the wrong style they measure 0.04 and 0.01.
+  run = ReadJson(fs::path(out) / "run.json");
+  ASSERT_TRUE(run.contains("hair"));
+  EXPECT_FALSE(run["hair"].contains("error"));
+  EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
 
   // A rerun: every costly stage is loaded, not redone.
   const Result again = Hairrecon("run " + scene + "/video.mp4 -o " + out);
