@@ -48,6 +48,8 @@ int main(int argc, char** argv) {
                 a.orientation_median_deg, a.orientation_confident_mean_deg, 100 * a.orientation_confident_fraction);
     std::printf("  query strands: %.3f of points within 5 mm / 30 deg of the truth; %.3f of the matched ones point backwards\n", a.query_precision,
                 a.query_flipped_fraction);
+    std::printf("  lifted 2D strands within 5 mm / 30 deg (undirected): %.3f with the true depth and cameras, %.3f with the run's; %.3f directed after orienting\n",
+                a.lift_true_depth_precision, a.lift_estimated_precision, a.lift_estimated_directed_precision);
     std::printf("  true style rank %d%s\n", a.true_style_rank, a.true_style_rank == 0 ? " (not in the top K or unknown)" : "");
     std::printf("  Table 1 hair IoU %.3f +- %.3f\n", a.table1_iou_mean, a.table1_iou_sd);
     for (const hair::PrecisionRecall& p : a.strands)

@@ -16,7 +16,10 @@
 #include "formats/strand_formats.h"
 #include "recon/camera_summary.h"
 #include "recon/head_alignment.h"
+#include "recon/depth_maps.h"
 #include "recon/image_files.h"
+#include "recon/query_strands.h"
+#include "recon/strands_2d.h"
 
 namespace hair {
 
@@ -217,6 +220,58 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     a.table1_iou_sd = table.empty() ? 0 : std::sqrt(variance / double(table.size()));
     const HairModel aligned = Transformed(output, align);
     for (const auto& [d, angle] : std::vector<std::pair<double, double>>{{0.002, 20}, {0.003, 30}, {0.004, 40}}) a.strands.push_back(OrientedPointScore(aligned, true_strands, d, angle));
+  }
+  // The lift, with the truth's depth and cameras and with the run's.
+  {
+    HairModel true_lift, estimated_lift;
+    std::vector<std::vector<std::array<double, 3>>> estimated_pieces;
+    auto append = [](HairModel& model, const std::vector<std::vector<std::array<double, 3>>>& pieces, const Similarity* s) {
+      for (const auto& piece : pieces) {
+        for (const auto& p : piece) {
+          const std::array<double, 3> q = s ? s->Apply(p) : p;
+          model.points.insert(model.points.end(), {float(q[0]), float(q[1]), float(q[2])});
+        }
+        model.strand_offsets.push_back(std::uint32_t(model.num_points()));
+      }
+    };
+    QueryStrandOptions query_options;
+    for (const json& jc : hair.value("strand_frames", json::array())) {
+      const std::size_t c = jc.get<std::size_t>();
+      const int index = estimate.frames.at(c).index;
+      const cv::Mat image = ReadImageFile(run / estimate.frames[c].file, cv::IMREAD_COLOR);
+      cv::Mat probability;
+      ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE).convertTo(probability, CV_32F, 1.0 / 255);
+      const std::vector<Strand2d> traced = TraceStrands2d(ComputeOrientationMap(image, orientation), probability, Strand2dOptions());
+      CameraRig one_true = truth;
+      one_true.frames = {truth.frames[truth_of_index.at(index)]};
+      const cv::Mat true_depth = DepthFromPng16(ReadImageFile(scene / "truth" / NumberedPngName("depth", index), cv::IMREAD_UNCHANGED));
+      append(true_lift, LiftStrands(traced, true_depth, one_true, 0, query_options), nullptr);
+      const cv::Mat run_depth = DepthFromPng16(ReadImageFile(run / "depth" / NumberedPngName("depth", long(c)), cv::IMREAD_UNCHANGED));
+      auto pieces = LiftStrands(traced, run_depth, estimate, c, query_options);
+      estimated_pieces.insert(estimated_pieces.end(), pieces.begin(), pieces.end());
+    }
+    append(estimated_lift, estimated_pieces, &align);
+    const OrientedPoints t = SampleStrandsByArcLength(true_strands, 0.002);
+    const PointGrid tg(t, 0.005);
+    auto undirected = [&](const HairModel& m) {
+      const OrientedPoints p = SampleStrandsByArcLength(m, 0.002);
+      OrientedPoints r = p;
+      for (float& v : r.tangents) v = -v;
+      // A point counts when it matches either way.
+      std::size_t matched = 0, total = 0;
+      const std::size_t stride = std::max<std::size_t>(1, p.size() / 20000);
+      for (std::size_t i = 0; i < p.size(); i += stride, ++total) {
+        matched += tg.Match(&p.positions[3 * i], &p.tangents[3 * i], 0.005, std::cos(std::numbers::pi / 6)) ||
+                   tg.Match(&r.positions[3 * i], &r.tangents[3 * i], 0.005, std::cos(std::numbers::pi / 6));
+      }
+      return total ? double(matched) / double(total) : 0.0;
+    };
+    a.lift_true_depth_precision = undirected(true_lift);
+    a.lift_estimated_precision = undirected(estimated_lift);
+    OrientStrands(estimated_pieces, query_options);
+    HairModel oriented;
+    append(oriented, estimated_pieces, &align);
+    a.lift_estimated_directed_precision = MatchedFraction(SampleStrandsByArcLength(oriented, 0.002), tg, 0.005, std::cos(std::numbers::pi / 6));
   }
   const HairModel query = Transformed(ReadHairModel(run / "query_strands.ply"), align);
   const OrientedPoints q = SampleStrandsByArcLength(query, 0.002), t = SampleStrandsByArcLength(true_strands, 0.002);

@@ -40,6 +40,12 @@ struct HairAccuracy {
   /// Query strands' points within 5 mm and 30 degrees of a true strand point (direction included):
   /// how much of the query is right, and how many of its points point the wrong way.
   double query_precision = 0, query_flipped_fraction = 0;
+  /// Where the query's error comes from: the strand frames' 2D strands (traced again on the
+  /// run's frames and hair masks) lifted with the true depth and cameras, with the run's depth and
+  /// cameras (then aligned), and the run's lift after orientation: the fraction of points within
+  /// 5 mm of a true strand point with a tangent within 30 degrees either way (undirected), and
+  /// directed after orienting.
+  double lift_true_depth_precision = 0, lift_estimated_precision = 0, lift_estimated_directed_precision = 0;
 };
 
 /// `scene`: a `hairrecon render` folder; `run`: `hairrecon run scene/video.mp4 --index ...`'s

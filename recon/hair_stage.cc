@@ -179,7 +179,23 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
     // 2. X_h.
     clock = begin("hair hull");
     r.hair_hull = HairHull(front, r, options.visibility_tolerance);
-    report["hair_hull"] = {{"vertices", r.hair_hull.num_vertices()}, {"faces", r.hair_hull.num_faces()}, {"area_m2", SurfaceArea(r.hair_hull)}};
+    // Cut off below when, in most frames, X_h reaches the bottom edge of the image.
+    std::size_t at_bottom = 0, frames_used = 0;
+    for (std::size_t c = 0; c < cameras; ++c) {
+      if (!r.used[c]) continue;
+      ++frames_used;
+      const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames[c]);
+      for (std::size_t v = 0; v < r.hair_hull.num_vertices(); v += 7) {
+        const auto p = rig.Project(c, {r.hair_hull.vertices[3 * v], r.hair_hull.vertices[3 * v + 1], r.hair_hull.vertices[3 * v + 2]});
+        if (p[2] > 0 && p[1] > 0.97 * in.height) {
+          ++at_bottom;
+          break;
+        }
+      }
+    }
+    r.hull_cut_below = 2 * at_bottom > frames_used;
+    report["hair_hull"] = {{"vertices", r.hair_hull.num_vertices()}, {"faces", r.hair_hull.num_faces()}, {"area_m2", SurfaceArea(r.hair_hull)},
+                           {"cut_below", r.hull_cut_below}};
     if (r.hair_hull.num_faces() == 0) r.warnings.push_back("no hull face is hair in most views that see it; X_h is empty and retrieval prunes by the strands");
     finish("hair hull", clock);
 
@@ -232,15 +248,28 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       RetrievalQuery query;
       query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
       if (r.hair_hull.num_faces() > 0) query.hull = r.hair_hull;
+      query.hull_cut_below = r.hull_cut_below;
       r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+      // X_h is as large as the head frame's scale says, and that scale is a few percent (up to 16%
+      // on short videos) off: when the rough-shape bounds leave fewer than K styles, the query
+      // strands' own width prunes instead.
+      if (r.retrieval->ranked.size() < std::size_t(options.retrieval.top_k) && query.hull && r.retrieval->styles > r.retrieval->candidates) {
+        r.warnings.push_back("only " + std::to_string(r.retrieval->candidates) + " styles' rough meshes are within the pruning bounds of X_h; pruned by the query strands instead");
+        query.hull.reset();
+        r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+      }
       if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
       const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
       const StyleRecord& style = index.style(r.retrieval->ranked[0].index);
       // The styles live in the generic head's frame, which stage A's head frame is aligned to.
       r.best = ReadHairModel(database / style.source_path);
+      // The query was moved onto the style by `shift`: the style goes the other way into the head frame.
+      const std::array<float, 3> shift = r.retrieval->ranked[0].shift;
+      for (std::size_t p = 0; p < r.best.num_points(); ++p)
+        for (std::size_t k = 0; k < 3; ++k) r.best.points[3 * p + k] -= shift[k];
       json ranked = json::array();
       for (const RankedStyle& s : r.retrieval->ranked) {
-        ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}});
+        ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}, {"shift_m", s.shift}});
       }
       const json retrieval{{"index", index_path.string()}, {"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"exact", r.retrieval->exact},
                            {"query_points", r.retrieval->query_points}, {"pruned_by", query.hull ? "X_h" : "query strands"},

@@ -38,7 +38,13 @@ struct HairStageOptions {
   OrientationOptions orientation;
   Strand2dOptions strands_2d;
   QueryStrandOptions query;
-  RetrievalOptions retrieval;
+  /// Retrieval with the query moved onto each candidate (6 rounds, at most 3 cm): the head frame
+  /// from the landmarks is off the database's by up to centimetres.
+  RetrievalOptions retrieval = [] {
+    RetrievalOptions o;
+    o.align_rounds = 6;
+    return o;
+  }();
   /// Frames whose hair area is below this fraction of the mean are dropped (the paper: 0.33).
   double min_hair_area = 0.33;
   /// One strand frame every this many degrees of azimuth (the paper: pi/8).
@@ -57,6 +63,7 @@ struct HairStageResult {
   std::vector<std::size_t> strand_cameras;
   std::vector<std::size_t> strands_2d;   // Per strand camera: traced strands.
   TriangleMesh hair_hull;                // X_h.
+  bool hull_cut_below = false;           // X_h reaches the frames' bottom edge (RetrievalQuery).
   HairModel query;                       // 3D query strands.
   std::size_t flipped = 0;               // Strands the direction estimate reversed.
   std::optional<RetrievalResult> retrieval;

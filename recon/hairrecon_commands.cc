@@ -56,6 +56,7 @@ int RunQuery(int argc, char** argv) {
   app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
   app.add_flag("--exhaustive", options.exhaustive, "Rank every candidate by the exact Eq. 1 (the baseline; no fast stage)");
   app.add_option("--exact-candidates", options.exact_candidates, "Fast path: candidates the fast stage sends to the exact stage")->capture_default_str();
+  app.add_option("--align-rounds", options.align_rounds, "Move the query onto each exact candidate by its best translation first (rounds; 0: no move)")->capture_default_str();
   app.add_option("--fast-query-points", options.fast_query_points, "Fast path: query points the fast stage uses")->capture_default_str();
   app.add_flag("--json", json, "Print JSON");
   int code = 0;

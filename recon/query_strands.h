@@ -34,7 +34,7 @@ struct QueryStrandOptions {
   /// within 45 degrees; the radius grows by `merge_growth` per round until at most
   /// `target_strands` remain (or `max_merge_distance` is passed; then the longest are kept).
   int target_strands = 100;
-  double merge_distance = 0.004, merge_growth = 1.5, max_merge_distance = 0.03;
+  double merge_distance = 0.004, merge_growth = 1.5, max_merge_distance = 0.006;
   /// A strand whose vertices overlap another by this fraction is absorbed by it.
   double absorb_fraction = 0.6;
   /// Vertex spacing of the lifted strands and of the output, metres.

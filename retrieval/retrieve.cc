@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <mutex>
 
 #include "formats/errors.h"
@@ -32,6 +33,8 @@ void RetrievalOptions::Check() const {
     throw ValueError("retrieval: pruning windows must be positive with min <= max");
   }
   if (jobs < 0 || jobs > 1024) throw ValueError("retrieval: --jobs must be in [0, 1024]");
+  if (align_rounds < 0 || align_rounds > 50) throw ValueError("retrieval: the alignment rounds must be in [0, 50]");
+  if (!(align_match_distance > 0 && align_max_shift >= 0)) throw ValueError("retrieval: the alignment match distance must be positive and the shift limit not negative");
   if (exact_candidates < 1 || fast_query_points < 1) throw ValueError("retrieval: the fast path needs at least one exact candidate and one query point");
   if (!(point_cap > 0 && point_cap <= 10)) throw ValueError("retrieval: the point cap must be in (0, 10] metres");
 }
@@ -112,9 +115,11 @@ std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQue
   for (std::size_t i = 0; i < index.size(); ++i) {
     const StyleRecord& s = index.style(i);
     const double sx = double(s.mesh_bounds[3]) - s.mesh_bounds[0], sy = double(s.mesh_bounds[4]) - s.mesh_bounds[1];
-    if (!Within(sx, x_range, low, high) || (with_hull && !Within(sy, y_range, low, high))) continue;
+    const double open = std::numeric_limits<double>::infinity();
+    const bool cut = with_hull && query.hull_cut_below;
+    if (!Within(sx, x_range, low, high) || (with_hull && !Within(sy, y_range, low, cut ? open : high))) continue;
     // A sparse style's rough mesh is tubes around a few strands: its area says nothing.
-    if (with_hull && !(s.flags & kStyleSparse) && !Within(s.mesh_area, area, options.area_min, options.area_max)) continue;
+    if (with_hull && !(s.flags & kStyleSparse) && !Within(s.mesh_area, area, options.area_min, cut ? open : options.area_max)) continue;
     kept.push_back(i);
   }
   return kept;
@@ -160,13 +165,24 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   TopK top(std::size_t(options.top_k));
   std::atomic<std::size_t> done{0}, abandoned{0};
   std::atomic<bool> stop{false};
-  std::mutex progress_mutex;
+  std::mutex progress_mutex, shift_mutex;
+  std::map<std::size_t, std::array<float, 3>> shifts;
   arena.execute([&] {
     tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
       if (stop) return;
       const std::size_t i = candidates[c];
       const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
-      const double distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
+      double distance = 0;
+      if (options.align_rounds > 0) {
+        const std::array<float, 3> shift = AlignQueryTranslation(query.strands, tree, options.align_rounds, options.align_match_distance, options.align_max_shift);
+        distance = StrandDistance(Translated(query.strands, shift), tree, options.point_cap, top.Threshold());
+        if (std::isfinite(distance)) {
+          std::lock_guard lock(shift_mutex);
+          shifts[i] = shift;
+        }
+      } else {
+        distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
+      }
       if (std::isfinite(distance)) top.Offer(i, distance);
       else ++abandoned;
       const std::size_t finished = ++done;
@@ -179,7 +195,7 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   if (stop) throw IoError("retrieval: stopped before every candidate was ranked");
   for (const auto& [distance, i] : top.Sorted()) {
     const StyleRecord& s = index.style(i);
-    result.ranked.push_back({i, s.style_id, s.source_path, distance, distance / double(query.strands.size())});
+    result.ranked.push_back({i, s.style_id, s.source_path, distance, distance / double(query.strands.size()), shifts.count(i) ? shifts[i] : std::array<float, 3>{0, 0, 0}});
   }
   result.abandoned = abandoned;
   result.seconds_rank = SecondsSince(rank_start);

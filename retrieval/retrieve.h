@@ -2,6 +2,7 @@
 // the strand distance (Eq. 1), keep the top K.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -20,6 +21,10 @@ struct RetrievalQuery {
   OrientedPoints strands;
   /// The rough hair shape X_h (the visual hull's hair part), when there is one.
   std::optional<TriangleMesh> hull;
+  /// X_h is cut off below (the frames did not see the hair's lower end, as in a close selfie of
+  /// long hair): a style may be taller and larger than it, so the y-range and area tests only
+  /// bound them from below.
+  bool hull_cut_below = false;
 };
 
 struct RetrievalOptions {
@@ -48,6 +53,13 @@ struct RetrievalOptions {
   /// 0.95 with 1,000 (0.50 s), 0.98 with 4,000 (1.36 s).
   int exact_candidates = 1000;
   int fast_query_points = 128;
+  /// Before the exact Eq. 1, move the query onto each exact candidate by the translation that
+  /// fits it best (AlignQueryTranslation: this many rounds, matches within `align_match_distance`,
+  /// at most `align_max_shift` metres); 0 rounds: no move (the query's head frame is trusted).
+  /// A reconstruction's head frame comes from landmarks and is a few millimetres to centimetres
+  /// off the database's (benchmarks/RESULTS.md, stage A).
+  int align_rounds = 0;
+  double align_match_distance = 0.02, align_max_shift = 0.03;
   /// Worker threads; 0 uses every core.
   int jobs = 0;
 
@@ -60,6 +72,7 @@ struct RankedStyle {
   std::string source_path;
   double distance = 0;      // Eq. 1, metres (sum over the query points).
   double mean_distance = 0; // distance / query points, metres.
+  std::array<float, 3> shift{0, 0, 0};  // The translation applied to the query (align_rounds > 0).
 };
 
 struct RetrievalResult {

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
+
+#include <algorithm>
+#include <cmath>
 
 namespace hair {
 namespace {
@@ -30,6 +34,40 @@ double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& st
 
 double StrandDistance(const OrientedPoints& query, const StoredKdTree& style, double point_cap, double give_up_above) {
   return Eq1(query, style, point_cap, give_up_above);
+}
+
+OrientedPoints Translated(const OrientedPoints& points, const std::array<float, 3>& shift) {
+  OrientedPoints out = points;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    for (int k = 0; k < 3; ++k) out.positions[3 * i + std::size_t(k)] += shift[std::size_t(k)];
+  return out;
+}
+
+std::array<float, 3> AlignQueryTranslation(const OrientedPoints& query, const StoredKdTree& style, int rounds, double match_distance, double max_shift) {
+  std::array<float, 3> shift{0, 0, 0};
+  std::array<std::vector<float>, 3> offsets;
+  for (int round = 0; round < rounds; ++round) {
+    for (auto& o : offsets) o.clear();
+    for (std::size_t i = 0; i < query.size(); ++i) {
+      const float p[3] = {query.positions[3 * i] + shift[0], query.positions[3 * i + 1] + shift[1], query.positions[3 * i + 2] + shift[2]};
+      const auto nearest = style.NearestCompatible(p, &query.tangents[3 * i], float(match_distance));
+      if (nearest.index == OrientedPointKdTree::Neighbour::kNone) continue;
+      for (int k = 0; k < 3; ++k) offsets[std::size_t(k)].push_back(style.points().positions[3 * std::size_t(nearest.index) + std::size_t(k)] - p[k]);
+    }
+    if (offsets[0].size() < 8) break;
+    std::array<float, 3> step{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      std::vector<float>& v = offsets[k];
+      std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+      step[k] = v[v.size() / 2];
+    }
+    for (std::size_t k = 0; k < 3; ++k) shift[k] += step[k];
+    const double length = std::hypot(shift[0], shift[1], shift[2]);
+    if (length > max_shift)
+      for (float& s : shift) s = float(s * max_shift / length);
+    if (std::hypot(step[0], step[1], step[2]) < 2e-4) break;
+  }
+  return shift;
 }
 
 }  // namespace hair

@@ -3,6 +3,7 @@
 // tangent points the same way (dot product > 0).
 #pragma once
 
+#include <array>
 #include <limits>
 
 #include "formats/oriented_points.h"
@@ -21,5 +22,14 @@ double StrandDistance(const OrientedPoints& query, const OrientedPointKdTree& st
 /// The same on samples as the index stores them (in stored k-d tree order): no tree to build.
 double StrandDistance(const OrientedPoints& query, const StoredKdTree& style, double point_cap,
                       double give_up_above = std::numeric_limits<double>::infinity());
+
+/// The translation (metres, added to the query) that brings `query` onto `style`: a few rounds of
+/// matching each query point to its nearest compatible style point within `match_distance` and
+/// moving by the median offset (robust to the wrong matches), at most `max_shift` in all. For a
+/// head frame that is a few millimetres to centimetres off the database's.
+std::array<float, 3> AlignQueryTranslation(const OrientedPoints& query, const StoredKdTree& style, int rounds, double match_distance, double max_shift);
+
+/// `points` moved by `shift`.
+OrientedPoints Translated(const OrientedPoints& points, const std::array<float, 3>& shift);
 
 }  // namespace hair
