@@ -16,6 +16,7 @@
 #include "formats/oriented_points.h"
 #include "formats/strand_formats.h"
 #include "recon/image_files.h"
+#include "indexer/stored_kdtree.h"
 #include "retrieval/hair_index.h"
 
 namespace hair {
@@ -29,6 +30,7 @@ void HairStageOptions::Check() const {
   strands_2d.Check();
   query.Check();
   retrieval.Check();
+  if (direction_votes < 0 || direction_votes > 100) throw ValueError("hair: the direction votes must be in [0, 100] styles");
   if (!(min_hair_area >= 0 && min_hair_area < 1)) throw ValueError("hair: the least hair area must be in [0, 1) of the mean");
   if (!(strand_frame_step >= 1 && strand_frame_step <= 180)) throw ValueError("hair: the strand frame step must be in [1, 180] degrees");
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
@@ -259,6 +261,48 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
         r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
       }
       if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
+      // Directions, second opinion: the best few styles vote, point by point, whether each query
+      // strand runs the way their nearest strands do (the crown-and-gravity estimate fails where
+      // a style is combed against it, as short hair combed back over the crown); a strand that
+      // most votes contradict is flipped and the query ranked again.
+      if (options.direction_votes > 0) {
+        const std::size_t voters = std::min<std::size_t>(std::size_t(options.direction_votes), r.retrieval->ranked.size());
+        std::vector<StoredKdTree> trees;
+        std::vector<std::array<float, 3>> shifts;
+        for (std::size_t v = 0; v < voters; ++v) {
+          trees.emplace_back(index.ReadSamples(r.retrieval->ranked[v].index));
+          shifts.push_back(r.retrieval->ranked[v].shift);
+        }
+        std::size_t flipped = 0;
+        for (std::size_t s = 0; s < r.query.num_strands(); ++s) {
+          double vote = 0;
+          const std::uint32_t first = r.query.strand_offsets[s], last = r.query.strand_offsets[s + 1];
+          for (std::uint32_t p = first; p + 1 < last; ++p) {
+            const float* a = &r.query.points[3 * p];
+            const float* b = &r.query.points[3 * (p + 1)];
+            const float t[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+            for (std::size_t v = 0; v < voters; ++v) {
+              const float at[3] = {a[0] + shifts[v][0], a[1] + shifts[v][1], a[2] + shifts[v][2]};
+              const auto nearest = trees[v].Nearest(at);
+              if (nearest.index == OrientedPointKdTree::Neighbour::kNone || nearest.squared_distance > 0.01f * 0.01f) continue;
+              const float* u = &trees[v].points().tangents[3 * std::size_t(nearest.index)];
+              vote += (t[0] * u[0] + t[1] * u[1] + t[2] * u[2]) > 0 ? 1 : -1;
+            }
+          }
+          if (vote < 0) {
+            // Reverse the strand's vertices in place.
+            for (std::uint32_t i = first, j = last - 1; i < j; ++i, --j)
+              for (int k = 0; k < 3; ++k) std::swap(r.query.points[3 * i + std::size_t(k)], r.query.points[3 * j + std::size_t(k)]);
+            ++flipped;
+          }
+        }
+        report["strands_flipped_by_votes"] = flipped;
+        if (flipped > 0) {
+          query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
+          r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+          if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
+        }
+      }
       const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
       const StyleRecord& style = index.style(r.retrieval->ranked[0].index);
       // The styles live in the generic head's frame, which stage A's head frame is aligned to.

@@ -45,6 +45,11 @@ struct HairStageOptions {
     o.align_rounds = 6;
     return o;
   }();
+  /// After a first retrieval, the best this many styles vote on each query strand's direction
+  /// (0: the crown-and-gravity estimate alone). Off by default: on the e2e scene it flipped 35 of
+  /// 100 strands, the true style stayed first and the strands pointing against the truth went from
+  /// 26% to 28%; on bench-0 it changed nothing.
+  int direction_votes = 0;
   /// Frames whose hair area is below this fraction of the mean are dropped (the paper: 0.33).
   double min_hair_area = 0.33;
   /// One strand frame every this many degrees of azimuth (the paper: pi/8).

@@ -234,6 +234,8 @@ int RunRun(int argc, char** argv) {
   app.add_option("--hair-class", hair_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.top_k, "Styles ranked")->capture_default_str();
+  app.add_option("--align-rounds", hair_options.retrieval.align_rounds, "Retrieval: move the query onto each candidate first (rounds; 0: trust the head frame)")->capture_default_str();
+  app.add_option("--direction-votes", hair_options.direction_votes, "Best styles that vote on the query strands' directions (0: none)")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   int code = 0;

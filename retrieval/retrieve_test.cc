@@ -140,6 +140,80 @@ TEST_F(Retrieval, WithoutTheHullTheStrandsWidthPrunesAndKeepsTheTrueStyleInTheTo
   }
 }
 
+// A head frame a centimetre off: the translation found brings the query back onto its style, and
+// with it the true style ranks first again.
+TEST_F(Retrieval, MovingTheQueryOntoEachCandidateUndoesAnOffsetHeadFrame) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  options.top_k = 5;
+  const std::array<float, 3> offset{0.008f, -0.006f, 0.005f};
+  int first_without = 0, first_with = 0;
+  double residual = 0;
+  for (std::size_t i = 0; i < index.size(); i += 2) {
+    MadeQuery made = QueryFromStyle(index, i, 300 + i);
+    made.query.strands = Translated(made.query.strands, offset);
+    made.query.hull.reset();
+    const StoredKdTree tree(index.ReadSamples(i));
+    const std::array<float, 3> shift = AlignQueryTranslation(made.query.strands, tree, 6, 0.02, 0.03);
+    residual += std::hypot(shift[0] + offset[0], shift[1] + offset[1], shift[2] + offset[2]);
+    EXPECT_LT(StrandDistance(Translated(made.query.strands, shift), tree, options.point_cap), StrandDistance(made.query.strands, tree, options.point_cap));
+    first_without += Retrieve(index, made.query, options).ranked.at(0).index == i;
+    options.align_rounds = 6;
+    first_with += Retrieve(index, made.query, options).ranked.at(0).index == i;
+    options.align_rounds = 0;
+  }
+  // Measured: the offset's 11 mm falls to 3 mm on average (the match slides along the strands,
+  // so one axis can stay off); the true style first in 5 of 8 against 4 of 8: the freedom to move
+  // lets other styles fit better too.
+  const double offset_norm = std::hypot(offset[0], offset[1], offset[2]);
+  std::printf("true style first: %d of 8 with the offset, %d of 8 moved back; residual offset %.1f mm of %.1f\n", first_without, first_with,
+              1000 * residual / 8, 1000 * offset_norm);
+  EXPECT_LT(residual / 8, 0.5 * offset_norm);
+  EXPECT_GE(first_with, first_without);
+  // A shift limit holds.
+  const MadeQuery made = QueryFromStyle(index, 0, 1);
+  const std::array<float, 3> far = AlignQueryTranslation(Translated(made.query.strands, {0.05f, 0, 0}), StoredKdTree(index.ReadSamples(0)), 6, 0.08, 0.01);
+  EXPECT_LE(std::hypot(far[0], far[1], far[2]), 0.01 + 1e-6);
+}
+
+// X_h cut off below (long hair leaving the frame): a style taller than X_h is kept only when the
+// query says so.
+TEST_F(Retrieval, AHullCutOffBelowBoundsTheHeightOnlyFromBelow) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  int kept_plain = 0, kept_cut = 0;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    MadeQuery made = QueryFromStyle(index, i, 500 + i);
+    // Keep X_h's upper 60%.
+    const std::array<float, 6> box = MeshBounds(*made.query.hull);
+    const float cut = box[4] - 0.6f * (box[4] - box[1]);
+    TriangleMesh upper;
+    std::vector<std::int64_t> remap(made.query.hull->num_vertices(), -1);
+    for (std::size_t f = 0; f < made.query.hull->num_faces(); ++f) {
+      const std::uint32_t* t = &made.query.hull->faces[3 * f];
+      bool keep = true;
+      for (int k = 0; k < 3; ++k) keep = keep && made.query.hull->vertices[3 * t[k] + 1] >= cut;
+      if (!keep) continue;
+      for (int k = 0; k < 3; ++k) {
+        if (remap[t[k]] < 0) {
+          remap[t[k]] = std::int64_t(upper.num_vertices());
+          for (int c = 0; c < 3; ++c) upper.vertices.push_back(made.query.hull->vertices[3 * t[k] + std::size_t(c)]);
+        }
+        upper.faces.push_back(std::uint32_t(remap[t[k]]));
+      }
+    }
+    made.query.hull = upper;
+    auto kept = PruneByShape(index, made.query, options);
+    kept_plain += std::find(kept.begin(), kept.end(), i) != kept.end();
+    made.query.hull_cut_below = true;
+    kept = PruneByShape(index, made.query, options);
+    kept_cut += std::find(kept.begin(), kept.end(), i) != kept.end();
+  }
+  // Measured: 0 and 15 of 16 (the one left out is also narrower than its cut X_h's bounds allow).
+  EXPECT_LE(kept_plain, 2);
+  EXPECT_GE(kept_cut, 14);
+}
+
 TEST_F(Retrieval, RankingIsExactAndTheSameOnOneThreadOrMany) {
   const HairIndex index(root_ / "index");
   const MadeQuery made = QueryFromStyle(index, 3, 7);
