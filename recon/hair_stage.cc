@@ -31,6 +31,7 @@ void HairStageOptions::Check() const {
   query.Check();
   retrieval.Check();
   if (direction_votes < 0 || direction_votes > 100) throw ValueError("hair: the direction votes must be in [0, 100] styles");
+  if (direction_vote_rounds < 0 || direction_vote_rounds > 20) throw ValueError("hair: the direction vote rounds must be in [0, 20]");
   if (!(min_hair_area >= 0 && min_hair_area < 1)) throw ValueError("hair: the least hair area must be in [0, 1) of the mean");
   if (!(strand_frame_step >= 1 && strand_frame_step <= 180)) throw ValueError("hair: the strand frame step must be in [1, 180] degrees");
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
@@ -265,7 +266,8 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       // strand runs the way their nearest strands do (the crown-and-gravity estimate fails where
       // a style is combed against it, as short hair combed back over the crown); a strand that
       // most votes contradict is flipped and the query ranked again.
-      if (options.direction_votes > 0) {
+      std::size_t flipped_by_votes = 0;
+      for (int round = 0; round < options.direction_vote_rounds && options.direction_votes > 0; ++round) {
         const std::size_t voters = std::min<std::size_t>(std::size_t(options.direction_votes), r.retrieval->ranked.size());
         std::vector<StoredKdTree> trees;
         std::vector<std::array<float, 3>> shifts;
@@ -296,13 +298,13 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
             ++flipped;
           }
         }
-        report["strands_flipped_by_votes"] = flipped;
-        if (flipped > 0) {
-          query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
-          r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
-          if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
-        }
+        flipped_by_votes += flipped;
+        if (flipped == 0) break;
+        query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
+        r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+        if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
       }
+      report["strands_flipped_by_votes"] = flipped_by_votes;
       const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
       const StyleRecord& style = index.style(r.retrieval->ranked[0].index);
       // The styles live in the generic head's frame, which stage A's head frame is aligned to.

@@ -45,11 +45,13 @@ struct HairStageOptions {
     o.align_rounds = 6;
     return o;
   }();
-  /// After a first retrieval, the best this many styles vote on each query strand's direction
-  /// (0: the crown-and-gravity estimate alone). Off by default: on the e2e scene it flipped 35 of
-  /// 100 strands, the true style stayed first and the strands pointing against the truth went from
-  /// 26% to 28%; on bench-0 it changed nothing.
-  int direction_votes = 0;
+  /// After a first retrieval, the best this many styles vote on each query strand's direction,
+  /// and the query is ranked again, for up to `direction_vote_rounds` rounds (until no strand
+  /// flips; 0 votes: the crown-and-gravity estimate alone). The estimate fails where hair is pulled
+  /// back (ponytails, buns): on bench-6 one round took the strands pointing against the truth from
+  /// 92% to 0.5%.
+  int direction_votes = 5;
+  int direction_vote_rounds = 3;
   /// Frames whose hair area is below this fraction of the mean are dropped (the paper: 0.33).
   double min_hair_area = 0.33;
   /// One strand frame every this many degrees of azimuth (the paper: pi/8).

@@ -56,6 +56,8 @@ int RunQuery(int argc, char** argv) {
   app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
   app.add_flag("--exhaustive", options.exhaustive, "Rank every candidate by the exact Eq. 1 (the baseline; no fast stage)");
   app.add_option("--exact-candidates", options.exact_candidates, "Fast path: candidates the fast stage sends to the exact stage")->capture_default_str();
+  bool hull_cut_below = false;
+  app.add_flag("--hull-cut-below", hull_cut_below, "X_h was cut off below by the frames: bound the styles' height and area only from below");
   app.add_option("--align-rounds", options.align_rounds, "Move the query onto each exact candidate by its best translation first (rounds; 0: no move)")->capture_default_str();
   app.add_option("--fast-query-points", options.fast_query_points, "Fast path: query points the fast stage uses")->capture_default_str();
   app.add_flag("--json", json, "Print JSON");
@@ -67,6 +69,7 @@ int RunQuery(int argc, char** argv) {
   query.strands = SampleStrandsByArcLength(ReadHairModel(strands_path), index.sample_spacing());
   if (query.strands.size() == 0) throw ValueError(strands_path + ": no strand of two or more points");
   if (!hull_path.empty()) query.hull = ReadTriangleMesh(hull_path);
+  query.hull_cut_below = hull_cut_below;
   const RetrievalResult result = Retrieve(index, query, options);
   if (json) {
     nlohmann::json out{{"styles", result.styles}, {"candidates", result.candidates}, {"abandoned", result.abandoned}, {"exact", result.exact},
