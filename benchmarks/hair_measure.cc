@@ -1,5 +1,6 @@
 // Stage B of the reconstruction against a rendered scene's truth (issue 8):
 //   hair_measure SCENE RUN [--style ID] [--sigma S --wavelength L --kernel K --smoothing R]  (orientation filters)
+//   [--aligned-query OUT.ply]  (the query strands moved into the truth's frame by the camera similarity)
 // SCENE: a `hairrecon render` folder; RUN: `hairrecon run SCENE/video.mp4 --index IDX -o RUN`.
 // --style: the scene's style id in the index (a scene set's style_index; default: read from
 // SCENE/../set.json when the scene is in a set).
@@ -11,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "formats/strand_formats.h"
 #include "recon/hair_accuracy.h"
 
 int main(int argc, char** argv) {
@@ -21,6 +23,7 @@ int main(int argc, char** argv) {
   const std::filesystem::path scene = argv[1], run = argv[2];
   std::optional<std::uint64_t> style;
   hair::OrientationOptions orientation;
+  std::string aligned_query;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--style") style = std::stoull(argv[i + 1]);
@@ -28,6 +31,7 @@ int main(int argc, char** argv) {
     else if (a == "--wavelength") orientation.wavelength = std::stod(argv[i + 1]);
     else if (a == "--kernel") orientation.kernel_size = std::stoi(argv[i + 1]);
     else if (a == "--smoothing") orientation.response_smoothing = std::stod(argv[i + 1]);
+    else if (a == "--aligned-query") aligned_query = argv[i + 1];
   }
   const std::filesystem::path set = scene.parent_path() / "set.json";
   if (!style && std::filesystem::exists(set)) {
@@ -38,6 +42,7 @@ int main(int argc, char** argv) {
   }
   try {
     const hair::HairAccuracy a = hair::MeasureHair(scene, run, style, orientation);
+    if (!aligned_query.empty()) hair::WriteHairModel(a.query_in_true_frame, aligned_query, hair::StrandFormatFromExtension(aligned_query));
     std::printf("%s\n", scene.filename().c_str());
     std::printf("  hair mask IoU %.3f mean, %.3f min; accuracy %.3f\n", a.mask_iou_mean, a.mask_iou_min, a.mask_accuracy_mean);
     std::string worst;

@@ -274,6 +274,7 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     a.lift_estimated_directed_precision = MatchedFraction(SampleStrandsByArcLength(oriented, 0.002), tg, 0.005, std::cos(std::numbers::pi / 6));
   }
   const HairModel query = Transformed(ReadHairModel(run / "query_strands.ply"), align);
+  a.query_in_true_frame = query;
   const OrientedPoints q = SampleStrandsByArcLength(query, 0.002), t = SampleStrandsByArcLength(true_strands, 0.002);
   const PointGrid tg(t, 0.005);
   a.query_precision = MatchedFraction(q, tg, 0.005, std::cos(std::numbers::pi / 6));

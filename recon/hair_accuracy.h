@@ -46,6 +46,9 @@ struct HairAccuracy {
   /// 5 mm of a true strand point with a tangent within 30 degrees either way (undirected), and
   /// directed after orienting.
   double lift_true_depth_precision = 0, lift_estimated_precision = 0, lift_estimated_directed_precision = 0;
+  /// The query strands moved by the camera-centre similarity into the truth's frame: what the
+  /// retrieval would see with a perfect head frame (for the oracle ablation).
+  HairModel query_in_true_frame;
 };
 
 /// `scene`: a `hairrecon render` folder; `run`: `hairrecon run scene/video.mp4 --index ...`'s
