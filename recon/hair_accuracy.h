@@ -30,8 +30,6 @@ struct HairAccuracy {
   /// The paper's Table 1: the output hair drawn as lines into each registered frame with the
   /// estimated cameras, IoU against the true hair mask; mean and deviation over frames.
   double table1_iou_mean = 0, table1_iou_sd = 0;
-  /// The same for the query strands' frames' X_h-free check: the query strands drawn likewise
-  /// (what the retrieval saw), IoU with the true hair mask.
   /// Rank of the true style in retrieval.json (1 = first; 0: not in the top K or unknown).
   int true_style_rank = 0;
   /// Oriented points of the output hair against the true strands, after the similarity that

@@ -107,14 +107,20 @@ TEST(QueryStrands, OrientAwayFromTheCrownAndMergeOverlapsOfOneDirectionOnly) {
   EXPECT_EQ(MergeStrands({down, near}, options).num_strands(), 1u);
   options.target_strands = 100;
   EXPECT_EQ(MergeStrands({down, std::vector(near.rbegin(), near.rend())}, options).num_strands(), 2u);
-  // A strand that continues another is combined into one longer strand.
+  // A strand that overlaps another over most of its length and continues it is joined to it
+  // (at 70% overlap; the absorb fraction is 60%).
   std::vector<std::array<double, 3>> longer;
-  for (int i = 20; i <= 60; ++i) longer.push_back({0.1, 1.75 - 0.005 * i, 0.0});
+  for (int i = 12; i <= 52; ++i) longer.push_back({0.1, 1.75 - 0.005 * i, 0.0});
   options.target_strands = 1;
   const HairModel merged = MergeStrands({down, longer}, options);
   ASSERT_EQ(merged.num_strands(), 1u);
   EXPECT_NEAR(merged.points[1], 1.75f, 1e-4f);
-  EXPECT_NEAR(merged.points[merged.points.size() - 2], 1.75f - 0.3f, 0.006f);
+  EXPECT_NEAR(merged.points[merged.points.size() - 2], 1.75f - 0.26f, 0.006f);
+  // Half overlapping, they stay two (the longer is kept when one must go).
+  options.target_strands = 100;
+  std::vector<std::array<double, 3>> half;
+  for (int i = 20; i <= 60; ++i) half.push_back({0.1, 1.75 - 0.005 * i, 0.0});
+  EXPECT_EQ(MergeStrands({down, half}, options).num_strands(), 2u);
 }
 
 TEST(HairSegmentation, SeparatesStripedHairFromSkinAroundAFace) {

@@ -160,6 +160,17 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   }
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
 
+  // An index that is not there: stage A's results stay, stage B's are withdrawn and run.json says why.
+  const Result no_index = Hairrecon("run " + scene + "/video.mp4 --index " + (root_ / "no_index").string() + " -o " + out);
+  EXPECT_EQ(no_index.exit_code, kExitIoError) << no_index.output;
+  EXPECT_TRUE(fs::exists(fs::path(out) / "cameras.json"));
+  for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply"}) {
+    EXPECT_FALSE(fs::exists(fs::path(out) / name)) << name;
+  }
+  run = ReadJson(fs::path(out) / "run.json");
+  ASSERT_TRUE(run.contains("hair"));
+  EXPECT_NE(run["hair"].value("error", std::string()).find("no_index"), std::string::npos) << run["hair"].dump();
+
   // COLMAP missing.
   const Result no_colmap = Hairrecon("run " + scene + "/video.mp4 --colmap /nonexistent/colmap -o " + (root_ / "no_colmap").string());
   EXPECT_EQ(no_colmap.exit_code, kExitIoError) << no_colmap.output;
