@@ -87,6 +87,11 @@ end=$(date +%s.%N)
   echo
   echo "reconstruction from scene/video.mp4 (the true style is style 5 of the index):"
   echo "$run_report" | sed 's/^/  /'
+  [ -f "$out/run/retrieval.json" ] && python3 -c "
+import json, sys
+ranked = json.load(open(sys.argv[1]))['ranked']
+rank = [i + 1 for i, r in enumerate(ranked) if r['style_id'] == 5]
+print('  the true style (5): ' + ('rank %d of the %d ranked' % (rank[0], len(ranked)) if rank else 'not among the %d ranked' % len(ranked)))" "$out/run/retrieval.json"
   echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/preview.png (stage A)"
   echo "  run/hair_masks/, run/strands_2d/ (orientation maps, traced strands), run/query_strands.ply, run/hair_hull.ply (X_h),"
   echo "  run/retrieval.json, run/hair.{hair,data,usda,ply} (the best style), run/run.json (stage B)"
