@@ -254,9 +254,10 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       query.hull_cut_below = r.hull_cut_below;
       r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
       // X_h is as large as the head frame's scale says, and that scale is a few percent (up to 16%
-      // on short videos) off: when the rough-shape bounds leave fewer than K styles, the query
-      // strands' own width prunes instead.
-      if (r.retrieval->ranked.size() < std::size_t(options.retrieval.top_k) && query.hull && r.retrieval->styles > r.retrieval->candidates) {
+      // on short videos) off: when the rough-shape bounds leave fewer than K styles (or a tenth of
+      // a small index), the query strands' own width prunes instead.
+      const std::size_t enough = std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(options.retrieval.top_k), r.retrieval->styles / 10));
+      if (r.retrieval->candidates < enough && query.hull && r.retrieval->styles > r.retrieval->candidates) {
         r.warnings.push_back("only " + std::to_string(r.retrieval->candidates) + " styles' rough meshes are within the pruning bounds of X_h; pruned by the query strands instead");
         query.hull.reset();
         r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);

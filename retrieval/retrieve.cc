@@ -117,7 +117,8 @@ std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQue
     const double sx = double(s.mesh_bounds[3]) - s.mesh_bounds[0], sy = double(s.mesh_bounds[4]) - s.mesh_bounds[1];
     const double open = std::numeric_limits<double>::infinity();
     const bool cut = with_hull && query.hull_cut_below;
-    if (!Within(sx, x_range, low, high) || (with_hull && !Within(sy, y_range, low, cut ? open : high))) continue;
+    // Cut off below, the hair may also widen out of view (long hair spreading over the shoulders).
+    if (!Within(sx, x_range, low, cut ? open : high) || (with_hull && !Within(sy, y_range, low, cut ? open : high))) continue;
     // A sparse style's rough mesh is tubes around a few strands: its area says nothing.
     if (with_hull && !(s.flags & kStyleSparse) && !Within(s.mesh_area, area, options.area_min, cut ? open : options.area_max)) continue;
     kept.push_back(i);
