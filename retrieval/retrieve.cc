@@ -117,8 +117,10 @@ std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQue
     const double sx = double(s.mesh_bounds[3]) - s.mesh_bounds[0], sy = double(s.mesh_bounds[4]) - s.mesh_bounds[1];
     const double open = std::numeric_limits<double>::infinity();
     const bool cut = with_hull && query.hull_cut_below;
-    // Cut off below, the hair may also widen out of view (long hair spreading over the shoulders).
-    if (!Within(sx, x_range, low, cut ? open : high) || (with_hull && !Within(sy, y_range, low, cut ? open : high))) continue;
+    // The width stays two-sided even when X_h is cut off below: one-sided, on the benchmark scenes
+    // the true style fell out of the top 20 more often (bench-4: rank 1 -> 3, bench-6: 7 -> out,
+    // in the 200-style, 10,000-strand index), as wider styles passed and covered the query better.
+    if (!Within(sx, x_range, low, high) || (with_hull && !Within(sy, y_range, low, cut ? open : high))) continue;
     // A sparse style's rough mesh is tubes around a few strands: its area says nothing.
     if (with_hull && !(s.flags & kStyleSparse) && !Within(s.mesh_area, area, options.area_min, cut ? open : options.area_max)) continue;
     kept.push_back(i);

@@ -22,8 +22,8 @@ struct RetrievalQuery {
   /// The rough hair shape X_h (the visual hull's hair part), when there is one.
   std::optional<TriangleMesh> hull;
   /// X_h is cut off below (the frames did not see the hair's lower end, as in a close selfie of
-  /// long hair): a style may be taller, wider and larger than it, so the range and area tests
-  /// only bound them from below.
+  /// long hair): a style may be taller and larger than it, so the y-range and area tests only
+  /// bound them from below.
   bool hull_cut_below = false;
 };
 
