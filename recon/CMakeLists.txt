@@ -11,6 +11,7 @@ add_library(hair_recon STATIC
   hair_stage.cc hair_stage.h
   head_alignment.cc head_alignment.h
   image_files.cc image_files.h
+  json_file.cc json_file.h
   orientation_map.cc orientation_map.h
   person_mask.cc person_mask.h
   query_strands.cc query_strands.h

@@ -20,6 +20,7 @@
 #include "recon/camera_path.h"
 #include "recon/camera_summary.h"
 #include "recon/image_files.h"
+#include "recon/json_file.h"
 #include "recon/render.h"
 
 namespace hair {
@@ -136,15 +137,6 @@ FrameTable FrameTableFromJson(const json& j) {
   return t;
 }
 
-json ReadJsonFile(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError(path.string() + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw FormatError(path.string() + ": not valid JSON (" + e.what() + ")");
-  }
-}
 
 json OptionsJson(const FrontEndOptions& o) {
   return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width}}},

@@ -18,6 +18,7 @@
 #include "recon/depth_maps.h"
 #include "recon/head_alignment.h"
 #include "recon/image_files.h"
+#include "recon/json_file.h"
 #include "recon/person_mask.h"
 #include "recon/visual_hull.h"
 
@@ -63,15 +64,6 @@ CameraAccuracy CompareCameras(const CameraRig& estimate, const CameraRig& truth,
 }
 
 
-json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) throw IoError(p.string() + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw FormatError(p.string() + ": " + e.what());
-  }
-}
 
 DepthAccuracy Summarise(const std::vector<double>& errors) { return {Quantile(errors, 0.5), Mean(errors), errors.size()}; }
 
@@ -81,7 +73,7 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   FrontEndAccuracy a;
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
   const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
-  const json run_json = ReadJson(run / "run.json"), frames_json = ReadJson(run / "frames.json");
+  const json run_json = ReadJsonFile(run / "run.json"), frames_json = ReadJsonFile(run / "frames.json");
   std::map<int, std::size_t> truth_of_index;
   for (std::size_t i = 0; i < truth.frames.size(); ++i) truth_of_index[truth.frames[i].index] = i;
   std::vector<int> kept_index;

@@ -18,6 +18,7 @@
 #include "recon/head_alignment.h"
 #include "recon/depth_maps.h"
 #include "recon/image_files.h"
+#include "recon/json_file.h"
 #include "recon/query_strands.h"
 #include "recon/strands_2d.h"
 
@@ -28,15 +29,6 @@ using json = nlohmann::json;
 
 namespace {
 
-json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) throw IoError(p.string() + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw FormatError(p.string() + ": " + e.what());
-  }
-}
 
 double Mean(const std::vector<double>& v) {
   double s = 0;
@@ -139,7 +131,7 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   HairAccuracy a;
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
   const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
-  const json report = ReadJson(run / "run.json");
+  const json report = ReadJsonFile(run / "run.json");
   if (!report.contains("hair")) throw FormatError((run / "run.json").string() + ": no \"hair\" section (stage B did not run)");
   const json& hair = report.at("hair");
   if (hair.contains("error")) throw FormatError((run / "run.json").string() + ": stage B failed: " + hair.at("error").get<std::string>());
@@ -190,7 +182,7 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
 
   // Retrieval rank.
   if (true_style && fs::exists(run / "retrieval.json")) {
-    const json retrieval = ReadJson(run / "retrieval.json");
+    const json retrieval = ReadJsonFile(run / "retrieval.json");
     int rank = 0;
     for (const json& s : retrieval.at("ranked")) {
       ++rank;

@@ -16,6 +16,7 @@
 #include "formats/oriented_points.h"
 #include "formats/strand_formats.h"
 #include "recon/image_files.h"
+#include "recon/json_file.h"
 #include "indexer/stored_kdtree.h"
 #include "retrieval/hair_index.h"
 
@@ -133,8 +134,7 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
     report["warnings"] = r.warnings;
     json run = json::object();
     try {
-      const std::vector<std::uint8_t> bytes = ReadFileBytes(output / "run.json");
-      run = json::parse(bytes.begin(), bytes.end());
+      run = ReadJsonFile(output / "run.json");
     } catch (const std::exception&) {
       // No stage A report (it failed or was removed): the hair report stands alone.
     }
