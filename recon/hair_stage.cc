@@ -252,15 +252,31 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
       if (r.hair_hull.num_faces() > 0) query.hull = r.hair_hull;
       query.hull_cut_below = r.hull_cut_below;
-      r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
       // X_h is as large as the head frame's scale says, and that scale is a few percent (up to 16%
-      // on short videos) off: when the rough-shape bounds leave fewer than K styles (or a tenth of
-      // a small index), the query strands' own width prunes instead.
-      const std::size_t enough = std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(options.retrieval.top_k), r.retrieval->styles / 10));
-      if (r.retrieval->candidates < enough && query.hull && r.retrieval->styles > r.retrieval->candidates) {
-        r.warnings.push_back("only " + std::to_string(r.retrieval->candidates) + " styles' rough meshes are within the pruning bounds of X_h; pruned by the query strands instead");
+      // on short videos) off. The paper's bounds prune to speed the ranking up, not to cut the answer
+      // short: while they leave fewer than K styles, they are widened by 10% a step (up to 4 steps,
+      // about 1.46 times), and past that the query strands' own width prunes instead.
+      RetrievalOptions retrieval_options = options.retrieval;
+      const std::size_t enough = std::size_t(std::max(1, options.retrieval.top_k));
+      double widened = 1;
+      r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
+      for (int step = 0; step < 4 && query.hull && r.retrieval->candidates < std::min(enough, r.retrieval->styles); ++step) {
+        widened *= 1.1;
+        retrieval_options.range_min = options.retrieval.range_min / widened;
+        retrieval_options.range_max = options.retrieval.range_max * widened;
+        retrieval_options.area_min = options.retrieval.area_min / widened;
+        retrieval_options.area_max = options.retrieval.area_max * widened;
+        r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
+      }
+      if (widened > 1) {
+        r.warnings.push_back("X_h's pruning bounds were widened " + std::to_string(int(std::lround(100 * (widened - 1)))) + "% to keep " + std::to_string(r.retrieval->candidates) + " styles");
+      }
+      if (r.retrieval->candidates < std::min(enough, r.retrieval->styles) && query.hull) {
+        r.warnings.push_back("only " + std::to_string(r.retrieval->candidates) + " styles' rough meshes are within the widened pruning bounds of X_h; pruned by the query strands instead");
         query.hull.reset();
-        r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+        retrieval_options = options.retrieval;
+        widened = 1;
+        r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
       }
       if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
       // Directions, second opinion: the best few styles vote, point by point, whether each query
@@ -302,7 +318,7 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
         flipped_by_votes += flipped;
         if (flipped == 0) break;
         query.strands = SampleStrandsByArcLength(r.query, index.sample_spacing());
-        r.retrieval = Retrieve(index, query, options.retrieval, callbacks.progress);
+        r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
         if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
       }
       report["strands_flipped_by_votes"] = flipped_by_votes;
@@ -319,7 +335,7 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
         ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}, {"shift_m", s.shift}});
       }
       const json retrieval{{"index", index_path.string()}, {"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"exact", r.retrieval->exact},
-                           {"query_points", r.retrieval->query_points}, {"pruned_by", query.hull ? "X_h" : "query strands"},
+                           {"query_points", r.retrieval->query_points}, {"pruned_by", query.hull ? "X_h" : "query strands"}, {"pruning_widened", widened},
                            {"seconds", r.retrieval->seconds_total}, {"ranked", ranked}};
       WriteFileAtomically(output / "retrieval.json", retrieval.dump(1));
       report["retrieval"] = {{"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"best_style_id", style.style_id},

@@ -35,6 +35,7 @@ void RetrievalOptions::Check() const {
   if (jobs < 0 || jobs > 1024) throw ValueError("retrieval: --jobs must be in [0, 1024]");
   if (align_rounds < 0 || align_rounds > 50) throw ValueError("retrieval: the alignment rounds must be in [0, 50]");
   if (!(align_match_distance > 0 && align_max_shift >= 0)) throw ValueError("retrieval: the alignment match distance must be positive and the shift limit not negative");
+  if (refine_candidates < 0 || refine_query_points < 1) throw ValueError("retrieval: the middle stage needs at least one query point and a candidate count not negative");
   if (exact_candidates < 1 || fast_query_points < 1) throw ValueError("retrieval: the fast path needs at least one exact candidate and one query point");
   if (!(point_cap > 0 && point_cap <= 10)) throw ValueError("retrieval: the point cap must be in (0, 10] metres");
 }
@@ -153,14 +154,34 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
         scores[c] = {CoarseStrandDistance(few, index.CoarseSamples(candidates[c]), options.point_cap), candidates[c]};
       });
     });
-    std::partial_sort(scores.begin(), scores.begin() + options.exact_candidates, scores.end());
+    const bool refine = options.refine_candidates > options.exact_candidates;
+    const std::size_t keep = std::min(scores.size(), std::size_t(refine ? options.refine_candidates : options.exact_candidates));
+    std::partial_sort(scores.begin(), scores.begin() + std::ptrdiff_t(keep), scores.end());
     candidates.clear();
     // In index order: neighbouring styles share shards and file pages. (Best first, which lowers
     // the top K's threshold sooner, measured slower at 35,000 styles: 0.58 against 0.50 s p50; the
     // reads, not the searches, are the cost.)
-    for (int c = 0; c < options.exact_candidates; ++c) candidates.push_back(scores[std::size_t(c)].second);
+    for (std::size_t c = 0; c < keep; ++c) candidates.push_back(scores[c].second);
     std::sort(candidates.begin(), candidates.end());
     result.seconds_fast = SecondsSince(fast_start);
+    if (refine && candidates.size() > std::size_t(options.exact_candidates)) {
+      // Middle stage: a few of the query's points against every sample, abandoned once past the
+      // best `exact_candidates` so far (exact for the subset, so that pruning loses nothing).
+      const auto refine_start = Clock::now();
+      result.refined = candidates.size();
+      const OrientedPoints some = CoarseSamples(query.strands, options.refine_query_points);
+      TopK best(std::size_t(options.exact_candidates));
+      arena.execute([&] {
+        tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
+          const double distance = StrandDistance(some, StoredKdTree(index.ReadSamples(candidates[c])), options.point_cap, best.Threshold());
+          if (std::isfinite(distance)) best.Offer(candidates[c], distance);
+        });
+      });
+      candidates.clear();
+      for (const auto& [distance, i] : best.Sorted()) candidates.push_back(i);
+      std::sort(candidates.begin(), candidates.end());
+      result.seconds_refine = SecondsSince(refine_start);
+    }
   }
   result.exact = candidates.size();
 

@@ -53,6 +53,12 @@ struct RetrievalOptions {
   /// 0.95 with 1,000 (0.50 s), 0.98 with 4,000 (1.36 s).
   int exact_candidates = 1000;
   int fast_query_points = 128;
+  /// A middle stage between the two (0: none): the fast stage's best `refine_candidates` are
+  /// ranked by Eq. 1 from `refine_query_points` of the query's points to all of the style's samples
+  /// (the stored k-d tree), and the best `exact_candidates` of those go on. The coarse samples'
+  /// spacing (about 1.5 cm over a long style), not the query's few points, limits the fast stage.
+  int refine_candidates = 0;
+  int refine_query_points = 256;
   /// Before the exact Eq. 1, move the query onto each exact candidate by the translation that
   /// fits it best (AlignQueryTranslation: this many rounds, matches within `align_match_distance`,
   /// at most `align_max_shift` metres); 0 rounds: no move (the query's head frame is trusted).
@@ -79,10 +85,11 @@ struct RetrievalResult {
   std::vector<RankedStyle> ranked;  // Best first; ties by index.
   std::size_t styles = 0;           // In the index.
   std::size_t candidates = 0;       // After pruning.
+  std::size_t refined = 0;          // Candidates of the middle stage (0 without one).
   std::size_t exact = 0;            // Candidates ranked by the exact Eq. 1 (all of them when exhaustive).
   std::size_t abandoned = 0;        // Candidates whose partial sum passed the K-th best (exact).
   std::size_t query_points = 0;
-  double seconds_prune = 0, seconds_fast = 0, seconds_rank = 0, seconds_total = 0;
+  double seconds_prune = 0, seconds_fast = 0, seconds_refine = 0, seconds_rank = 0, seconds_total = 0;
 };
 
 /// The fast stage's score of one style: Eq. 1 from `query` (a few of the query's points) to the

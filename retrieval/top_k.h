@@ -18,8 +18,9 @@ class TopK {
   double Threshold() const { return threshold_.load(std::memory_order_relaxed); }
   void Offer(std::size_t index, double distance) {
     std::lock_guard lock(mutex_);
-    best_.push_back({distance, index});
-    std::sort(best_.begin(), best_.end());
+    const std::pair<double, std::size_t> entry{distance, index};
+    if (best_.size() == k_ && !(entry < best_.back())) return;
+    best_.insert(std::upper_bound(best_.begin(), best_.end(), entry), entry);
     if (best_.size() > k_) best_.pop_back();
     // Candidates tied with the K-th are still evaluated (ties go to the smaller index).
     if (best_.size() == k_) threshold_.store(best_.back().first, std::memory_order_relaxed);
