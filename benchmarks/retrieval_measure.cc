@@ -3,10 +3,9 @@
 // against exhaustive exact ranking (the exact path's latency alongside, in the same run), and the
 // hit rates of the true style.
 // Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--fast-query-points N]
-//                          [--refine-candidates N] [--refine-query-points N]
-//                          [--sweep N1,N2,...] [--new DB2] [--no-hull]
-//   --sweep: also the fast path with these exact-candidate counts (E) or middle-stage and exact
-//            counts (R/E), on the queries ranked exhaustively.
+//                          [--exact-ratio R] [--coarse-spread S] [--sweep E1[@R1],E2[@R2],...] [--new DB2] [--no-hull]
+//   --sweep: also the fast path with these exact-candidate minimums E, each with the ratio R
+//            (0: a fixed count; without @R, --exact-ratio's), on the queries ranked exhaustively.
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
 //   the queries from DB2's styles instead (not in the index: truth is the exhaustive top 1).
 #include <algorithm>
@@ -22,6 +21,7 @@
 #include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
 #include "indexer/rough_mesh.h"
+#include "indexer/style_record.h"
 #include "retrieval/hair_index.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
@@ -43,9 +43,9 @@ int main(int argc, char** argv) {
   int queries = 100, exhaustive_every = 1, exact_candidates = RetrievalOptions().exact_candidates, fast_query_points = RetrievalOptions().fast_query_points;
   bool hull = true;
   fs::path new_styles;
-  // Each: {refine candidates (0: no middle stage), exact candidates}.
-  std::vector<std::pair<int, int>> sweep;
-  int refine_candidates = RetrievalOptions().refine_candidates, refine_query_points = RetrievalOptions().refine_query_points;
+  // Each: {exact candidates (the minimum), exact ratio}.
+  std::vector<std::pair<int, double>> sweep;
+  double coarse_spread = RetrievalOptions().coarse_spread, exact_ratio = RetrievalOptions().exact_ratio;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--queries") == 0 && i + 1 < argc) queries = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--exhaustive-every") == 0 && i + 1 < argc) exhaustive_every = std::atoi(argv[++i]);
@@ -53,20 +53,20 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--no-hull") == 0) hull = false;
     else if (std::strcmp(argv[i], "--exact-candidates") == 0 && i + 1 < argc) exact_candidates = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--sweep") == 0 && i + 1 < argc) {
-      // More exact-candidate counts, comma-separated, each measured on the same queries; R/E is
-      // a middle stage of R candidates before E exact ones.
+      // More exact-candidate minimums, comma-separated, each with @ratio or not, each measured on
+      // the same queries.
       for (const char* p = argv[++i]; *p;) {
-        const int first = std::atoi(p);
-        while (*p && *p != ',' && *p != '/') ++p;
-        if (*p == '/') sweep.push_back({first, std::atoi(++p)});
-        else sweep.push_back({0, first});
+        const int count = std::atoi(p);
+        while (*p && *p != ',' && *p != '@') ++p;
+        sweep.push_back({count, *p == '@' ? std::atof(++p) : -1.0});
         while (*p && *p != ',') ++p;
         if (*p == ',') ++p;
       }
     }
     else if (std::strcmp(argv[i], "--fast-query-points") == 0 && i + 1 < argc) fast_query_points = std::atoi(argv[++i]);
-    else if (std::strcmp(argv[i], "--refine-candidates") == 0 && i + 1 < argc) refine_candidates = std::atoi(argv[++i]);
-    else if (std::strcmp(argv[i], "--refine-query-points") == 0 && i + 1 < argc) refine_query_points = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--exact-ratio") == 0 && i + 1 < argc) exact_ratio = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--coarse-spread") == 0 && i + 1 < argc) coarse_spread = std::atof(argv[++i]);
+
   }
   const auto open_start = std::chrono::steady_clock::now();
   const HairIndex index(index_path);
@@ -80,11 +80,11 @@ int main(int argc, char** argv) {
   RetrievalOptions fast;
   fast.exact_candidates = exact_candidates;
   fast.fast_query_points = fast_query_points;
-  fast.refine_candidates = refine_candidates;
-  fast.refine_query_points = refine_query_points;
+  fast.coarse_spread = coarse_spread;
+  fast.exact_ratio = exact_ratio;
   RetrievalOptions exhaustive = fast;
   exhaustive.exhaustive = true;
-  std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, refine_seconds, candidates;
+  std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates, exact_counts;
   std::vector<std::vector<double>> sweep_seconds(sweep.size()), sweep_recalls(sweep.size());
   int without_visible_strands = 0;
   int top1 = 0, top20 = 0, pruned_true = 0, compared = 0, exhaustive_top1 = 0, exhaustive_top20 = 0, new_top1_agree = 0;
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
     const RetrievalResult a = Retrieve(index, made.query, fast);
     fast_seconds.push_back(a.seconds_total);
     fast_stage_seconds.push_back(a.seconds_fast);
-    refine_seconds.push_back(a.seconds_refine);
+    exact_counts.push_back(double(a.exact));
     candidates.push_back(double(a.candidates));
     auto rank_of = [&](const RetrievalResult& r, std::size_t i) {
       return std::find_if(r.ranked.begin(), r.ranked.end(), [&](const RankedStyle& s) { return s.index == i; }) - r.ranked.begin();
@@ -134,16 +134,28 @@ int main(int argc, char** argv) {
       recalls.push_back(truth20.empty() ? 1.0 : double(common) / double(truth20.size()));
       for (std::size_t k = 0; k < sweep.size(); ++k) {
         RetrievalOptions other = fast;
-        other.refine_candidates = sweep[k].first;
-        other.exact_candidates = sweep[k].second;
+        other.exact_candidates = sweep[k].first;
+        if (sweep[k].second >= 0) other.exact_ratio = sweep[k].second;
         const RetrievalResult c = Retrieve(index, made.query, other);
         int found = 0;
         for (const RankedStyle& s : c.ranked) found += truth20.count(s.index) ? 1 : 0;
         sweep_seconds[k].push_back(c.seconds_total);
         sweep_recalls[k].push_back(truth20.empty() ? 1.0 : double(found) / double(truth20.size()));
       }
-      std::fprintf(stderr, "query %d (style %zu): %zu candidates, recall@20 %.2f, fast top %zu exhaustive top %zu\n", q, truth, a.candidates, recalls.back(),
-                   a.ranked.empty() ? 0 : a.ranked[0].index, b.ranked.empty() ? 0 : b.ranked[0].index);
+      // Where the fast stage put the exhaustive top 20 (the exact candidates needed), and how close
+      // the 20th is to the 21st-best exact distance the fast path found instead.
+      std::size_t deepest = 0;
+      {
+        const OrientedPoints few = CoarseSamples(made.query.strands, fast.fast_query_points);
+        std::vector<std::pair<double, std::size_t>> scores;
+        for (std::size_t i : PruneByShape(index, made.query, fast)) scores.push_back({CoarseStrandDistance(few, index.CoarseSamples(i), fast.point_cap, CoarseSpread(index, i, fast.coarse_spread)), i});
+        std::sort(scores.begin(), scores.end());
+        for (std::size_t r = 0; r < scores.size(); ++r)
+          if (truth20.count(scores[r].second)) deepest = r + 1;
+      }
+      std::fprintf(stderr, "query %d (style %zu): %zu candidates, recall@20 %.2f, fast top %zu exhaustive top %zu, exhaustive top 20 within the fast stage's first %zu, 20th distance exhaustive %.5f fast %.5f\n",
+                   q, truth, a.candidates, recalls.back(), a.ranked.empty() ? 0 : a.ranked[0].index, b.ranked.empty() ? 0 : b.ranked[0].index, deepest,
+                   b.ranked.empty() ? 0.0 : b.ranked.back().mean_distance, a.ranked.empty() ? 0.0 : a.ranked.back().mean_distance);
       ++compared;
       if (new_files.empty()) {
         exhaustive_top1 += rank_of(b, truth) == 0;
@@ -157,10 +169,10 @@ int main(int argc, char** argv) {
   std::printf("# retrieval_measure\n\nindex %s: %zu styles, opened in %.2f s, %.0f MB resident after opening; queries: %d made from %s, %s\n\n", index_path.c_str(),
               index.size(), open_seconds, open_megabytes, queries, new_files.empty() ? "the index's own styles" : new_styles.c_str(), hull ? "with X_h" : "without X_h");
   if (without_visible_strands > 0) std::printf("queries left out because no strand of the style is visible: %d\n", without_visible_strands);
-  std::printf("candidates after pruning: median %.0f, p95 %.0f\n", Percentile(candidates, 0.5), Percentile(candidates, 0.95));
-  std::printf("fast path (%d query points against the coarse samples, %d refined with %d query points, %d exact candidates): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s, middle stage p50 %.3f s)\n",
-              fast.fast_query_points, fast.refine_candidates, fast.refine_query_points, fast.exact_candidates, Percentile(fast_seconds, 0.5), Percentile(fast_seconds, 0.95),
-              Percentile(fast_stage_seconds, 0.5), Percentile(refine_seconds, 0.5));
+  std::printf("candidates after pruning: median %.0f, p95 %.0f; ranked exactly by the fast path: median %.0f, p95 %.0f\n", Percentile(candidates, 0.5), Percentile(candidates, 0.95),
+              Percentile(exact_counts, 0.5), Percentile(exact_counts, 0.95));
+  std::printf("fast path (%d query points against the coarse samples corrected by %.2f spacings; at least %d exact candidates and all within %.2f of the K-th fast score): p50 %.3f s, p95 %.3f s (fast stage p50 %.3f s)\n",
+              fast.fast_query_points, fast.coarse_spread, fast.exact_candidates, fast.exact_ratio, Percentile(fast_seconds, 0.5), Percentile(fast_seconds, 0.95), Percentile(fast_stage_seconds, 0.5));
   if (compared > 0) {
     std::printf("exhaustive exact, %d of the queries: p50 %.3f s, p95 %.3f s; speed-up at p50 %.1fx\n", compared, Percentile(exhaustive_seconds, 0.5),
                 Percentile(exhaustive_seconds, 0.95), Percentile(exhaustive_seconds, 0.5) / std::max(1e-9, Percentile(fast_seconds, 0.5)));
@@ -171,7 +183,7 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < sweep.size(); ++k) {
       double m = 0;
       for (double r : sweep_recalls[k]) m += r / double(sweep_recalls[k].size());
-      std::printf("  with %d refined and %d exact candidates: recall@20 mean %.4f, min %.2f; p50 %.3f s, p95 %.3f s\n", sweep[k].first, sweep[k].second, m, *std::min_element(sweep_recalls[k].begin(), sweep_recalls[k].end()),
+      std::printf("  with at least %d exact candidates, ratio %.2f: recall@20 mean %.4f, min %.2f; p50 %.3f s, p95 %.3f s\n", sweep[k].first, sweep[k].second >= 0 ? sweep[k].second : fast.exact_ratio, m, *std::min_element(sweep_recalls[k].begin(), sweep_recalls[k].end()),
                   Percentile(sweep_seconds[k], 0.5), Percentile(sweep_seconds[k], 0.95));
     }
   }

@@ -2,9 +2,14 @@
 #include "indexer/index_shard.h"
 
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -38,11 +43,16 @@ void QuantiseInBox(const std::vector<float>& positions, const std::array<float, 
 }
 
 std::vector<float> DequantiseInBox(const std::uint16_t* q, std::size_t count, const float* box) {
+  // The same arithmetic for every reader and writer: the stored k-d tree order is defined on the
+  // decoded values, so they must not change by a rounding. Triples, without a division by 3.
   std::vector<float> positions(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const int k = int(i % 3);
-    positions[i] = float(double(box[k]) + (double(box[3 + k]) - box[k]) * (q[i] / 65535.0));
+  const double low[3] = {box[0], box[1], box[2]};
+  const double extent[3] = {double(box[3]) - box[0], double(box[4]) - box[1], double(box[5]) - box[2]};
+  std::size_t i = 0;
+  for (; i + 2 < count; i += 3) {
+    for (std::size_t k = 0; k < 3; ++k) positions[i + k] = float(low[k] + extent[k] * (q[i + k] / 65535.0));
   }
+  for (std::size_t k = 0; i < count; ++i, ++k) positions[i] = float(low[k] + extent[k] * (q[i] / 65535.0));
   return positions;
 }
 
@@ -53,10 +63,18 @@ void QuantiseTangents(const std::vector<float>& tangents, std::vector<std::int8_
 // Unit tangents from int8 triples; a zero triple (not written by this toolkit) stays zero, which is
 // compatible with no query tangent.
 std::vector<float> DequantiseTangents(const std::int8_t* q, std::size_t count) {
+  // 1 / |q| by the squared length (at most 3 x 128^2): retrieval decodes thousands of styles' samples
+  // a query, and a square root and three divisions a sample were a tenth of its exact stage.
+  static const std::vector<float> inverse_length = [] {
+    std::vector<float> table(3 * 128 * 128 + 1, 0.0f);
+    for (std::size_t n2 = 1; n2 < table.size(); ++n2) table[n2] = 1.0f / std::sqrt(float(n2));
+    return table;
+  }();
   std::vector<float> tangents(count);
   for (std::size_t i = 0; i + 2 < count; i += 3) {
-    const float n = std::sqrt(float(q[i]) * q[i] + float(q[i + 1]) * q[i + 1] + float(q[i + 2]) * q[i + 2]);
-    for (int k = 0; k < 3; ++k) tangents[i + k] = n > 0 ? q[i + k] / n : 0.0f;
+    const int n2 = int(q[i]) * q[i] + int(q[i + 1]) * q[i + 1] + int(q[i + 2]) * q[i + 2];
+    const float inverse = inverse_length[std::size_t(n2)];
+    for (std::size_t k = 0; k < 3; ++k) tangents[i + k] = float(q[i + k]) * inverse;
   }
   return tangents;
 }
@@ -406,12 +424,105 @@ IndexShard ReadIndexShard(const std::filesystem::path& path) {
   }
 }
 
+namespace {
+
+// Rows of a chunked, unfiltered dataset read straight from the file. Through HDF5 every read takes
+// its global lock, and retrieval reads thousands of styles' samples per query on every core. The
+// writer stores the samples chunked and unfiltered, so a chunk's bytes are its rows as they are:
+// HDF5 says where each chunk lies (once per chunk, under the lock) and the rows are read with
+// pread, by any number of threads at once. Anything else (another layout, a filter, a non-native
+// type, a chunk out of the file) leaves `usable()` false or `Read` false: the caller reads through
+// HDF5 instead.
+class DirectRows {
+ public:
+  DirectRows() = default;
+  DirectRows(const H5::H5File& file, const char* name, const H5::PredType& native, std::size_t element_size, int fd, std::uint64_t file_size) : fd_(fd), file_size_(file_size) {
+    if (fd < 0 || !file.nameExists(name)) return;
+    dataset_ = file.openDataSet(name);
+    const H5::DSetCreatPropList plist = dataset_.getCreatePlist();
+    const H5::DataSpace space = dataset_.getSpace();
+    hsize_t dims[2] = {0, 0}, chunk[2] = {0, 0};
+    if (H5Pget_layout(plist.getId()) != H5D_CHUNKED || H5Pget_nfilters(plist.getId()) != 0 || space.getSimpleExtentNdims() != 2 ||
+        H5Pget_chunk(plist.getId(), 2, chunk) != 2 || chunk[0] == 0 || chunk[1] == 0) {
+      return;
+    }
+    space.getSimpleExtentDims(dims);
+    const H5::DataType type = dataset_.getDataType();
+    if (chunk[1] != dims[1] || !(type == native) || type.getSize() != element_size) return;
+    chunk_rows_ = chunk[0];
+    row_bytes_ = std::size_t(dims[1]) * element_size;
+    rows_ = dims[0];
+    chunks_ = std::size_t((rows_ + chunk_rows_ - 1) / chunk_rows_);
+    addresses_ = std::make_unique<std::atomic<std::uint64_t>[]>(chunks_);
+  }
+
+  bool usable() const { return addresses_ != nullptr; }
+
+  // Rows [begin, end) into `out`; `mutex` guards the HDF5 lookups. False: read through HDF5.
+  bool Read(std::mutex& mutex, std::uint64_t begin, std::uint64_t end, void* out) const {
+    if (!usable() || end > rows_ || begin > end) return false;
+    auto* bytes = static_cast<unsigned char*>(out);
+    for (std::uint64_t row = begin; row < end;) {
+      const std::size_t c = std::size_t(row / chunk_rows_);
+      const std::uint64_t address = ChunkAddress(mutex, c);
+      if (address == kUnusable) return false;
+      const std::uint64_t last = std::min<std::uint64_t>(end, (c + 1) * chunk_rows_);
+      const std::size_t length = std::size_t(last - row) * row_bytes_;
+      const off_t at = off_t(address + (row - c * chunk_rows_) * row_bytes_);
+      for (std::size_t got = 0; got < length;) {
+        const ssize_t n = ::pread(fd_, bytes + got, length - got, at + off_t(got));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        got += std::size_t(n);
+      }
+      bytes += length;
+      row = last;
+    }
+    return true;
+  }
+
+ private:
+  static constexpr std::uint64_t kUnknown = 0, kUnusable = ~std::uint64_t(0);  // 0: the superblock, never a chunk.
+
+  std::uint64_t ChunkAddress(std::mutex& mutex, std::size_t c) const {
+    std::uint64_t address = addresses_[c].load(std::memory_order_acquire);
+    if (address != kUnknown) return address;
+    std::lock_guard lock(mutex);
+    const hsize_t offset[2] = {hsize_t(c) * chunk_rows_, 0};
+    unsigned filter_mask = 0;
+    haddr_t where = HADDR_UNDEF;
+    hsize_t size = 0;
+    address = kUnusable;
+    if (H5Dget_chunk_info_by_coord(dataset_.getId(), offset, &filter_mask, &where, &size) >= 0 && where != HADDR_UNDEF && filter_mask == 0 &&
+        size == chunk_rows_ * row_bytes_ && where > 0 && where <= file_size_ && size <= file_size_ - where) {
+      address = where;
+    }
+    addresses_[c].store(address, std::memory_order_release);
+    return address;
+  }
+
+  H5::DataSet dataset_;
+  int fd_ = -1;
+  std::uint64_t file_size_ = 0, rows_ = 0;
+  hsize_t chunk_rows_ = 0;
+  std::size_t row_bytes_ = 0, chunks_ = 0;
+  std::unique_ptr<std::atomic<std::uint64_t>[]> addresses_;
+};
+
+}  // namespace
+
 struct IndexShardReader::Impl {
   std::string name;
   H5::H5File file;
   ShardMetadata metadata;
   // HDF5 is built thread-safe (one global lock); this lock keeps the open file's use simple.
   mutable std::mutex mutex;
+  int fd = -1;  // The same file, for DirectRows.
+  DirectRows positions, tangents;
+
+  ~Impl() {
+    if (fd >= 0) ::close(fd);
+  }
 };
 
 IndexShardReader::IndexShardReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
@@ -419,6 +530,17 @@ IndexShardReader::IndexShardReader(const std::filesystem::path& path) : impl_(st
   impl_->file = OpenShard(path);
   try {
     impl_->metadata = ReadMetadata(impl_->file, impl_->name);
+    // Direct reads need file addresses that are byte offsets: no user block before HDF5's data.
+    hsize_t user_block = 0;
+    const H5::FileCreatPropList creation = impl_->file.getCreatePlist();
+    struct stat status {};
+    if (H5Pget_userblock(creation.getId(), &user_block) >= 0 && user_block == 0) {
+      impl_->fd = ::open(impl_->name.c_str(), O_RDONLY | O_CLOEXEC);
+      if (impl_->fd >= 0 && ::fstat(impl_->fd, &status) == 0) {
+        impl_->positions = DirectRows(impl_->file, "sample_positions", H5::PredType::NATIVE_UINT16, sizeof(std::uint16_t), impl_->fd, std::uint64_t(status.st_size));
+        impl_->tangents = DirectRows(impl_->file, "sample_tangents", H5::PredType::NATIVE_INT8, sizeof(std::int8_t), impl_->fd, std::uint64_t(status.st_size));
+      }
+    }
   } catch (const H5::Exception& e) {
     throw FormatError(impl_->name + ": " + e.getDetailMsg());
   }
@@ -441,6 +563,14 @@ std::size_t IndexShardReader::sample_count(std::size_t i) const { return impl_->
 OrientedPoints IndexShardReader::ReadSamples(std::size_t i) const {
   const ShardMetadata& m = impl_->metadata;
   const StyleRecord& r = m.shard.records.at(i);
+  {
+    const std::uint64_t begin = m.sample_offsets[i], end = m.sample_offsets[i + 1];
+    std::vector<std::uint16_t> positions(3 * (end - begin));
+    std::vector<std::int8_t> tangents(3 * (end - begin));
+    if (impl_->positions.Read(impl_->mutex, begin, end, positions.data()) && impl_->tangents.Read(impl_->mutex, begin, end, tangents.data())) {
+      return DecodeSamples(positions.data(), tangents.data(), end - begin, r);
+    }
+  }
   std::lock_guard lock(impl_->mutex);
   try {
     const auto positions = ReadRows<std::uint16_t>(impl_->file, "sample_positions", 3, m.sample_offsets[i], m.sample_offsets[i + 1]);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <set>
+#include <thread>
 
 #include "formats/errors.h"
 #include "formats/file_io.h"
@@ -124,6 +125,30 @@ TEST_F(Shard, PerStyleReaderGivesWhatTheBulkReaderGives) {
     EXPECT_EQ(mesh.faces, a.rough_mesh.faces);
   }
   EXPECT_THROW(IndexShardReader(dir_ / "absent.h5"), IoError);
+}
+
+// The reader reads samples straight from the file's chunks (5,461 rows each), outside HDF5's lock:
+// styles that straddle chunks, read by several threads at once, must come back as HDF5 reads them.
+TEST_F(Shard, ConcurrentReadsAcrossChunksGiveWhatTheBulkReaderGives) {
+  WriteIndexShard(dir_ / "shard.h5", SmallShard());
+  const IndexShard bulk = ReadIndexShard(dir_ / "shard.h5");
+  const IndexShardReader reader(dir_ / "shard.h5");
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < reader.size(); ++i) rows += reader.sample_count(i);
+  ASSERT_GT(rows, 2u * 5461u);  // At least three chunks.
+  std::vector<int> mismatches(4, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int round = 0; round < 20; ++round) {
+        const std::size_t i = std::size_t(t + round) % reader.size();
+        const OrientedPoints samples = reader.ReadSamples(i);
+        if (samples.positions != bulk.records[i].samples.positions || samples.tangents != bulk.records[i].samples.tangents) ++mismatches[std::size_t(t)];
+      }
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  EXPECT_EQ(mismatches, std::vector<int>(4, 0));
 }
 
 TEST_F(Shard, TheSameShardGivesTheSameBytes) {

@@ -35,15 +35,6 @@ int LongestAxis(const Box& box) {
   return axis;
 }
 
-float SquaredDistanceToBox(const float* p, const Box& box) {
-  float d2 = 0;
-  for (int k = 0; k < 3; ++k) {
-    const float d = p[k] < box.lo[k] ? box.lo[k] - p[k] : (p[k] > box.hi[k] ? p[k] - box.hi[k] : 0.0f);
-    d2 += d * d;
-  }
-  return d2;
-}
-
 void Order(const std::vector<float>& positions, std::uint32_t* begin, std::uint32_t* end, Box box) {
   while (std::size_t(end - begin) > kStoredKdTreeLeafSize) {
     const int axis = LongestAxis(box);
@@ -62,10 +53,30 @@ void Order(const std::vector<float>& positions, std::uint32_t* begin, std::uint3
   }
 }
 
-// The search, for one query; `accept` filters candidate points by index.
+// The split axes of the internal nodes, numbered as a heap (root 1, children 2n and 2n + 1): the
+// search reads them instead of recomputing each node's box (a style is searched ~1,500 times).
+// A node at depth d holds at most n / 2^d points and its number is below 2^(d + 1), so an internal
+// node's (more than 8 points) is below n / 4: `axes` holds n / 4 + 2.
+void ComputeAxes(const std::vector<float>& positions, std::uint32_t lo, std::uint32_t hi, const Box& box, std::size_t node, std::vector<std::uint8_t>& axes) {
+  if (hi - lo <= kStoredKdTreeLeafSize) return;
+  const int axis = LongestAxis(box);
+  axes[node] = std::uint8_t(axis);
+  const std::uint32_t middle = lo + (hi - lo) / 2;
+  const float split = positions[3 * std::size_t(middle) + std::size_t(axis)];
+  Box left = box, right = box;
+  left.hi[axis] = split;
+  right.lo[axis] = split;
+  ComputeAxes(positions, lo, middle, left, 2 * node, axes);
+  ComputeAxes(positions, middle + 1, hi, right, 2 * node + 1, axes);
+}
+
+// The search, for one query; `accept` filters candidate points by index. A node's box is known only
+// by the query's offsets from it per axis (zero inside), updated at each split: the squared
+// distance to a far box is the float sum of their squares, as from the box itself.
 template <typename Accept>
 struct Search {
   const float* positions;
+  const std::uint8_t* axes;
   const float* query;
   Accept accept;
   float best = std::numeric_limits<float>::max();
@@ -81,37 +92,41 @@ struct Search {
     }
   }
 
-  void Visit(std::uint32_t lo, std::uint32_t hi, const Box& box) {
+  void Visit(std::uint32_t lo, std::uint32_t hi, std::size_t node, float* offset) {
     if (hi - lo <= kStoredKdTreeLeafSize) {
       for (std::uint32_t i = lo; i < hi; ++i) Consider(i);
       return;
     }
-    const int axis = LongestAxis(box);
+    const int axis = axes[node];
     const std::uint32_t middle = lo + (hi - lo) / 2;
     const float split = positions[3 * std::size_t(middle) + std::size_t(axis)];
     Consider(middle);
-    Box left = box, right = box;
-    left.hi[axis] = split;
-    right.lo[axis] = split;
     const bool below = query[axis] < split;
-    const Box& near_box = below ? left : right;
-    const Box& far_box = below ? right : left;
-    if (below) Visit(lo, middle, near_box);
-    else Visit(middle + 1, hi, near_box);
+    if (below) Visit(lo, middle, 2 * node, offset);
+    else Visit(middle + 1, hi, 2 * node + 1, offset);
+    // The far half: the query is split - q (or q - split) from it along the axis.
+    const float saved = offset[axis];
+    offset[axis] = below ? split - query[axis] : query[axis] - split;
+    const float d2 = offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2];
     // <= lets points tied with the best through (ties go to the smaller index).
-    if (SquaredDistanceToBox(query, far_box) <= best) {
-      if (below) Visit(middle + 1, hi, far_box);
-      else Visit(lo, middle, far_box);
+    if (d2 <= best) {
+      if (below) Visit(middle + 1, hi, 2 * node + 1, offset);
+      else Visit(lo, middle, 2 * node, offset);
     }
+    offset[axis] = saved;
   }
 };
 
 template <typename Accept>
-OrientedPointKdTree::Neighbour Run(const OrientedPoints& points, const Box& root, const float* query, float bound2, Accept accept) {
+OrientedPointKdTree::Neighbour Run(const OrientedPoints& points, const std::vector<std::uint8_t>& axes, const Box& root, const float* query, float bound2, Accept accept) {
   if (points.size() == 0) return {};
-  Search<Accept> search{points.positions.data(), query, accept};
+  Search<Accept> search{points.positions.data(), axes.data(), query, accept};
   search.best = bound2;
-  search.Visit(0, std::uint32_t(points.size()), root);
+  float offset[3];
+  for (int k = 0; k < 3; ++k) offset[k] = query[k] < root.lo[k] ? root.lo[k] - query[k] : (query[k] > root.hi[k] ? query[k] - root.hi[k] : 0.0f);
+  // Nothing within the bound when the root box is beyond it.
+  if (offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2] > bound2 && bound2 < std::numeric_limits<float>::max()) return {};
+  search.Visit(0, std::uint32_t(points.size()), 1, offset);
   if (search.best_index == OrientedPointKdTree::Neighbour::kNone) return {};
   return {search.best_index, search.best};
 }
@@ -133,11 +148,13 @@ StoredKdTree::StoredKdTree(OrientedPoints points) : points_(std::move(points)) {
   const Box box = PointsBox(points_.positions);
   std::copy(box.lo, box.lo + 3, root_box_);
   std::copy(box.hi, box.hi + 3, root_box_ + 3);
+  axes_.assign(points_.size() / 4 + 2, 0);
+  ComputeAxes(points_.positions, 0, std::uint32_t(points_.size()), box, 1, axes_);
 }
 
 StoredKdTree::Neighbour StoredKdTree::Nearest(const float position[3]) const {
   const Box root{{root_box_[0], root_box_[1], root_box_[2]}, {root_box_[3], root_box_[4], root_box_[5]}};
-  return Run(points_, root, position, std::numeric_limits<float>::max(), [](std::uint32_t) { return true; });
+  return Run(points_, axes_, root, position, std::numeric_limits<float>::max(), [](std::uint32_t) { return true; });
 }
 
 StoredKdTree::Neighbour StoredKdTree::NearestCompatible(const float position[3], const float tangent[3], float max_distance) const {
@@ -145,7 +162,7 @@ StoredKdTree::Neighbour StoredKdTree::NearestCompatible(const float position[3],
   const float* tangents = points_.tangents.data();
   // Strictly closer than the bound, as OrientedPointKdTree: the bound's square, one step down.
   const float bound2 = std::nextafter(std::min(max_distance * max_distance, std::numeric_limits<float>::max()), 0.0f);
-  return Run(points_, root, position, bound2, [&](std::uint32_t i) {
+  return Run(points_, axes_, root, position, bound2, [&](std::uint32_t i) {
     const float* u = tangents + 3 * std::size_t(i);
     return u[0] * tangent[0] + u[1] * tangent[1] + u[2] * tangent[2] > 0;
   });

@@ -61,6 +61,7 @@ class StoredKdTree {
  private:
   OrientedPoints points_;
   float root_box_[6] = {0, 0, 0, 0, 0, 0};
+  std::vector<std::uint8_t> axes_;  // Split axes of the internal nodes, as a heap (root 1).
 };
 
 }  // namespace hair

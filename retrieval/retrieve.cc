@@ -35,7 +35,8 @@ void RetrievalOptions::Check() const {
   if (jobs < 0 || jobs > 1024) throw ValueError("retrieval: --jobs must be in [0, 1024]");
   if (align_rounds < 0 || align_rounds > 50) throw ValueError("retrieval: the alignment rounds must be in [0, 50]");
   if (!(align_match_distance > 0 && align_max_shift >= 0)) throw ValueError("retrieval: the alignment match distance must be positive and the shift limit not negative");
-  if (refine_candidates < 0 || refine_query_points < 1) throw ValueError("retrieval: the middle stage needs at least one query point and a candidate count not negative");
+  if (!(exact_ratio >= 0 && exact_ratio < 1e6)) throw ValueError("retrieval: the exact-candidate ratio must be 0 (off) or positive");
+  if (!(coarse_spread >= 0 && coarse_spread < 100)) throw ValueError("retrieval: the coarse spread must be in [0, 100) sample spacings");
   if (exact_candidates < 1 || fast_query_points < 1) throw ValueError("retrieval: the fast path needs at least one exact candidate and one query point");
   if (!(point_cap > 0 && point_cap <= 10)) throw ValueError("retrieval: the point cap must be in (0, 10] metres");
 }
@@ -50,7 +51,7 @@ typedef float StoredLanes __attribute__((vector_size(32), aligned(4), may_alias)
 constexpr std::size_t kLanes = 8;
 
 // The coarse samples as padded structure-of-arrays blocks; `cap2` per query point.
-__attribute__((target_clones("avx2", "default"))) double CoarseSum(const OrientedPoints& query, const StoredLanes* blocks, std::size_t block_count, float cap2) {
+__attribute__((target_clones("avx2", "default"))) double CoarseSum(const OrientedPoints& query, const StoredLanes* blocks, std::size_t block_count, float cap2, float bias2) {
   double sum = 0;
   const Lanes cap = cap2 - Lanes{};
   for (std::size_t i = 0; i < query.size(); ++i) {
@@ -68,14 +69,33 @@ __attribute__((target_clones("avx2", "default"))) double CoarseSum(const Oriente
     }
     float smallest = best[0];
     for (std::size_t l = 1; l < kLanes; ++l) smallest = std::min(smallest, best[l]);
-    sum += std::sqrt(double(smallest));
+    sum += std::sqrt(double(smallest < cap2 ? std::max(0.0f, smallest - bias2) : smallest));
   }
   return sum;
 }
 
+// fn(c) for c = 0 .. n - 1, handed out in that order to the arena's threads (TBB's parallel_for
+// splits the range, so a second thread would start halfway down a best-first list).
+template <typename F>
+void InOrder(tbb::task_arena& arena, std::size_t n, F&& fn) {
+  std::atomic<std::size_t> next{0};
+  const int workers = arena.max_concurrency();
+  arena.execute([&] {
+    tbb::parallel_for(0, workers, [&](int) {
+      for (std::size_t c = next++; c < n; c = next++) fn(c);
+    });
+  });
+}
+
 }  // namespace
 
-double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap) {
+double CoarseSpread(const HairIndex& index, std::size_t i, double factor) {
+  if (factor <= 0) return 0;
+  const double n = double(index.sample_count(i)), c = double(index.CoarseSamples(i).size());
+  return c > 0 && n > c ? factor * index.sample_spacing() * std::sqrt(n / c - 1) : 0.0;
+}
+
+double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap, double coarse_spread) {
   const std::size_t n = coarse.size(), block_count = (n + kLanes - 1) / kLanes;
   // Padding lanes have a zero tangent: compatible with nothing, they count the cap.
   std::vector<float> blocks(6 * kLanes * block_count, 0.0f);
@@ -86,7 +106,7 @@ double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& c
       block[(3 + k) * kLanes] = coarse.tangents[3 * j + k];
     }
   }
-  return CoarseSum(query, reinterpret_cast<const StoredLanes*>(blocks.data()), block_count, float(point_cap * point_cap));
+  return CoarseSum(query, reinterpret_cast<const StoredLanes*>(blocks.data()), block_count, float(point_cap * point_cap), float(coarse_spread * coarse_spread));
 }
 
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options) {
@@ -142,46 +162,35 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   result.seconds_prune = SecondsSince(start);
   tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
 
-  if (!options.exhaustive && candidates.size() > std::size_t(options.exact_candidates)) {
+  const bool fast = !options.exhaustive && candidates.size() > std::size_t(options.exact_candidates);
+  if (fast || (options.best_first && candidates.size() > std::size_t(options.top_k))) {
     // Fast stage: a spread subset of the query against every candidate's coarse samples. (Every
     // k-th point instead did worse on average at 35,000 styles: recall@20 0.80 against 0.85 with
-    // 300 exact candidates, 0.93 against 0.95 with 1,000; benchmarks/RESULTS.md.)
+    // 300 exact candidates, 0.93 against 0.95 with 1,000; benchmarks/RESULTS.md.) Exhaustive
+    // ranking uses it only for the order.
     const auto fast_start = Clock::now();
     const OrientedPoints few = CoarseSamples(query.strands, options.fast_query_points);
     std::vector<std::pair<double, std::size_t>> scores(candidates.size());
     arena.execute([&] {
       tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
-        scores[c] = {CoarseStrandDistance(few, index.CoarseSamples(candidates[c]), options.point_cap), candidates[c]};
+        scores[c] = {CoarseStrandDistance(few, index.CoarseSamples(candidates[c]), options.point_cap, CoarseSpread(index, candidates[c], options.coarse_spread)), candidates[c]};
       });
     });
-    const bool refine = options.refine_candidates > options.exact_candidates;
-    const std::size_t keep = std::min(scores.size(), std::size_t(refine ? options.refine_candidates : options.exact_candidates));
-    std::partial_sort(scores.begin(), scores.begin() + std::ptrdiff_t(keep), scores.end());
-    candidates.clear();
-    // In index order: neighbouring styles share shards and file pages. (Best first, which lowers
-    // the top K's threshold sooner, measured slower at 35,000 styles: 0.58 against 0.50 s p50; the
-    // reads, not the searches, are the cost.)
-    for (std::size_t c = 0; c < keep; ++c) candidates.push_back(scores[c].second);
-    std::sort(candidates.begin(), candidates.end());
-    result.seconds_fast = SecondsSince(fast_start);
-    if (refine && candidates.size() > std::size_t(options.exact_candidates)) {
-      // Middle stage: a few of the query's points against every sample, abandoned once past the
-      // best `exact_candidates` so far (exact for the subset, so that pruning loses nothing).
-      const auto refine_start = Clock::now();
-      result.refined = candidates.size();
-      const OrientedPoints some = CoarseSamples(query.strands, options.refine_query_points);
-      TopK best(std::size_t(options.exact_candidates));
-      arena.execute([&] {
-        tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
-          const double distance = StrandDistance(some, StoredKdTree(index.ReadSamples(candidates[c])), options.point_cap, best.Threshold());
-          if (std::isfinite(distance)) best.Offer(candidates[c], distance);
-        });
-      });
-      candidates.clear();
-      for (const auto& [distance, i] : best.Sorted()) candidates.push_back(i);
-      std::sort(candidates.begin(), candidates.end());
-      result.seconds_refine = SecondsSince(refine_start);
+    std::size_t keep = !fast ? scores.size() : std::min(scores.size(), std::size_t(options.exact_candidates));
+    if (fast && options.exact_ratio > 0) {
+      // All within exact_ratio of the K-th best fast score, at least `keep`.
+      std::sort(scores.begin(), scores.end());
+      const double limit = options.exact_ratio * scores[std::min(scores.size(), std::size_t(options.top_k)) - 1].first;
+      keep = std::max<std::size_t>(keep, std::size_t(std::upper_bound(scores.begin(), scores.end(), std::pair<double, std::size_t>{limit, ~std::size_t(0)}) - scores.begin()));
+    } else {
+      std::partial_sort(scores.begin(), scores.begin() + std::ptrdiff_t(keep), scores.end());
     }
+    candidates.clear();
+    for (std::size_t c = 0; c < keep; ++c) candidates.push_back(scores[c].second);
+    // Best first lowers the top K's threshold soonest, so that the rest are abandoned early; in
+    // index order neighbouring styles share shards and file pages (benchmarks/RESULTS.md).
+    if (!options.best_first) std::sort(candidates.begin(), candidates.end());
+    result.seconds_fast = SecondsSince(fast_start);
   }
   result.exact = candidates.size();
 
@@ -191,8 +200,7 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   std::atomic<bool> stop{false};
   std::mutex progress_mutex, shift_mutex;
   std::map<std::size_t, std::array<float, 3>> shifts;
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t(0), candidates.size(), [&](std::size_t c) {
+  InOrder(arena, candidates.size(), [&](std::size_t c) {
       if (stop) return;
       const std::size_t i = candidates[c];
       const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
@@ -214,7 +222,6 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
         std::lock_guard lock(progress_mutex);
         if (!progress(finished, candidates.size())) stop = true;
       }
-    });
   });
   if (stop) throw IoError("retrieval: stopped before every candidate was ranked");
   for (const auto& [distance, i] : top.Sorted()) {

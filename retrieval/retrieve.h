@@ -46,19 +46,27 @@ struct RetrievalOptions {
   double point_cap = 0.05;
   /// The fast path: a first stage ranks every candidate by Eq. 1 between `fast_query_points` of
   /// the query's points and the style's coarse samples (at most 2,048, held in memory), and only
-  /// the best `exact_candidates` go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
+  /// the best go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
   /// (the baseline the fast path's recall is measured against).
   bool exhaustive = false;
-  /// Measured at 35,000 styles (benchmarks/RESULTS.md): recall@20 0.85 with 300 (0.29 s p50),
-  /// 0.95 with 1,000 (0.50 s), 0.98 with 4,000 (1.36 s).
-  int exact_candidates = 1000;
+  /// The minimum; with `exact_ratio`, more. Measured at 35,000 styles (benchmarks/RESULTS.md, 40
+  /// queries): a fixed 1,000 gave recall@20 0.95 (0.50 s p50); at least 300 and all within 1.8 of
+  /// the K-th best fast score gave 1.00 (0.65 s p50, a median 1,717 exact candidates).
+  int exact_candidates = 300;
+  /// With `exact_ratio` > 0, every candidate whose fast-stage score is within `exact_ratio` times
+  /// the K-th best fast score is ranked exactly too. Queries whose candidates are alike (long hair
+  /// against thousands of long styles, whose exact distances differ by a few per cent) need
+  /// thousands of exact candidates and get them; the rest stay fast.
+  double exact_ratio = 1.8;
   int fast_query_points = 128;
-  /// A middle stage between the two (0: none): the fast stage's best `refine_candidates` are
-  /// ranked by Eq. 1 from `refine_query_points` of the query's points to all of the style's samples
-  /// (the stored k-d tree), and the best `exact_candidates` of those go on. The coarse samples'
-  /// spacing (about 1.5 cm over a long style), not the query's few points, limits the fast stage.
-  int refine_candidates = 0;
-  int refine_query_points = 256;
+  /// Rank the exact candidates in the fast stage's order, best first (with `exhaustive` too: the
+  /// fast stage then only orders them), so that the top K's threshold falls soonest and the rest
+  /// are abandoned sooner; false: in index order. The result is the same either way.
+  bool best_first = true;
+  /// The fast stage's correction for the coarse samples' spacing, in sample spacings (0: none):
+  /// see CoarseStrandDistance. Without it the fast stage ranked short styles (nearly every sample
+  /// kept) above long ones (one in 15 kept): recall@20 0.946 -> 0.964 with 1,000 exact candidates.
+  double coarse_spread = 0.5;
   /// Before the exact Eq. 1, move the query onto each exact candidate by the translation that
   /// fits it best (AlignQueryTranslation: this many rounds, matches within `align_match_distance`,
   /// at most `align_max_shift` metres); 0 rounds: no move (the query's head frame is trusted).
@@ -85,16 +93,22 @@ struct RetrievalResult {
   std::vector<RankedStyle> ranked;  // Best first; ties by index.
   std::size_t styles = 0;           // In the index.
   std::size_t candidates = 0;       // After pruning.
-  std::size_t refined = 0;          // Candidates of the middle stage (0 without one).
   std::size_t exact = 0;            // Candidates ranked by the exact Eq. 1 (all of them when exhaustive).
   std::size_t abandoned = 0;        // Candidates whose partial sum passed the K-th best (exact).
   std::size_t query_points = 0;
-  double seconds_prune = 0, seconds_fast = 0, seconds_refine = 0, seconds_rank = 0, seconds_total = 0;
+  double seconds_prune = 0, seconds_fast = 0, seconds_rank = 0, seconds_total = 0;
 };
 
 /// The fast stage's score of one style: Eq. 1 from `query` (a few of the query's points) to the
 /// style's coarse samples, each point capped at `point_cap`, brute force. Metres.
-double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap);
+/// `coarse_spread` (metres) is taken off each point's squared distance, in quadrature: the coarse
+/// samples of a long style are farther apart than those of a short one, which alone would rank
+/// short styles first.
+double CoarseStrandDistance(const OrientedPoints& query, const OrientedPoints& coarse, double point_cap, double coarse_spread = 0);
+/// How far style i's coarse samples typically are from the sample nearest a point, metres: a
+/// style thinned from n samples to c coarse ones has them about sqrt(n / c) sample spacings
+/// apart; `factor` (RetrievalOptions::coarse_spread) scales it; 0 gives 0.
+double CoarseSpread(const HairIndex& index, std::size_t i, double factor);
 
 /// Styles kept by pruning, in index order.
 std::vector<std::size_t> PruneByShape(const HairIndex& index, const RetrievalQuery& query, const RetrievalOptions& options);

@@ -10,6 +10,7 @@
 #include "formats/example_model.h"
 #include "formats/strand_formats.h"
 #include "indexer/index_build.h"
+#include "indexer/style_record.h"
 #include "indexer/synth.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve_2d.h"
@@ -329,6 +330,7 @@ TEST_F(Retrieval, TheFastPathFindsWhatTheExhaustiveOneFinds) {
   RetrievalOptions fast = exhaustive;
   fast.exhaustive = false;
   fast.exact_candidates = 6;  // Of 16.
+  fast.exact_ratio = 0;       // A fixed count.
   int same_top3 = 0;
   for (std::size_t i = 0; i < index.size(); ++i) {
     const MadeQuery made = QueryFromStyle(index, i, 200 + i);
@@ -350,6 +352,28 @@ TEST_F(Retrieval, TheFastPathFindsWhatTheExhaustiveOneFinds) {
   const MadeQuery made = QueryFromStyle(index, 5, 9);
   const RetrievalResult a = Retrieve(index, made.query, exhaustive), b = Retrieve(index, made.query, fast);
   for (int r = 0; r < 3; ++r) EXPECT_EQ(a.ranked[r].index, b.ranked[r].index);
+}
+
+TEST_F(Retrieval, WithARatioEveryCandidateNearTheKthFastScoreIsRankedExactly) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions fast;
+  fast.prune = false;
+  fast.top_k = 3;
+  fast.exact_candidates = 2;
+  fast.exact_ratio = 1.3;
+  for (std::size_t i = 0; i < index.size(); i += 5) {
+    const MadeQuery made = QueryFromStyle(index, i, 300 + i);
+    // The fast stage's scores, as Retrieve computes them.
+    const OrientedPoints few = CoarseSamples(made.query.strands, fast.fast_query_points);
+    std::vector<double> scores;
+    for (std::size_t j = 0; j < index.size(); ++j) scores.push_back(CoarseStrandDistance(few, index.CoarseSamples(j), fast.point_cap, CoarseSpread(index, j, fast.coarse_spread)));
+    std::vector<double> sorted = scores;
+    std::sort(sorted.begin(), sorted.end());
+    const auto within = std::size_t(std::count_if(scores.begin(), scores.end(), [&](double v) { return v <= 1.3 * sorted[2]; }));
+    const RetrievalResult r = Retrieve(index, made.query, fast);
+    EXPECT_EQ(r.exact, std::max<std::size_t>(2, within)) << "style " << i;
+    EXPECT_GE(r.exact, 3u);
+  }
 }
 
 TEST_F(Retrieval, BadInputsAreRejected) {

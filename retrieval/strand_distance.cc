@@ -4,20 +4,43 @@
 #include <cmath>
 #include <vector>
 
-#include <algorithm>
-#include <cmath>
-
 namespace hair {
 namespace {
 
 template <typename Tree>
 double Eq1(const OrientedPoints& query, const Tree& style, double point_cap, double give_up_above) {
   double sum = 0;
+  std::uint32_t previous = OrientedPointKdTree::Neighbour::kNone;
+  const std::vector<float>& points = style.points().positions;
+  const std::vector<float>& tangents = style.points().tangents;
   for (std::size_t i = 0; i < query.size(); ++i) {
+    const float* q = &query.positions[3 * i];
+    const float* t = &query.tangents[3 * i];
     // Nothing farther than the remaining budget can keep the style in the running.
     const double budget = give_up_above - sum;
-    const double bound = std::isfinite(budget) ? std::min(budget, point_cap) : point_cap;
-    const auto nearest = style.NearestCompatible(&query.positions[3 * i], &query.tangents[3 * i], float(bound * 1.0001));
+    double bound = std::isfinite(budget) ? std::min(budget, point_cap) : point_cap;
+    // Consecutive query points lie along a strand, a few millimetres apart: the previous point's
+    // match, when it is compatible here too, bounds this point's distance, and a tight bound
+    // spares the search most of the tree. Exact: the search still finds the nearest.
+    bool warm = false;
+    if (previous != OrientedPointKdTree::Neighbour::kNone) {
+      const float* p = &points[3 * std::size_t(previous)];
+      const float* u = &tangents[3 * std::size_t(previous)];
+      if (u[0] * t[0] + u[1] * t[1] + u[2] * t[2] > 0) {
+        const double d = std::sqrt(double(p[0] - q[0]) * (p[0] - q[0]) + double(p[1] - q[1]) * (p[1] - q[1]) + double(p[2] - q[2]) * (p[2] - q[2]));
+        if (d < bound) {
+          bound = d;
+          warm = true;
+        }
+      }
+    }
+    auto nearest = style.NearestCompatible(q, t, float(bound * 1.0001) + (warm ? 1e-6f : 0.0f));
+    if (warm && nearest.index == OrientedPointKdTree::Neighbour::kNone) {
+      // Rounding lost the previous match at the edge of the bound: search as without it.
+      bound = std::isfinite(budget) ? std::min(budget, point_cap) : point_cap;
+      nearest = style.NearestCompatible(q, t, float(bound * 1.0001));
+    }
+    previous = nearest.index;
     // Not found within the bound: the point counts the cap, which exceeds the budget when the bound is it.
     sum += nearest.index == OrientedPointKdTree::Neighbour::kNone ? point_cap
                                                                    : std::min(std::sqrt(double(nearest.squared_distance)), point_cap);
