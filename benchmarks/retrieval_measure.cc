@@ -4,6 +4,7 @@
 // hit rates of the true style.
 // Usage: retrieval_measure INDEX [--queries N] [--exhaustive-every K] [--exact-candidates N] [--fast-query-points N]
 //                          [--exact-ratio R] [--coarse-spread S] [--sweep E1[@R1],E2[@R2],...] [--new DB2] [--no-hull]
+//                          [--only Q1,Q2,...]
 //   --sweep: also the fast path with these exact-candidate minimums E, each with the ratio R
 //            (0: a fixed count; without @R, --exact-ratio's), on the queries ranked exhaustively.
 //   INDEX's database folder (index.json "database") must hold the style files; --new DB2 makes
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
   fs::path new_styles;
   // Each: {exact candidates (the minimum), exact ratio}.
   std::vector<std::pair<int, double>> sweep;
+  std::set<int> only;  // --only: these query numbers of the N (to look again at a few).
   double coarse_spread = RetrievalOptions().coarse_spread, exact_ratio = RetrievalOptions().exact_ratio;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--queries") == 0 && i + 1 < argc) queries = std::atoi(argv[++i]);
@@ -64,6 +66,13 @@ int main(int argc, char** argv) {
       }
     }
     else if (std::strcmp(argv[i], "--fast-query-points") == 0 && i + 1 < argc) fast_query_points = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
+      for (const char* p = argv[++i]; *p;) {
+        only.insert(std::atoi(p));
+        while (*p && *p != ',') ++p;
+        if (*p == ',') ++p;
+      }
+    }
     else if (std::strcmp(argv[i], "--exact-ratio") == 0 && i + 1 < argc) exact_ratio = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--coarse-spread") == 0 && i + 1 < argc) coarse_spread = std::atof(argv[++i]);
 
@@ -86,9 +95,10 @@ int main(int argc, char** argv) {
   exhaustive.exhaustive = true;
   std::vector<double> fast_seconds, exhaustive_seconds, recalls, fast_stage_seconds, candidates, exact_counts;
   std::vector<std::vector<double>> sweep_seconds(sweep.size()), sweep_recalls(sweep.size());
-  int without_visible_strands = 0;
+  int without_visible_strands = 0, ranked_queries = 0;
   int top1 = 0, top20 = 0, pruned_true = 0, compared = 0, exhaustive_top1 = 0, exhaustive_top20 = 0, new_top1_agree = 0;
   for (int q = 0; q < queries; ++q) {
+    if (!only.empty() && !only.count(q)) continue;
     // Queries spread over the index (or over the new styles).
     std::size_t truth = 0;
     HairModel style;
@@ -111,6 +121,7 @@ int main(int argc, char** argv) {
       continue;
     }
     const RetrievalResult a = Retrieve(index, made.query, fast);
+    ++ranked_queries;
     fast_seconds.push_back(a.seconds_total);
     fast_stage_seconds.push_back(a.seconds_fast);
     exact_counts.push_back(double(a.exact));
@@ -188,7 +199,7 @@ int main(int argc, char** argv) {
     }
   }
   if (new_files.empty()) {
-    std::printf("true style: top 1 %d of %d (%.3f), top 20 %d (%.3f); kept by pruning %d\n", top1, queries, double(top1) / queries, top20, double(top20) / queries, pruned_true);
+    std::printf("true style: top 1 %d of %d (%.3f), top 20 %d (%.3f); kept by pruning %d\n", top1, ranked_queries, double(top1) / std::max(1, ranked_queries), top20, double(top20) / std::max(1, ranked_queries), pruned_true);
     if (compared > 0) std::printf("exhaustive: top 1 %d of %d, top 20 %d\n", exhaustive_top1, compared, exhaustive_top20);
   } else if (compared > 0) {
     std::printf("new styles: the fast path's top 1 is the exhaustive top 1 in %d of %d\n", new_top1_agree, compared);

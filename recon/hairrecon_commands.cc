@@ -55,7 +55,8 @@ int RunQuery(int argc, char** argv) {
   app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
   app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
   app.add_flag("--exhaustive", options.exhaustive, "Rank every candidate by the exact Eq. 1 (the baseline; no fast stage)");
-  app.add_option("--exact-candidates", options.exact_candidates, "Fast path: candidates the fast stage sends to the exact stage")->capture_default_str();
+  app.add_option("--exact-candidates", options.exact_candidates, "Fast path: the fewest candidates the fast stage sends to the exact stage")->capture_default_str();
+  app.add_option("--exact-ratio", options.exact_ratio, "Fast path: also every candidate whose fast score is within this factor of the K-th best (0: a fixed count)")->capture_default_str();
   bool hull_cut_below = false;
   app.add_flag("--hull-cut-below", hull_cut_below, "X_h was cut off below by the frames: bound the styles' height and area only from below");
   app.add_option("--align-rounds", options.align_rounds, "Move the query onto each exact candidate by its best translation first (rounds; 0: no move)")->capture_default_str();

@@ -49,15 +49,16 @@ struct RetrievalOptions {
   /// the best go on to the exact Eq. 1. `exhaustive` ranks every candidate exactly
   /// (the baseline the fast path's recall is measured against).
   bool exhaustive = false;
-  /// The minimum; with `exact_ratio`, more. Measured at 35,000 styles (benchmarks/RESULTS.md, 40
-  /// queries): a fixed 1,000 gave recall@20 0.95 (0.50 s p50); at least 300 and all within 1.8 of
-  /// the K-th best fast score gave 1.00 (0.65 s p50, a median 1,717 exact candidates).
+  /// The minimum; with `exact_ratio`, more. Measured at 35,000 styles (benchmarks/RESULTS.md, 200
+  /// queries): at least 300 and all within 2.2 of the K-th best fast score gave recall@20 0.997 at
+  /// 0.79 s p50 (a median 2,660 exact candidates); 1.8: 0.983 at 0.53 s; 2.6: 0.9995 at 0.90 s. A
+  /// fixed 1,000 gave 0.95 (40 queries).
   int exact_candidates = 300;
   /// With `exact_ratio` > 0, every candidate whose fast-stage score is within `exact_ratio` times
   /// the K-th best fast score is ranked exactly too. Queries whose candidates are alike (long hair
   /// against thousands of long styles, whose exact distances differ by a few per cent) need
   /// thousands of exact candidates and get them; the rest stay fast.
-  double exact_ratio = 1.8;
+  double exact_ratio = 2.2;
   int fast_query_points = 128;
   /// Rank the exact candidates in the fast stage's order, best first (with `exhaustive` too: the
   /// fast stage then only orders them), so that the top K's threshold falls soonest and the rest
