@@ -156,6 +156,7 @@ TEST_F(Cli, MakeQueryAndQueryRankTheTrueStyleFirst) {
   EXPECT_EQ(all["exact"], all["candidates"]);
   EXPECT_EQ(all["ranked"][0]["index"], 2);
   EXPECT_EQ(Hairrecon("query --exact-candidates 0 --index " + Path("index") + " --strands " + Path("q.ply")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("query --exact-ratio -1 --index " + Path("index") + " --strands " + Path("q.ply")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("query --index " + Path("absent") + " --strands " + Path("q.ply")).exit_code, kExitIoError);
   EXPECT_EQ(Hairrecon("query --index " + Path("index") + " --strands " + Path("xh.obj")).exit_code, kExitFormatError);
   EXPECT_EQ(Hairrecon("make-query --index " + Path("index") + " --style 9 -o " + Path("q2.ply")).exit_code, kExitValueError);
