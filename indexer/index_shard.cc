@@ -560,6 +560,8 @@ OrientedPoints IndexShardReader::CoarseSamples(std::size_t i) const {
 
 std::size_t IndexShardReader::sample_count(std::size_t i) const { return impl_->metadata.sample_offsets.at(i + 1) - impl_->metadata.sample_offsets[i]; }
 
+std::size_t IndexShardReader::coarse_count(std::size_t i) const { return impl_->metadata.coarse_offsets.at(i + 1) - impl_->metadata.coarse_offsets[i]; }
+
 OrientedPoints IndexShardReader::ReadSamples(std::size_t i) const {
   const ShardMetadata& m = impl_->metadata;
   const StyleRecord& r = m.shard.records.at(i);

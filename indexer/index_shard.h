@@ -70,6 +70,7 @@ class IndexShardReader {
   OrientedPoints CoarseSamples(std::size_t style) const;
   std::size_t size() const { return metadata().records.size(); }
   std::size_t sample_count(std::size_t style) const;
+  std::size_t coarse_count(std::size_t style) const;
   /// Style `style` of this shard (0-based), samples in stored k-d tree order. Throw FormatError on
   /// damaged data.
   OrientedPoints ReadSamples(std::size_t style) const;

@@ -256,28 +256,28 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       // on short videos) off. The paper's bounds prune to speed the ranking up, not to cut the answer
       // short: while they leave fewer than K styles, they are widened by 10% a step (up to 4 steps,
       // about 1.46 times), and past that the query strands' own width prunes instead.
+      // The widening is decided by the pruning alone (cheap), and the ranking runs once.
       RetrievalOptions retrieval_options = options.retrieval;
-      const std::size_t enough = std::size_t(std::max(1, options.retrieval.top_k));
+      const std::size_t enough = std::min(std::size_t(std::max(1, options.retrieval.top_k)), index.size());
       double widened = 1;
-      r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
-      for (int step = 0; step < 4 && query.hull && r.retrieval->candidates < std::min(enough, r.retrieval->styles); ++step) {
+      std::size_t kept = PruneByShape(index, query, retrieval_options).size();
+      for (int step = 0; step < 4 && query.hull && kept < enough; ++step) {
         widened *= 1.1;
         retrieval_options.range_min = options.retrieval.range_min / widened;
         retrieval_options.range_max = options.retrieval.range_max * widened;
         retrieval_options.area_min = options.retrieval.area_min / widened;
         retrieval_options.area_max = options.retrieval.area_max * widened;
-        r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
+        kept = PruneByShape(index, query, retrieval_options).size();
       }
-      if (widened > 1) {
-        r.warnings.push_back("X_h's pruning bounds were widened " + std::to_string(int(std::lround(100 * (widened - 1)))) + "% to keep " + std::to_string(r.retrieval->candidates) + " styles");
-      }
-      if (r.retrieval->candidates < std::min(enough, r.retrieval->styles) && query.hull) {
-        r.warnings.push_back("only " + std::to_string(r.retrieval->candidates) + " styles' rough meshes are within the widened pruning bounds of X_h; pruned by the query strands instead");
+      if (query.hull && kept < enough) {
+        r.warnings.push_back("only " + std::to_string(kept) + " styles' rough meshes are within the widened pruning bounds of X_h; pruned by the query strands instead");
         query.hull.reset();
         retrieval_options = options.retrieval;
         widened = 1;
-        r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
+      } else if (widened > 1) {
+        r.warnings.push_back("X_h's pruning bounds were widened " + std::to_string(int(std::lround(100 * (widened - 1)))) + "% to keep " + std::to_string(kept) + " styles");
       }
+      r.retrieval = Retrieve(index, query, retrieval_options, callbacks.progress);
       if (r.retrieval->ranked.empty()) throw ValueError("hair: no style of " + index_path.string() + " passed the shape pruning");
       // Directions, second opinion: the best few styles vote, point by point, whether each query
       // strand runs the way their nearest strands do (the crown-and-gravity estimate fails where

@@ -21,6 +21,7 @@ class HairIndex {
   /// Style i (0-based, in index order): its metadata, without rough mesh and samples.
   const StyleRecord& style(std::size_t i) const { return shards_[where_[i].first].metadata().records[where_[i].second]; }
   std::size_t sample_count(std::size_t i) const { return shards_[where_[i].first].sample_count(where_[i].second); }
+  std::size_t coarse_count(std::size_t i) const { return shards_[where_[i].first].coarse_count(where_[i].second); }
   /// Style i's coarse samples, from memory.
   OrientedPoints CoarseSamples(std::size_t i) const { return shards_[where_[i].first].CoarseSamples(where_[i].second); }
   /// Thread-safe; throw FormatError on damaged data.

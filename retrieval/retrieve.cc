@@ -91,7 +91,7 @@ void InOrder(tbb::task_arena& arena, std::size_t n, F&& fn) {
 
 double CoarseSpread(const HairIndex& index, std::size_t i, double factor) {
   if (factor <= 0) return 0;
-  const double n = double(index.sample_count(i)), c = double(index.CoarseSamples(i).size());
+  const double n = double(index.sample_count(i)), c = double(index.coarse_count(i));
   return c > 0 && n > c ? factor * index.sample_spacing() * std::sqrt(n / c - 1) : 0.0;
 }
 
@@ -201,27 +201,27 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   std::mutex progress_mutex, shift_mutex;
   std::map<std::size_t, std::array<float, 3>> shifts;
   InOrder(arena, candidates.size(), [&](std::size_t c) {
-      if (stop) return;
-      const std::size_t i = candidates[c];
-      const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
-      double distance = 0;
-      if (options.align_rounds > 0) {
-        const std::array<float, 3> shift = AlignQueryTranslation(query.strands, tree, options.align_rounds, options.align_match_distance, options.align_max_shift);
-        distance = StrandDistance(Translated(query.strands, shift), tree, options.point_cap, top.Threshold());
-        if (std::isfinite(distance)) {
-          std::lock_guard lock(shift_mutex);
-          shifts[i] = shift;
-        }
-      } else {
-        distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
+    if (stop) return;
+    const std::size_t i = candidates[c];
+    const StoredKdTree tree(index.ReadSamples(i));  // Stored in tree order: nothing to build.
+    double distance = 0;
+    if (options.align_rounds > 0) {
+      const std::array<float, 3> shift = AlignQueryTranslation(query.strands, tree, options.align_rounds, options.align_match_distance, options.align_max_shift);
+      distance = StrandDistance(Translated(query.strands, shift), tree, options.point_cap, top.Threshold());
+      if (std::isfinite(distance)) {
+        std::lock_guard lock(shift_mutex);
+        shifts[i] = shift;
       }
-      if (std::isfinite(distance)) top.Offer(i, distance);
-      else ++abandoned;
-      const std::size_t finished = ++done;
-      if (progress) {
-        std::lock_guard lock(progress_mutex);
-        if (!progress(finished, candidates.size())) stop = true;
-      }
+    } else {
+      distance = StrandDistance(query.strands, tree, options.point_cap, top.Threshold());
+    }
+    if (std::isfinite(distance)) top.Offer(i, distance);
+    else ++abandoned;
+    const std::size_t finished = ++done;
+    if (progress) {
+      std::lock_guard lock(progress_mutex);
+      if (!progress(finished, candidates.size())) stop = true;
+    }
   });
   if (stop) throw IoError("retrieval: stopped before every candidate was ranked");
   for (const auto& [distance, i] : top.Sorted()) {
