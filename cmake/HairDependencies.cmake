@@ -17,6 +17,7 @@ if(NOT HAIR_FORMATS_ONLY)
   find_package(dlib REQUIRED CONFIG)
   find_package(Eigen3 3.4 REQUIRED CONFIG)
   find_package(embree 3 REQUIRED CONFIG)
+  find_package(SQLite3 REQUIRED)  # COLMAP's database, read for reproducible matching.
   find_package(flann REQUIRED CONFIG)
   # FLANN's serialisation (flann/util/serialization.h) calls LZ4, but flann::flann_cpp does not link it.
   find_library(HAIR_LZ4_LIBRARY lz4 REQUIRED)

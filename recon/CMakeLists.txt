@@ -4,6 +4,7 @@ add_library(hair_recon STATIC
   colmap_sfm.cc colmap_sfm.h
   depth_maps.cc depth_maps.h
   face_landmarks.cc face_landmarks.h
+  feature_matching.cc feature_matching.h
   frontend.cc frontend.h
   frontend_accuracy.cc frontend_accuracy.h
   hair_accuracy.cc hair_accuracy.h
@@ -23,7 +24,7 @@ add_library(hair_recon STATIC
   render.cc render.h
   render_scene.cc render_scene.h
   scene_set.cc scene_set.h)
-target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn)
+target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
 set_source_files_properties(render.cc depth_maps.cc visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 add_executable(hairrecon hairrecon_main.cc)

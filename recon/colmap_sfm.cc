@@ -1,5 +1,7 @@
 #include "recon/colmap_sfm.h"
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,6 +11,7 @@
 #include <sstream>
 
 #include "formats/errors.h"
+#include "recon/feature_matching.h"
 
 namespace hair {
 namespace fs = std::filesystem;
@@ -19,6 +22,7 @@ void ColmapOptions::Check() const {
   if (sequential_overlap < 1 || sequential_overlap > 100) throw ValueError("colmap: the sequential overlap must be in [1, 100]");
   if (max_image_size < 64) throw ValueError("colmap: max_image_size must be at least 64 pixels");
   if (!(peak_threshold > 0 && peak_threshold < 0.1)) throw ValueError("colmap: the peak threshold must be in (0, 0.1)");
+  if (!(focal_length == 0 || (focal_length > 0 && std::isfinite(focal_length)))) throw ValueError("colmap: the focal length must be positive pixels, or 0 to estimate it");
   if (init_min_inliers < 10 || !(init_min_tri_angle > 0 && init_min_tri_angle < 60)) throw ValueError("colmap: bad mapper initialisation thresholds");
 }
 
@@ -178,7 +182,8 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
       fs::copy_file(masks[i], mask_folder / (name + ".png"));
     }
   }
-  const std::string threads = std::to_string(options.threads);
+  const std::string threads = options.reproducible ? "1" : std::to_string(options.threads);
+  const std::string seed = " --random_seed " + std::to_string(options.random_seed);
   const std::string database = Quoted((work / "database.db").string());
   ColmapResult result;
   std::string extract = "--database_path " + database + " --image_path " + Quoted(image_folder.string()) +
@@ -187,16 +192,38 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
                         " --SiftExtraction.max_image_size " + std::to_string(options.max_image_size) +
                         " --SiftExtraction.peak_threshold " + std::to_string(options.peak_threshold);
   if (options.use_masks && !masks.empty()) extract += " --ImageReader.mask_path " + Quoted(mask_folder.string());
+  if (options.focal_length > 0) {
+    // SIMPLE_PINHOLE's f, cx, cy with COLMAP's pixel-centre convention (the image centre).
+    const cv::Mat first = cv::imread(images.front().string(), cv::IMREAD_UNCHANGED);
+    if (first.empty()) throw IoError(images.front().string() + ": cannot read the frame");
+    extract += " --ImageReader.camera_params " + std::to_string(options.focal_length) + "," + std::to_string(0.5 * first.cols) + "," + std::to_string(0.5 * first.rows);
+  }
+  extract += seed;
   result.seconds_features = Step(options.binary, "feature_extractor", extract, work / "features.log");
   if (progress && !progress(1, 3)) throw IoError("colmap: stopped");
-  result.seconds_matching = Step(options.binary, "sequential_matcher",
-                                 "--database_path " + database + " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + threads +
-                                     " --SequentialMatching.overlap " + std::to_string(options.sequential_overlap) + " --SequentialMatching.loop_detection 0",
-                                 work / "matching.log");
+  const std::string matching_options = " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + threads + seed;
+  const auto matching_start = std::chrono::steady_clock::now();
+  if (options.reproducible) {
+    // COLMAP's own matcher is not reproducible (recon/feature_matching.h): the features it
+    // extracted are matched exactly here, in the pairs its sequential matcher forms, and COLMAP
+    // verifies them geometrically.
+    const std::vector<SiftFeatures> features = ReadColmapFeatures(work / "database.db", names);
+    const fs::path match_list = work / "matches.txt";
+    WriteMatchList(names, features, SequentialPairs(int(names.size()), options.sequential_overlap), FeatureMatchOptions(), match_list);
+    Step(options.binary, "matches_importer", "--database_path " + database + " --match_list_path " + Quoted(match_list.string()) + " --match_type raw" + matching_options,
+         work / "matching.log");
+  } else {
+    Step(options.binary, "sequential_matcher",
+         "--database_path " + database + matching_options + " --SequentialMatching.overlap " + std::to_string(options.sequential_overlap) +
+             " --SequentialMatching.loop_detection 0",
+         work / "matching.log");
+  }
+  result.seconds_matching = std::chrono::duration<double>(std::chrono::steady_clock::now() - matching_start).count();
   if (progress && !progress(2, 3)) throw IoError("colmap: stopped");
   result.seconds_mapping = Step(options.binary, "mapper",
                                 "--database_path " + database + " --image_path " + Quoted(image_folder.string()) + " --output_path " + Quoted(sparse.string()) +
-                                    " --Mapper.num_threads " + threads + " --Mapper.ba_refine_principal_point 0" +
+                                    " --Mapper.num_threads " + threads + seed + " --Mapper.ba_refine_principal_point 0" +
+                                    (options.focal_length > 0 ? " --Mapper.ba_refine_focal_length 0" : "") +
                                     " --Mapper.init_min_num_inliers " + std::to_string(options.init_min_inliers) +
                                     " --Mapper.init_min_tri_angle " + std::to_string(options.init_min_tri_angle),
                                 work / "mapping.log");

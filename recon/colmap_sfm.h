@@ -22,8 +22,20 @@ struct ColmapOptions {
   int sequential_overlap = 6;
   /// Largest image side for feature extraction, pixels (COLMAP's default 3200).
   int max_image_size = 960;
-  /// COLMAP's thread count (-1: every core).
+  /// COLMAP's thread count (-1: every core), used when `reproducible` is off.
   int threads = -1;
+  /// Reproducible runs: the same frames give the same cameras, byte for byte. COLMAP runs on one
+  /// thread then, with a fixed `random_seed`. With several, its results depend on the order in
+  /// which threads finish: the feature extractor numbers the images as their features are
+  /// written (and the mapper's choices follow the numbers), and its random numbers come from one
+  /// generator per thread, shared by whatever RANSAC problems that thread picks up (two-view
+  /// geometry, the mapper's poses). The cost and the run-to-run spread it removes are in
+  /// benchmarks/RESULTS.md, "Reproducible runs".
+  bool reproducible = true;
+  unsigned random_seed = 1;
+  /// The frames' focal length in pixels when it is known (a calibrated camera): it is then held
+  /// fixed instead of refined by bundle adjustment. 0: estimated.
+  double focal_length = 0;
   /// Whether features are limited to the person masks.
   bool use_masks = true;
   /// SIFT's peak threshold (COLMAP's default 0.0067): lower finds features on low-contrast skin

@@ -197,8 +197,7 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
   } else if (cv::countNonZero((seeds == cv::GC_BGD) | (seeds == cv::GC_PR_BGD)) == 0) {
     hair = cv::Mat(work.size(), CV_8U, cv::Scalar(255));
   } else {
-    cv::Mat bgd, fgd;
-    cv::grabCut(work, seeds, cv::Rect(), bgd, fgd, options.iterations, cv::GC_INIT_WITH_MASK);
+    ReproducibleGrabCut(work, seeds, options.iterations);
     hair = (seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD);
     cv::morphologyEx(hair, hair, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
   }

@@ -336,10 +336,11 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       }
       const json retrieval{{"index", index_path.string()}, {"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"exact", r.retrieval->exact},
                            {"query_points", r.retrieval->query_points}, {"pruned_by", query.hull ? "X_h" : "query strands"}, {"pruning_widened", widened},
-                           {"seconds", r.retrieval->seconds_total}, {"ranked", ranked}};
+                           {"ranked", ranked}};  // Its timing is in run.json: this file depends on the inputs only.
       WriteFileAtomically(output / "retrieval.json", retrieval.dump(1));
       report["retrieval"] = {{"styles", r.retrieval->styles}, {"candidates", r.retrieval->candidates}, {"best_style_id", style.style_id},
-                             {"best_source", style.source_path}, {"best_mean_distance_m", r.retrieval->ranked[0].mean_distance}};
+                             {"best_source", style.source_path}, {"best_mean_distance_m", r.retrieval->ranked[0].mean_distance},
+                             {"seconds", r.retrieval->seconds_total}};
       finish("retrieval", clock);
     }
 

@@ -227,6 +227,10 @@ int RunRun(int argc, char** argv) {
   app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
   app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
   app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
+  bool fast = false;
+  app.add_flag("--fast", fast, "Multi-threaded COLMAP matching and mapping: faster, but two runs of the same video give slightly different cameras and hair");
+  app.add_option("--seed", options.colmap.random_seed, "COLMAP's random seed")->capture_default_str();
+  app.add_option("--focal", options.colmap.focal_length, "The frames' focal length in pixels, when known (held fixed; 0: estimated)")->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
   app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
@@ -245,6 +249,7 @@ int RunRun(int argc, char** argv) {
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   options.depth_maps = !no_depth;
+  options.colmap.reproducible = !fast;
   if (colmap_defaults) {
     options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
     options.colmap.peak_threshold = 0.0067, options.colmap.init_min_inliers = 100, options.colmap.init_min_tri_angle = 16;

@@ -90,12 +90,11 @@ cv::Mat SeedsFromMask(const cv::Mat& previous, int band) {
 }
 
 cv::Mat Cut(const cv::Mat& image, cv::Mat seeds, int iterations) {
-  cv::Mat background, foreground;
   // GrabCut needs both kinds present in the seeds.
   if (cv::countNonZero((seeds == cv::GC_BGD) | (seeds == cv::GC_PR_BGD)) == 0 || cv::countNonZero((seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD)) == 0) {
     return cv::Mat::zeros(image.size(), CV_8U);
   }
-  cv::grabCut(image, seeds, cv::Rect(), background, foreground, iterations, cv::GC_INIT_WITH_MASK);
+  ReproducibleGrabCut(image, seeds, iterations);
   cv::Mat mask = (seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD);
   cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
   return LargestRegionFilled(mask);

@@ -45,4 +45,10 @@ cv::Mat NetworkClassProbability(cv::dnn::Net& net, const cv::Mat& image, int inp
   return resized;
 }
 
+void ReproducibleGrabCut(const cv::Mat& image, cv::Mat& seeds, int iterations) {
+  cv::theRNG().state = 0x9e3779b97f4a7c15ull;
+  cv::Mat background, foreground;
+  cv::grabCut(image, seeds, cv::Rect(), background, foreground, iterations, cv::GC_INIT_WITH_MASK);
+}
+
 }  // namespace hair

@@ -9,7 +9,7 @@ packages=(
   libflann-dev liblz4-dev libembree-dev libopenvdb-dev libboost-iostreams-dev
   libhdf5-dev libopenmesh-dev libcgal-dev libopencv-dev libopencv-contrib-dev libceres-dev
   libeigen3-dev libtbb-dev libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
-  libgtest-dev libgmock-dev libbenchmark-dev colmap libdlib-dev libdlib-data ffmpeg
+  libgtest-dev libgmock-dev libbenchmark-dev colmap libsqlite3-dev libdlib-dev libdlib-data ffmpeg
   clang-14 libclang-rt-14-dev python3
 )
 
