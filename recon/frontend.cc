@@ -35,6 +35,7 @@ void FrontEndOptions::Check() const {
   hull.Check();
   depth.Check();
   if (min_frames < 3) throw ValueError("run: min_frames must be at least 3");
+  if (!(feature_margin >= 0 && feature_margin <= 1)) throw ValueError("run: feature_margin must be in [0, 1] face heights");
   if (min_registered < 3) throw ValueError("run: min_registered must be at least 3");
   if (!(min_registered_fraction >= 0 && min_registered_fraction <= 1)) throw ValueError("run: min_registered_fraction must be in [0, 1]");
   if (!(min_coverage >= 0 && warn_coverage >= min_coverage && warn_coverage <= 360)) throw ValueError("run: bad coverage limits");
@@ -154,7 +155,7 @@ json OptionsJson(const FrontEndOptions& o) {
                     {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
           {"depth", {{"enabled", o.depth_maps}, {"band", o.depth.band}, {"steps", o.depth.steps}, {"patch_radius", o.depth.patch_radius},
                      {"neighbours", o.depth.neighbours}, {"min_correlation", o.depth.min_correlation}, {"stride", o.depth.stride}}},
-          {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
+          {"feature_margin", o.feature_margin}, {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
           {"min_coverage", o.min_coverage}, {"warn_coverage", o.warn_coverage}};
 }
 
@@ -283,7 +284,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
 
     // 3. Cameras (COLMAP).
     clock = begin("cameras");
-    const std::string cameras_key = Key(masks_key, parameters["colmap"]);
+    const std::string cameras_key = Key(masks_key, {parameters["colmap"], parameters["feature_margin"]});
     const fs::path colmap_folder = output / "colmap";
     std::vector<std::string> names;
     for (const FrameRecord* f : kept) names.push_back(f->file);
@@ -312,6 +313,11 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
           const cv::Rect& box = r.faces[nearest]->box;
           const int chin = std::clamp(box.y + box.height + box.height / 6, 0, feature_mask.rows);
           feature_mask.rowRange(chin, feature_mask.rows).setTo(0);
+          // Not at the silhouette: a feature on the occluding contour is no fixed point of the
+          // head (it slides around the outline as the head turns), and such features pulled the
+          // bundle adjustment's focal length short (benchmarks/RESULTS.md, "The head frame's scale").
+          const int margin = int(std::lround(options.feature_margin * box.height));
+          if (margin > 0) cv::erode(feature_mask, feature_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
         }
         image_files.push_back(frames_folder / kept[i]->file);
         mask_files.push_back(feature_folder / NumberedName("mask", i));

@@ -44,6 +44,9 @@ struct FrontEndOptions {
   HeadAlignmentOptions alignment;
   VisualHullOptions hull;
   DepthOptions depth;
+  /// COLMAP's features are taken inside the person mask above the chin and at least this many
+  /// face heights (of the frame's dlib face box) inside its outline.
+  double feature_margin = 0.05;
   /// Fewer kept frames than this is an error.
   int min_frames = 8;
   /// Fewer registered frames than this (or than this fraction of the kept ones) is an error.

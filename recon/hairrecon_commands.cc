@@ -227,6 +227,7 @@ int RunRun(int argc, char** argv) {
   app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
   app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
   app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
+  app.add_option("--feature-margin", options.feature_margin, "COLMAP's features at least this many face heights inside the person's outline")->capture_default_str();
   bool fast = false;
   app.add_flag("--fast", fast, "Multi-threaded COLMAP matching and mapping: faster, but two runs of the same video give slightly different cameras and hair");
   app.add_option("--seed", options.colmap.random_seed, "COLMAP's random seed")->capture_default_str();

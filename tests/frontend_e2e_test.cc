@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -32,6 +33,12 @@ using json = nlohmann::json;
 using Result = ShellResult;
 
 Result Hairrecon(const std::string& args) { return RunShell(std::string(HAIRRECON_BINARY) + " " + args); }
+
+std::string ReadBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  EXPECT_TRUE(in) << p;
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
 
 json ReadJson(const fs::path& p) {
   std::ifstream in(p);
@@ -147,6 +154,17 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
   EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
+
+  // Reproducible: the same video and options, run again into a new folder, give the same
+  // cameras, ranking and hair, byte for byte (COLMAP on one thread with a fixed seed, the
+  // project's own matcher, seeded graph cuts; benchmarks/RESULTS.md, "Reproducible runs").
+  const std::string out2 = (root_ / "run2").string();
+  const Result second = Hairrecon("run " + scene + "/video.mp4 --index " + index + " -o " + out2);
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  for (const char* name : {"frames.json", "faces.json", "cameras.json", "hull.json", "hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
+    EXPECT_EQ(ReadBytes(fs::path(out) / name), ReadBytes(fs::path(out2) / name)) << name << " differs between two runs";
+  }
+  EXPECT_TRUE(ReadJson(fs::path(out2) / "run.json")["parameters"]["colmap"]["reproducible"].get<bool>());
 
   // A rerun: every costly stage is loaded, not redone.
   const Result again = Hairrecon("run " + scene + "/video.mp4 -o " + out);
