@@ -18,6 +18,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,10 +40,16 @@ struct HairStageOptions {
   Strand2dOptions strands_2d;
   QueryStrandOptions query;
   /// Retrieval with the query moved onto each candidate (6 rounds, at most 3 cm): the head frame
-  /// from the landmarks is off the database's by up to centimetres.
+  /// from the landmarks is off the database's by up to centimetres. X_h's area bounds a style's
+  /// rough-mesh area from below only: X_h holds only the hull the views saw and the masks call
+  /// hair, so it under-measures the hair (on the end-to-end test's bob, 0.42 to 0.46 of the true
+  /// style's rough-mesh area, against the paper's upper bound of 1.5), and whether the upper bound
+  /// pruned the true style turned on whether X_h touched the frame's bottom edge in just over or
+  /// just under half of the frames (benchmarks/RESULTS.md, "Reproducible runs").
   RetrievalOptions retrieval = [] {
     RetrievalOptions o;
     o.align_rounds = 6;
+    o.area_max = std::numeric_limits<double>::infinity();
     return o;
   }();
   /// After a first retrieval, the best this many styles vote on each query strand's direction,

@@ -96,10 +96,11 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // 1.0 to 1.9 degrees and 7 to 10 mm).
   EXPECT_LT(a.aligned.rotation_mean_deg, 3.0);
   EXPECT_LT(a.aligned.position_mean_mm, 25.0);
-  // The head frame from the landmarks: within 20% in scale (measured 5 to 14%: COLMAP's focal
-  // length comes out short on a head that fills a small part of the frame, and the cameras' distance
-  // with it), 8 degrees in rotation (3.3 to 3.9) and 8 degrees at each end of the arc (0 to 5).
-  EXPECT_NEAR(a.alignment_scale, 1.0, 0.2);
+  // The head frame from the landmarks: within 10% in scale (1.044 to 1.054 over COLMAP seeds 1
+  // to 6; 1.15 to 1.16 before COLMAP's features were kept off the person's outline, which pulled
+  // its focal length short), 8 degrees in rotation (4.3 measured) and 8 degrees at each end of the
+  // arc (0 to 5).
+  EXPECT_NEAR(a.alignment_scale, 1.0, 0.1);
   EXPECT_LT(a.head_frame.rotation_mean_deg, 8.0);
   EXPECT_NEAR(a.azimuth_min_deg, a.true_azimuth_min_deg, 8.0);
   EXPECT_NEAR(a.azimuth_max_deg, a.true_azimuth_max_deg, 8.0);
