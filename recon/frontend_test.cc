@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <thread>
 
 #include "formats/errors.h"
 #include "formats/example_model.h"
@@ -19,6 +20,7 @@
 #include "recon/head_alignment.h"
 #include "recon/person_mask.h"
 #include "recon/render.h"
+#include "recon/segmentation_network.h"
 #include "recon/video_frames.h"
 #include "recon/visual_hull.h"
 
@@ -335,6 +337,43 @@ TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
   EXPECT_GT(MaskIoU(masks[0], truth), 0.9);
   EXPECT_GT(MaskIoU(masks[1], truth), 0.9);  // From its neighbour.
   EXPECT_THROW(ComputePersonMasks({image}, {std::nullopt}, PersonMaskOptions()), ValueError);
+}
+
+TEST(PersonMask, AGraphCutIsTheSameWhateverTheThreadAndWhateverRanBeforeIt) {
+  // Pure noise: GrabCut's k-means start decides the cut.
+  cv::Mat image(120, 160, CV_8UC3);
+  cv::theRNG().state = 12345;
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::Mat seeds(image.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
+  cv::circle(seeds, cv::Point(80, 60), 40, cv::Scalar(cv::GC_PR_FGD), cv::FILLED);
+  cv::circle(seeds, cv::Point(80, 60), 5, cv::Scalar(cv::GC_FGD), cv::FILLED);
+  seeds.row(0).setTo(cv::GC_BGD);
+  auto cut = [&] {
+    cv::Mat s = seeds.clone();
+    ReproducibleGrabCut(image, s, 3);
+    return cv::Mat((s == cv::GC_FGD) | (s == cv::GC_PR_FGD));
+  };
+  const cv::Mat first = cut();
+  for (int i = 0; i < 1000; ++i) cv::theRNG().next();
+  const cv::Mat again = cut();
+  cv::Mat other;
+  std::thread([&] {
+    for (int i = 0; i < 77; ++i) cv::theRNG().next();
+    other = cut();
+  }).join();
+  EXPECT_EQ(cv::countNonZero(first != again), 0);
+  EXPECT_EQ(cv::countNonZero(first != other), 0);
+  // OpenCV's own grabCut with the generator where other work left it cuts otherwise.
+  auto plain = [&](std::uint64_t state) {
+    cv::Mat s = seeds.clone(), background, foreground;
+    cv::theRNG().state = state;
+    cv::grabCut(image, s, cv::Rect(), background, foreground, 3, cv::GC_INIT_WITH_MASK);
+    return cv::Mat((s == cv::GC_FGD) | (s == cv::GC_PR_FGD));
+  };
+  int differing = 0;
+  const cv::Mat reference = plain(1);
+  for (std::uint64_t state = 2; state < 12; ++state) differing += cv::countNonZero(plain(state * 7919) != reference) > 0 ? 1 : 0;
+  EXPECT_GT(differing, 0);
 }
 
 TEST(DepthFiles, RoundTripInTenthsOfAMillimetre) {
