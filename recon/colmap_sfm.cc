@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -62,6 +63,18 @@ std::vector<std::string> DataLines(const fs::path& path, std::vector<int>* line_
     if (line_numbers) line_numbers->push_back(number);
   }
   return lines;
+}
+
+// The first line COLMAP prints of its help, which names its version.
+std::string ColmapVersion(const std::string& binary) {
+  FILE* pipe = popen((Quoted(binary) + " help 2>&1").c_str(), "r");
+  if (!pipe) return "";
+  char line[256] = {};
+  const bool read = std::fgets(line, sizeof line, pipe) != nullptr;
+  pclose(pipe);
+  std::string version = read ? line : "";
+  while (!version.empty() && (version.back() == '\n' || version.back() == '\r' || version.back() == ' ')) version.pop_back();
+  return version;
 }
 
 }  // namespace
@@ -243,6 +256,7 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
        work / "convert.log");
   ColmapResult model = ReadColmapTextModel(text, names);
   model.seconds_features = result.seconds_features, model.seconds_matching = result.seconds_matching, model.seconds_mapping = result.seconds_mapping;
+  model.version = ColmapVersion(options.binary);
   return model;
 }
 

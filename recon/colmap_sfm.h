@@ -56,6 +56,7 @@ struct ColmapResult {
   int num_points = 0;            // Sparse 3D points.
   double mean_reprojection_error = 0;  // Pixels, from the sparse points.
   double seconds_features = 0, seconds_matching = 0, seconds_mapping = 0;
+  std::string version;           // COLMAP's own first line of help ("COLMAP 3.8 -- ..."): other versions give other cameras.
   std::vector<std::array<double, 3>> points;  // The sparse points (model frame).
 };
 

@@ -293,6 +293,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
       r.sfm = ReadColmapTextModel(colmap_folder / "model", names);
       const json timings = ReadJsonFile(colmap_folder / "timings.json");
       r.sfm.seconds_features = timings.value("features", 0.0), r.sfm.seconds_matching = timings.value("matching", 0.0), r.sfm.seconds_mapping = timings.value("mapping", 0.0);
+      r.sfm.version = timings.value("version", std::string());
     } else {
       for (const char* stage : {"cameras", "depth"}) keys.Forget(stage);
       // Features on the head only: the person mask above the chin. Shoulders and body do not turn
@@ -325,7 +326,7 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
       }
       r.sfm = RunColmap(image_files, mask_files, options.colmap, colmap_folder, callbacks.progress);
       WriteFileAtomically(colmap_folder / "timings.json",
-                          json{{"features", r.sfm.seconds_features}, {"matching", r.sfm.seconds_matching}, {"mapping", r.sfm.seconds_mapping}}.dump(1));
+                          json{{"features", r.sfm.seconds_features}, {"matching", r.sfm.seconds_matching}, {"mapping", r.sfm.seconds_mapping}, {"version", r.sfm.version}}.dump(1));
       keys.Set("cameras", cameras_key);
     }
     r.registered = r.sfm.registered;
@@ -334,7 +335,8 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
     run["registered"] = registered;
     run["registered_ratio"] = double(registered) / double(kept.size());
     run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
-                     {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping}};
+                     {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
+                     {"version", r.sfm.version}};
     if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept.size())) {
       throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept.size()) +
                        " frames; the person needs texture and the video a slow, steady turn (see " + (colmap_folder / "mapping.log").string() + ")");

@@ -124,6 +124,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   json run = ReadJson(fs::path(out) / "run.json");
   EXPECT_FALSE(run.contains("error"));
   EXPECT_EQ(run["stages"].size(), 6u);
+  EXPECT_NE(run["colmap"].value("version", std::string()).find("COLMAP"), std::string::npos) << run["colmap"].dump();
   EXPECT_GT(run["coverage_degrees"].get<double>(), 120);
 
   // Stage B: the hair files, the query strands and X_h read back with the project's readers.
