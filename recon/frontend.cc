@@ -391,7 +391,12 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
         r.depths = ComputeDepthMaps(r.alignment.cameras, camera_images, camera_masks, r.hull.mesh, options.depth, callbacks.progress);
         fs::remove_all(depth_folder);
         fs::create_directories(depth_folder);
-        for (std::size_t c = 0; c < r.depths.size(); ++c) WritePngAtomically(DepthToPng16(r.depths[c]), depth_folder / NumberedName("depth", c));
+        for (std::size_t c = 0; c < r.depths.size(); ++c) {
+          const cv::Mat png = DepthToPng16(r.depths[c]);
+          WritePngAtomically(png, depth_folder / NumberedName("depth", c));
+          // What a rerun loads (0.1 mm steps), so that a resumed run gives the same hair as this one.
+          r.depths[c] = DepthFromPng16(png);
+        }
         keys.Set("depth", depth_key);
       }
       finish("depth", clock, reused);

@@ -179,6 +179,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     }
   }
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
+  // Stage B on the reused stage A (depth loaded from its files) gives the X_h of the run that made
+  // them (the query strands differ: without an index no style votes on their directions).
+  EXPECT_EQ(ReadBytes(fs::path(out) / "hair_hull.ply"), ReadBytes(fs::path(out2) / "hair_hull.ply"));
 
   // An index that is not there: stage A's results stay, stage B's are withdrawn and run.json says why.
   const Result no_index = Hairrecon("run " + scene + "/video.mp4 --index " + (root_ / "no_index").string() + " -o " + out);
