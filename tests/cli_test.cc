@@ -203,6 +203,12 @@ TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
   EXPECT_FALSE(fs::exists(dir_ / "x"));
   EXPECT_FALSE(fs::exists(dir_ / "x.partial"));
   EXPECT_EQ(Hairrecon("render-set nope -o " + Path("x")).exit_code, kExitValueError);
+  // The run's options are checked before any work: a negative focal length or a margin beyond the
+  // face, a seed that is not a number.
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --focal -5 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --feature-margin 2 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --seed many -o " + Path("x")).exit_code, kExitUsage);
+  EXPECT_FALSE(fs::exists(dir_ / "x" / "cameras.json"));
 }
 
 }  // namespace
