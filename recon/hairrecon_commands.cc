@@ -229,7 +229,7 @@ int RunRun(int argc, char** argv) {
   app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
   app.add_option("--feature-margin", options.feature_margin, "COLMAP's features at least this many face heights inside the person's outline")->capture_default_str();
   bool fast = false;
-  app.add_flag("--fast", fast, "Multi-threaded COLMAP matching and mapping: faster, but two runs of the same video give slightly different cameras and hair");
+  app.add_flag("--fast", fast, "COLMAP on every core with its own matcher: feature extraction in parallel, but two runs of one video give different cameras and hair");
   app.add_option("--seed", options.colmap.random_seed, "COLMAP's random seed")->capture_default_str();
   app.add_option("--focal", options.colmap.focal_length, "The frames' focal length in pixels, when known (held fixed; 0: estimated)")->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();

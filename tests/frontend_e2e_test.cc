@@ -233,12 +233,15 @@ TEST_F(FrontEnd, BadVideosTooFewFramesNoFaceAndNarrowViewsGiveTheirErrors) {
   EXPECT_EQ(r.exit_code, kExitValueError) << r.output;
   EXPECT_NE(r.output.find("no face"), std::string::npos) << r.output;
   ExpectNoResults(root_ / "back_run");
-  // A head that hardly turns: 6 degrees.
+  // A head that hardly turns: 6 degrees (with --fast: COLMAP's own multi-threaded matcher).
   const std::string narrow = Render("narrow", "--frames 16 --width 480 --height 360 --azimuth-min -3 --azimuth-max 3");
-  r = Hairrecon("run " + narrow + "/video.mp4 -o " + (root_ / "narrow_run").string());
+  r = Hairrecon("run " + narrow + "/video.mp4 --fast -o " + (root_ / "narrow_run").string());
   EXPECT_EQ(r.exit_code, kExitValueError) << r.output;
   EXPECT_TRUE(r.output.find("turn the head further") != std::string::npos || r.output.find("registered only") != std::string::npos) << r.output;
   ExpectNoResults(root_ / "narrow_run");
+  EXPECT_FALSE(ReadJson(root_ / "narrow_run" / "run.json")["parameters"]["colmap"]["reproducible"].get<bool>());
+  EXPECT_TRUE(fs::exists(root_ / "narrow_run" / "colmap" / "matching.log"));
+  EXPECT_FALSE(fs::exists(root_ / "narrow_run" / "colmap" / "matches.txt"));  // COLMAP matched.
 }
 
 }  // namespace
