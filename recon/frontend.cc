@@ -314,9 +314,8 @@ FrontEndResult RunFrontEnd(const fs::path& video, const fs::path& output, const 
           const cv::Rect& box = r.faces[nearest]->box;
           const int chin = std::clamp(box.y + box.height + box.height / 6, 0, feature_mask.rows);
           feature_mask.rowRange(chin, feature_mask.rows).setTo(0);
-          // Not at the silhouette: a feature on the occluding contour is no fixed point of the
-          // head (it slides around the outline as the head turns), and such features pulled the
-          // bundle adjustment's focal length short (benchmarks/RESULTS.md, "The head frame's scale").
+          // Optionally not at the silhouette: a feature on the occluding contour is no fixed point of
+          // the head (it slides around the outline as the head turns); see FrontEndOptions.
           const int margin = int(std::lround(options.feature_margin * box.height));
           if (margin > 0) cv::erode(feature_mask, feature_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
         }

@@ -45,8 +45,12 @@ struct FrontEndOptions {
   VisualHullOptions hull;
   DepthOptions depth;
   /// COLMAP's features are taken inside the person mask above the chin and at least this many
-  /// face heights (of the frame's dlib face box) inside its outline.
-  double feature_margin = 0.05;
+  /// face heights (of the frame's dlib face box) inside its outline. Off by default: a margin of
+  /// 0.05 brought the focal length of a short bob selfie from 12% short to 3% (the head frame's
+  /// scale from 1.16 to 1.05) but took a waist-length selfie's from 13% long to 16% and lost its
+  /// true style, and changed nothing that matters on 80-frame scenes (benchmarks/RESULTS.md, "The
+  /// head frame's scale").
+  double feature_margin = 0;
   /// Fewer kept frames than this is an error.
   int min_frames = 8;
   /// Fewer registered frames than this (or than this fraction of the kept ones) is an error.
