@@ -96,22 +96,22 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // point, since runs on one machine are identical; benchmarks/RESULTS.md, "Reproducible runs").
   EXPECT_GE(a.registered, 32);  // 36 of 36 in all 10; COLMAP may drop an end frame.
   // The cameras' shape: within 3 degrees and 2.5 cm of the truth after a similarity (measured
-  // 2.15 to 2.29 degrees and 9.9 to 10.5 mm).
+  // 2.15 to 2.29 degrees and 9.8 to 10.5 mm).
   EXPECT_LT(a.aligned.rotation_mean_deg, 3.0);
   EXPECT_LT(a.aligned.position_mean_mm, 25.0);
-  // The head frame from the landmarks: within 25% in scale (measured 1.14 to 1.17: COLMAP's focal
-  // length comes out 11 to 13% short on this small, short video, and the cameras' distance with
+  // The head frame from the landmarks: within 25% in scale (measured 1.14 to 1.18: COLMAP's focal
+  // length comes out 11 to 14% short on this small, short video, and the cameras' distance with
   // it), 8 degrees in rotation (4.5 to 4.7) and 8 degrees at each end of the arc (0.6 to 6.4).
   EXPECT_NEAR(a.alignment_scale, 1.0, 0.25);
   EXPECT_LT(a.head_frame.rotation_mean_deg, 8.0);
   EXPECT_NEAR(a.azimuth_min_deg, a.true_azimuth_min_deg, 8.0);
   EXPECT_NEAR(a.azimuth_max_deg, a.true_azimuth_max_deg, 8.0);
   // Masks and hull: person masks 0.919; the hull from the estimate against the hull the true masks
-  // and cameras give, 0.807 to 0.814 (a head frame 10 degrees off or a badly wrong mask falls
+  // and cameras give, 0.807 to 0.816 (a head frame 10 degrees off or a badly wrong mask falls
   // below 0.75).
   EXPECT_GT(a.mask_iou_mean, 0.8);
   EXPECT_GT(a.hull_iou_true_mask_hull, 0.75);
-  // Depth on the skin within 1.5 cm (median) once the scale is corrected (measured 10.5 to 11.1 mm).
+  // Depth on the skin within 1.5 cm (median) once the scale is corrected (measured 10.5 to 11.2 mm).
   EXPECT_GT(a.skin_depth_scaled.pixels, 1000u);
   EXPECT_LT(a.skin_depth_scaled.median_mm, 15.0);
   // The outputs read back with the project's own readers.
@@ -148,7 +148,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
               h.orientation_mean_deg, h.query_precision, h.true_style_rank, h.table1_iou_mean, h.strands.empty() ? 0.0 : h.strands.back().f1);
   // Bounds under what this small, sparse scene (1,500 strands, 480 x 360) measures over the 10
   // seeds (hair mask IoU 0.495 to 0.521, Table 1 IoU 0.602 to 0.606, orientation error 30.6 to
-  // 30.7 degrees, the true style first of 40 in all 10): a broken stage B, hair masks that miss
+  // 30.8 degrees, the true style first of 40 in all 10): a broken stage B, hair masks that miss
   // the hair or strands drawn elsewhere, falls below them.
   EXPECT_GT(h.mask_iou_mean, 0.4);
   EXPECT_GT(h.table1_iou_mean, 0.45);
