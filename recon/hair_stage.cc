@@ -254,9 +254,10 @@ HairStageResult RunHairStage(const FrontEndResult& front, const fs::path& output
       query.hull_cut_below = r.hull_cut_below;
       // X_h is as large as the head frame's scale says, and that scale is a few percent off (up to
       // 15% on short videos: COLMAP's focal length). The paper's bounds prune to speed the ranking
-      // up, not to cut the answer short: while they leave fewer than K styles, they are widened by 10% a step (up to 4 steps,
-      // about 1.46 times), and past that the query strands' own width prunes instead.
-      // The widening is decided by the pruning alone (cheap), and the ranking runs once.
+      // up, not to cut the answer short: while they leave fewer than K styles, they are widened by
+      // 10% a step (up to 4 steps, about 1.46 times), and past that the query strands' own width
+      // prunes instead. The widening is decided by the pruning alone (cheap), and the ranking runs
+      // once.
       RetrievalOptions retrieval_options = options.retrieval;
       const std::size_t enough = std::min(std::size_t(std::max(1, options.retrieval.top_k)), index.size());
       double widened = 1;
