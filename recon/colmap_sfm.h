@@ -28,8 +28,9 @@ struct ColmapOptions {
   /// thread then, with a fixed `random_seed`. With several, its results depend on the order in
   /// which threads finish: the feature extractor numbers the images as their features are
   /// written (and the mapper's choices follow the numbers), and its random numbers come from one
-  /// generator per thread, shared by whatever RANSAC problems that thread picks up (two-view
-  /// geometry, the mapper's poses). The cost and the run-to-run spread it removes are in
+  /// generator per thread, shared by whatever RANSAC problems that thread picks up. Its matcher is
+  /// not reproducible even on one thread, so the project matches the features instead
+  /// (recon/feature_matching.h). The cost and the run-to-run spread this removes are in
   /// benchmarks/RESULTS.md, "Reproducible runs".
   bool reproducible = true;
   unsigned random_seed = 1;

@@ -11,12 +11,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "formats/cameras.h"
 #include "formats/errors.h"
+#include "formats/file_io.h"
 #include "tests/run_shell.h"
 #include "formats/mesh.h"
 #include "formats/hair_model.h"
@@ -33,12 +33,6 @@ using json = nlohmann::json;
 using Result = ShellResult;
 
 Result Hairrecon(const std::string& args) { return RunShell(std::string(HAIRRECON_BINARY) + " " + args); }
-
-std::string ReadBytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  EXPECT_TRUE(in) << p;
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 json ReadJson(const fs::path& p) {
   std::ifstream in(p);
@@ -167,7 +161,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const Result second = Hairrecon("run " + scene + "/video.mp4 --index " + index + " -o " + out2);
   ASSERT_EQ(second.exit_code, 0) << second.output;
   for (const char* name : {"frames.json", "faces.json", "cameras.json", "hull.json", "hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
-    EXPECT_EQ(ReadBytes(fs::path(out) / name), ReadBytes(fs::path(out2) / name)) << name << " differs between two runs";
+    EXPECT_EQ(ReadFileBytes(fs::path(out) / name), ReadFileBytes(fs::path(out2) / name)) << name << " differs between two runs";
   }
   EXPECT_TRUE(ReadJson(fs::path(out2) / "run.json")["parameters"]["colmap"]["reproducible"].get<bool>());
 
@@ -184,7 +178,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
   // Stage B on the reused stage A (depth loaded from its files) gives the X_h of the run that made
   // them (the query strands differ: without an index no style votes on their directions).
-  EXPECT_EQ(ReadBytes(fs::path(out) / "hair_hull.ply"), ReadBytes(fs::path(out2) / "hair_hull.ply"));
+  EXPECT_EQ(ReadFileBytes(fs::path(out) / "hair_hull.ply"), ReadFileBytes(fs::path(out2) / "hair_hull.ply"));
 
   // An index that is not there: stage A's results stay, stage B's are withdrawn and run.json says why.
   const Result no_index = Hairrecon("run " + scene + "/video.mp4 --index " + (root_ / "no_index").string() + " -o " + out);
