@@ -43,15 +43,19 @@ if(HAIR_BUILD_TESTS)
   enable_testing()
 endif()
 
-# Layers, each one library, linking downward only: formats -> indexer -> retrieval -> recon.
+# Layers, each one library, linking downward only (README.md, "Layers"):
+#   base -> formats -> synth, index -> indexer, retrieval -> scenes -> recon -> measures -> tools
+add_subdirectory(base)
 add_subdirectory(formats)
 if(NOT HAIR_FORMATS_ONLY)
+  add_subdirectory(synth)
+  add_subdirectory(index)
   add_subdirectory(indexer)
   add_subdirectory(retrieval)
+  add_subdirectory(scenes)
   add_subdirectory(recon)
-  if(HAIR_BUILD_BENCHMARKS)
-    add_subdirectory(benchmarks)
-  endif()
+  add_subdirectory(benchmarks)
+  add_subdirectory(tools)
   if(HAIR_BUILD_TESTS)
     add_subdirectory(tests)
   endif()

@@ -5,8 +5,8 @@
 
 #include <filesystem>
 
+#include "base/file_io.h"
 #include "formats/example_model.h"
-#include "formats/file_io.h"
 #include "formats/strand_formats.h"
 
 namespace hair {

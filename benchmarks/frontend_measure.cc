@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "recon/frontend_accuracy.h"
+#include "benchmarks/measures/frontend_accuracy.h"
 
 using json = nlohmann::json;
 

@@ -12,8 +12,9 @@
 #include <optional>
 #include <string>
 
+#include "base/json_file.h"
+#include "benchmarks/measures/hair_accuracy.h"
 #include "formats/strand_formats.h"
-#include "recon/hair_accuracy.h"
 
 int main(int argc, char** argv) {
   if (argc < 3) {
@@ -35,8 +36,7 @@ int main(int argc, char** argv) {
   }
   const std::filesystem::path set = scene.parent_path() / "set.json";
   if (!style && std::filesystem::exists(set)) {
-    std::ifstream in(set);
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json j = hair::ReadJsonFile(set);
     for (const auto& s : j.at("scenes"))
       if (s.at("name").get<std::string>() == scene.filename().string()) style = s.at("style_index").get<std::uint64_t>();
   }

@@ -10,8 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "recon/face_landmarks.h"
-#include "recon/hair_segmentation.h"
+#include "base/timer.h"
+#include "recon/a_head_shape/face_landmarks.h"
+#include "recon/b_strands_2d/hair_segmentation.h"
 
 namespace fs = std::filesystem;
 
@@ -55,10 +56,10 @@ int main(int argc, char** argv) {
     }
     // CelebAMask-HQ's masks are at half the photo's size.
     if (truth.size() != image.size()) cv::resize(image, image, truth.size(), 0, 0, cv::INTER_AREA);
-    const auto start = std::chrono::steady_clock::now();
+    const hair::Stopwatch start;
     bool face = false;
     const cv::Mat probability = hair::SegmentHairInPhoto(image, hair::FaceOptions(), options, &face);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = start.Seconds();
     const hair::MaskScore score = hair::ScoreHairMask(probability, truth);
     iou += score.iou, accuracy += score.accuracy;
     const std::string name = item.image.parent_path().parent_path().filename().string() + "/" + item.image.filename().string();

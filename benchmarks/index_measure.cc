@@ -16,23 +16,19 @@
 #include <string>
 #include <vector>
 
+#include "base/allocator_tuning.h"
+#include "base/file_io.h"
+#include "base/timer.h"
 #include "benchmarks/measure_support.h"
-#include "formats/allocator_tuning.h"
-#include "formats/file_io.h"
 #include "formats/strand_formats.h"
-#include "indexer/index_shard.h"
-#include "indexer/oriented_point_kdtree.h"
-#include "indexer/stored_kdtree.h"
-#include "indexer/style_record.h"
+#include "index/index_shard.h"
+#include "index/oriented_point_kdtree.h"
+#include "index/stored_kdtree.h"
+#include "indexer/style_record_builder.h"
 #include "retrieval/oriented_point_grid.h"
 
-namespace {
-
 using namespace hair;
-using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-}  // namespace
 
 int main(int argc, char** argv) {
   KeepFreedMemoryForReuse();
@@ -62,13 +58,13 @@ int main(int argc, char** argv) {
   std::vector<double> vertices, samples, strands;
   IndexShard shard;
   for (const fs::path& file : files) {
-    auto start = Clock::now();
+    Stopwatch start;
     const HairModel model = ReadHairModel(file);
-    read_seconds += SecondsSince(start);
-    start = Clock::now();
+    read_seconds += start.Seconds();
+    start.Restart();
     RoughMeshReport report;
     StyleRecord record = ComputeStyleRecord(model, options, &report);
-    record_seconds += SecondsSince(start);
+    record_seconds += start.Seconds();
     sum.attempts += report.attempts;
     sum.seconds_voxelise += report.seconds_voxelise;
     sum.seconds_level_set += report.seconds_level_set;
@@ -115,16 +111,16 @@ int main(int argc, char** argv) {
   double build_seconds = 0, load_seconds = 0, serialised_bytes = 0, query_seconds = 0;
   std::size_t queries = 0;
   for (const StyleRecord& r : stored.records) {
-    auto start = Clock::now();
+    Stopwatch start;
     const OrientedPointKdTree tree(r.samples);
-    build_seconds += SecondsSince(start);
+    build_seconds += start.Seconds();
     const std::vector<std::uint8_t> bytes = tree.Serialize();
     serialised_bytes += double(bytes.size());
-    start = Clock::now();
+    start.Restart();
     const OrientedPointKdTree loaded(r.samples, bytes, r.source_path);
-    load_seconds += SecondsSince(start);
+    load_seconds += start.Seconds();
     // Queries: the style's own samples, offset by 5 mm (a query near the style, as in retrieval).
-    start = Clock::now();
+    start.Restart();
     for (std::size_t j = 0; j < r.samples.size(); j += 7) {
       const float* p = &r.samples.positions[3 * j];
       const float q[3] = {p[0] + 0.005f, p[1], p[2]};
@@ -132,35 +128,35 @@ int main(int argc, char** argv) {
       (void)found;
       ++queries;
     }
-    query_seconds += SecondsSince(start);
+    query_seconds += start.Seconds();
   }
   // The stored k-d tree (the samples as read are in its order: nothing to build), the same queries.
   double stored_query_seconds = 0;
   for (const StyleRecord& r : stored.records) {
     const StoredKdTree tree(r.samples);
-    const auto start = Clock::now();
+    const Stopwatch start;
     for (std::size_t j = 0; j < r.samples.size(); j += 7) {
       const float* p = &r.samples.positions[3 * j];
       const float q[3] = {p[0] + 0.005f, p[1], p[2]};
       volatile auto found = tree.NearestCompatible(q, &r.samples.tangents[3 * j]).index;
       (void)found;
     }
-    stored_query_seconds += SecondsSince(start);
+    stored_query_seconds += start.Seconds();
   }
   // The uniform grid of the retrieval layer, for comparison (build and the same queries).
   double grid_build_seconds = 0, grid_query_seconds = 0;
   for (const StyleRecord& r : stored.records) {
-    auto start = Clock::now();
+    Stopwatch start;
     const OrientedPointGrid grid(r.samples, 0.01f);
-    grid_build_seconds += SecondsSince(start);
-    start = Clock::now();
+    grid_build_seconds += start.Seconds();
+    start.Restart();
     for (std::size_t j = 0; j < r.samples.size(); j += 7) {
       const float* p = &r.samples.positions[3 * j];
       const float q[3] = {p[0] + 0.005f, p[1], p[2]};
       volatile float found = grid.NearestCompatible(q, &r.samples.tangents[3 * j], 1.0f);
       (void)found;
     }
-    grid_query_seconds += SecondsSince(start);
+    grid_query_seconds += start.Seconds();
   }
   std::printf("## k-d trees (FLANN single k-d tree, leaf size 12)\n\nbuild %.2f ms per style; load from FLANN's serialised form %.2f ms per style; serialised form "
               "%.1f kB per style (%.1f bytes per sample; the stored samples take %.2f)\n",

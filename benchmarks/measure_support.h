@@ -7,11 +7,9 @@
 #include <chrono>
 #include <vector>
 
-namespace hair {
+#include "base/timer.h"
 
-inline double SecondsSince(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
+namespace hair {
 
 /// The value at fraction q of the sorted values (q = 0.5: the median); 0 for none.
 inline double Percentile(std::vector<double> values, double q) {

@@ -21,12 +21,12 @@
 #include <string>
 #include <vector>
 
+#include "base/allocator_tuning.h"
 #include "benchmarks/measure_support.h"
-#include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
+#include "index/hair_index.h"
+#include "index/stored_kdtree.h"
 #include "indexer/index_build.h"
-#include "indexer/stored_kdtree.h"
-#include "retrieval/hair_index.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
 #include "retrieval/retrieve_2d.h"

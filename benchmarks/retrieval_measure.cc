@@ -18,21 +18,18 @@
 #include <string>
 #include <vector>
 
+#include "base/allocator_tuning.h"
+#include "base/timer.h"
 #include "benchmarks/measure_support.h"
-#include "formats/allocator_tuning.h"
 #include "formats/strand_formats.h"
+#include "index/hair_index.h"
+#include "index/style_record.h"
 #include "indexer/rough_mesh.h"
-#include "indexer/style_record.h"
-#include "retrieval/hair_index.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
 
-namespace {
-
 using namespace hair;
 namespace fs = std::filesystem;
-
-}  // namespace
 
 int main(int argc, char** argv) {
   KeepFreedMemoryForReuse();
@@ -77,9 +74,9 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--coarse-spread") == 0 && i + 1 < argc) coarse_spread = std::atof(argv[++i]);
 
   }
-  const auto open_start = std::chrono::steady_clock::now();
+  const Stopwatch open_start;
   const HairIndex index(index_path);
-  const double open_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - open_start).count();
+  const double open_seconds = open_start.Seconds();
   const double open_megabytes = PeakMegabytes();
   std::vector<fs::path> new_files;
   if (!new_styles.empty()) {

@@ -14,20 +14,19 @@
 #include <filesystem>
 #include <vector>
 
+#include "base/allocator_tuning.h"
+#include "base/timer.h"
 #include "benchmarks/measure_support.h"
-#include "formats/allocator_tuning.h"
 #include "formats/example_model.h"
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
-#include "indexer/hairstyle_generator.h"
-#include "indexer/procedural_head.h"
 #include "retrieval/oriented_point_grid.h"
+#include "synth/hairstyle_generator.h"
+#include "synth/procedural_head.h"
 
 namespace {
 
 using namespace hair;
-using Clock = std::chrono::steady_clock;
-
 // Area-uniform samples on a mesh.
 std::vector<openvdb::Vec3d> SampleSurface(const TriangleMesh& m, int count, std::uint64_t seed) {
   std::vector<double> cumulative;
@@ -101,7 +100,7 @@ void MeasureHead(const ProceduralHead& head) {
 void MeasureSpeed(const ProceduralHead& head, int styles, int vertices, const char* label) {
   HairGrowthOptions growth;
   growth.vertices_per_strand = vertices;
-  const auto start = Clock::now();
+  const Stopwatch start;
   std::size_t bytes = 0, inside = 0, inside_1mm = 0, points = 0;
   for (int i = 0; i < styles; ++i) {
     const HairModel model = GrowHairstyle(head, DefaultDatabaseStyle(1, static_cast<std::uint64_t>(i)), growth);
@@ -113,7 +112,7 @@ void MeasureSpeed(const ProceduralHead& head, int styles, int vertices, const ch
     }
     points += model.num_points();
   }
-  const double seconds = SecondsSince(start);
+  const double seconds = start.Seconds();
   std::printf("%s (%zu strands x %d vertices, %d styles, one core): %.2f styles/s (%.3f s per style), %.2f MB per style; vertices inside the head: %zu "
               "of %zu (%.2g), deeper than 1 mm: %zu\n",
               label, head.num_roots(), vertices, styles, styles / seconds, seconds / styles, bytes / 1e6 / styles, inside, points, double(inside) / points,
@@ -152,7 +151,7 @@ void MeasureDiversity(int styles, int strands, int vertices, int queries) {
     const OrientedPointGrid again_grid(std::move(again), 0.01f);
     redraw.push_back(0.5 * (MeanCompatibleDistance(query_sets.back(), again_grid, 0.5f) + MeanCompatibleDistance(again_queries, grids.back(), 0.5f)));
   }
-  const auto start = Clock::now();
+  const Stopwatch start;
   std::vector<double> pair_distances;
   std::vector<double> nearest(styles, 1e9);
   std::vector<int> nearest_id(styles, -1);
@@ -176,7 +175,7 @@ void MeasureDiversity(int styles, int strands, int vertices, int queries) {
   };
   std::printf("\n## Diversity\n\n%d styles of the default database (seed 1), %d strands x %d vertices; Eq. 1 as the mean distance of a query point to the\n"
               "nearest target point with a compatible tangent, symmetrised ((A->B + B->A) / 2), %d query points per style; %.1f s\n",
-              styles, strands, vertices, queries, SecondsSince(start));
+              styles, strands, vertices, queries, start.Seconds());
   std::printf("pairwise distance (mm): min %.2f  p5 %.2f  p25 %.2f  median %.2f  p75 %.2f  p95 %.2f  max %.2f\n", 1000 * percentile(pair_distances, 0),
               1000 * percentile(pair_distances, 0.05), 1000 * percentile(pair_distances, 0.25), 1000 * percentile(pair_distances, 0.5),
               1000 * percentile(pair_distances, 0.75), 1000 * percentile(pair_distances, 0.95), 1000 * percentile(pair_distances, 1));
@@ -204,10 +203,10 @@ int main(int argc, char** argv) {
   KeepFreedMemoryForReuse();
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   openvdb::initialize();
-  const auto start = Clock::now();
+  const Stopwatch start;
   ProceduralHeadOptions options;
   const ProceduralHead head = BuildProceduralHead(options);
-  std::printf("# synth_measure\n\nhead built in %.2f s (10,000 roots)\n\n", SecondsSince(start));
+  std::printf("# synth_measure\n\nhead built in %.2f s (10,000 roots)\n\n", start.Seconds());
   MeasureHead(head);
   std::printf("## Speed, size, collisions\n\n");
   MeasureSpeed(head, quick ? 2 : 8, 100, "full size");

@@ -4,6 +4,7 @@
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 find_package(OpenMesh REQUIRED CONFIG)
 find_package(Threads REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)  # formats writes the runs' PNGs.
 if(HAIR_BUILD_TESTS)
   find_package(GTest REQUIRED CONFIG)
   include(GoogleTest)
@@ -13,7 +14,6 @@ if(NOT HAIR_FORMATS_ONLY)
   find_package(TBB REQUIRED)  # Before OpenVDB: its module folder has a FindTBB of its own.
   list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
   find_package(OpenVDB REQUIRED)
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)
   find_package(dlib REQUIRED CONFIG)
   find_package(Eigen3 3.4 REQUIRED CONFIG)
   find_package(embree 3 REQUIRED CONFIG)

@@ -11,7 +11,7 @@
 #include <string>
 #include <type_traits>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "formats/errors.h"
-#include "formats/file_io.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 
 namespace hair {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 namespace {

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <limits>
 
+#include "base/errors.h"
 #include "formats/byte_reader.h"
-#include "formats/errors.h"
 #include "formats/strand_formats.h"
 #include "formats/test_support.h"
 

@@ -4,7 +4,7 @@
 #include <numbers>
 #include <vector>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 

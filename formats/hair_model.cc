@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 

@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "formats/errors.h"
-#include "formats/file_io.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 
 namespace hair {
 namespace {

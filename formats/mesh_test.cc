@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 namespace {

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "formats/errors.h"
-#include "formats/file_io.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
 #include "formats/test_support.h"

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <unistd.h>
 
+#include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/byte_reader.h"
-#include "formats/errors.h"
-#include "formats/file_io.h"
 #include "formats/strand_formats.h"
 #include "formats/test_support.h"
 

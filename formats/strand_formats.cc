@@ -5,8 +5,8 @@
 #include <cstring>
 #include <optional>
 
-#include "formats/errors.h"
-#include "formats/file_io.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 
 namespace hair {
 namespace {

@@ -9,8 +9,8 @@
 #include <limits>
 #include <string_view>
 
+#include "base/errors.h"
 #include "formats/byte_reader.h"
-#include "formats/errors.h"
 #include "formats/strand_formats.h"
 #include "formats/text_numbers.h"
 

@@ -9,8 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "formats/errors.h"
-#include "formats/file_io.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/strand_formats.h"
 
 namespace hair {

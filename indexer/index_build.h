@@ -12,8 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "formats/progress.h"
-#include "indexer/style_record.h"
+#include "base/progress.h"
+#include "index/index_summary.h"
+#include "indexer/style_record_builder.h"
 
 namespace hair {
 
@@ -57,24 +58,5 @@ IndexBuildReport BuildIndex(const IndexBuildOptions& options, const ProgressCall
 /// checking that all N slices are there, were built with the same parameters and cover every
 /// shard once. Throws FormatError / IoError naming what is missing.
 void MergeIndexSlices(const std::filesystem::path& index);
-
-struct IndexSummary {
-  std::uint32_t format_version = 0;        // index.json's.
-  std::uint32_t shard_format_version = 0;  // The shards'.
-  std::size_t styles = 0, skipped = 0, shards = 0;
-  std::size_t sparse = 0;  // Styles flagged kStyleSparse.
-  std::uint64_t bytes = 0;
-  std::string build_parameters;  // JSON text.
-  std::string database;          // The database folder the index was built from, as given.
-  std::vector<std::string> shard_files;  // In order; names inside the index folder.
-};
-
-/// Reads index.json (checked: schema, shard rows). Throws IoError / FormatError.
-IndexSummary ReadIndexSummary(const std::filesystem::path& index);
-
-/// Checks every shard: its checksum against index.json, its schema and every dataset (sizes,
-/// offsets, index ranges, finite values), and that every style's k-d tree builds and finds the
-/// style's own samples. Returns one line per problem; empty when all is well.
-std::vector<std::string> VerifyIndex(const std::filesystem::path& index);
 
 }  // namespace hair

@@ -7,13 +7,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "formats/errors.h"
+#include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/example_model.h"
-#include "formats/file_io.h"
 #include "formats/strand_formats.h"
-#include "indexer/index_shard.h"
-#include "indexer/oriented_point_kdtree.h"
-#include "indexer/synth.h"
+#include "index/index_shard.h"
+#include "index/oriented_point_kdtree.h"
+#include "synth/synth.h"
 
 namespace hair {
 namespace {

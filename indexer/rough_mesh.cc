@@ -14,7 +14,8 @@
 #include <limits>
 #include <memory>
 
-#include "formats/errors.h"
+#include "base/errors.h"
+#include "base/timer.h"
 
 namespace hair {
 namespace {
@@ -123,13 +124,6 @@ struct VoxelSurface {
 VoxelSurface BuildVoxelSurface(const HairModel& strands, double voxel, const RoughMeshOptions& options, RoughMeshReport* report);
 TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions& options, RoughMeshReport* report);
 
-double SecondsSince(std::chrono::steady_clock::time_point& start) {
-  const auto now = std::chrono::steady_clock::now();
-  const double seconds = std::chrono::duration<double>(now - start).count();
-  start = now;
-  return seconds;
-}
-
 }  // namespace
 
 TriangleMesh BuildRoughHairMesh(const HairModel& strands, const RoughMeshOptions& options, RoughMeshReport* report) {
@@ -168,22 +162,22 @@ namespace {
 VoxelSurface BuildVoxelSurface(const HairModel& strands, double voxel, const RoughMeshOptions& options, RoughMeshReport* report) {
   openvdb::initialize();
   ++report->attempts;
-  auto clock = std::chrono::steady_clock::now();
+  Stopwatch clock;
   const auto voxels = VoxeliseStrands(strands, voxel);
-  report->seconds_voxelise += SecondsSince(clock);
+  report->seconds_voxelise += clock.Lap();
   // A narrow band of one voxel is enough for the zero crossing volumeToMesh needs, and three
   // times cheaper to normalise than the default three.
   const auto level_set = openvdb::tools::topologyToLevelSet(*voxels, 1, options.closing_steps, options.dilation);
-  report->seconds_level_set += SecondsSince(clock);
+  report->seconds_level_set += clock.Lap();
   VoxelSurface surface;
   surface.voxel_size = voxel;
   openvdb::tools::volumeToMesh(*level_set, surface.points, surface.quads, 0.0);
-  report->seconds_mesh += SecondsSince(clock);
+  report->seconds_mesh += clock.Lap();
   return surface;
 }
 
 TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions& options, RoughMeshReport* report) {
-  auto clock = std::chrono::steady_clock::now();
+  Stopwatch clock;
   const auto& points = surface.points;
   const auto& quads = surface.quads;
   TriangleMesh mesh;
@@ -212,7 +206,7 @@ TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions
   for (const auto& fh : om.faces()) {
     for (const auto& vh : om.fv_range(fh)) mesh.faces.push_back(static_cast<std::uint32_t>(vh.idx()));
   }
-  report->seconds_smooth += SecondsSince(clock);
+  report->seconds_smooth += clock.Lap();
   report->voxel_size = surface.voxel_size;
   report->vertices_before_removal = mesh.num_vertices();
   if (!options.remove_inner_layer || mesh.num_faces() == 0) return mesh;
@@ -233,7 +227,7 @@ TriangleMesh FinishRoughMesh(const VoxelSurface& surface, const RoughMeshOptions
     outer.faces.insert(outer.faces.end(), {a, b, c});
   }
   report->inner_vertices_removed = mesh.num_vertices() - outer.num_vertices();
-  report->seconds_inner_layer += SecondsSince(clock);
+  report->seconds_inner_layer += clock.Lap();
   return outer;
 }
 

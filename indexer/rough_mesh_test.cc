@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 
 namespace hair {
 namespace {

@@ -1,39 +1,37 @@
+# The reconstruction pipeline (`hairrecon run`), the paper's parts in order, one folder each, run
+# stage by stage by the stage runner (stage_runner.h; the whole sequence in pipeline.h):
+#   a_head_shape/    part A: frames, faces and landmarks, person masks, COLMAP, head frame, visual hull, depth
+#   b_strands_2d/    part B: hair segmentation, orientation maps, 2D strands
+#   d_hair_strands/  part D: X_h, 3D query strands, retrieval of the best style
 add_library(hair_recon STATIC
-  camera_path.cc camera_path.h
-  camera_summary.cc camera_summary.h
-  colmap_sfm.cc colmap_sfm.h
-  depth_maps.cc depth_maps.h
-  face_landmarks.cc face_landmarks.h
-  feature_matching.cc feature_matching.h
-  frontend.cc frontend.h
-  frontend_accuracy.cc frontend_accuracy.h
-  hair_accuracy.cc hair_accuracy.h
-  hair_segmentation.cc hair_segmentation.h
-  hair_stage.cc hair_stage.h
-  head_alignment.cc head_alignment.h
-  image_files.cc image_files.h
-  json_file.cc json_file.h
-  orientation_map.cc orientation_map.h
-  person_mask.cc person_mask.h
-  query_strands.cc query_strands.h
-  segmentation_network.cc segmentation_network.h
-  strands_2d.cc strands_2d.h
-  video_frames.cc video_frames.h
-  visual_hull.cc visual_hull.h
-  hairrecon_commands.cc hairrecon_commands.h
-  render.cc render.h
-  render_scene.cc render_scene.h
-  scene_set.cc scene_set.h)
-target_link_libraries(hair_recon PUBLIC hair_retrieval opencv_core PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
-set_source_files_properties(render.cc depth_maps.cc visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
-
-add_executable(hairrecon hairrecon_main.cc)
-target_link_libraries(hairrecon PRIVATE hair_recon)
-install(TARGETS hairrecon RUNTIME DESTINATION bin)
+  pipeline.cc pipeline.h
+  stage_runner.cc stage_runner.h
+  a_head_shape/colmap_sfm.cc a_head_shape/colmap_sfm.h
+  a_head_shape/depth_maps.cc a_head_shape/depth_maps.h
+  a_head_shape/face_landmarks.cc a_head_shape/face_landmarks.h
+  a_head_shape/feature_matching.cc a_head_shape/feature_matching.h
+  a_head_shape/head_alignment.cc a_head_shape/head_alignment.h
+  a_head_shape/head_shape.cc a_head_shape/head_shape.h
+  a_head_shape/person_mask.cc a_head_shape/person_mask.h
+  a_head_shape/segmentation_network.cc a_head_shape/segmentation_network.h
+  a_head_shape/video_frames.cc a_head_shape/video_frames.h
+  a_head_shape/visual_hull.cc a_head_shape/visual_hull.h
+  b_strands_2d/hair_segmentation.cc b_strands_2d/hair_segmentation.h
+  b_strands_2d/images_to_strands_2d.cc b_strands_2d/images_to_strands_2d.h
+  b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
+  b_strands_2d/strands_2d.cc b_strands_2d/strands_2d.h
+  d_hair_strands/hair_hull.cc d_hair_strands/hair_hull.h
+  d_hair_strands/hair_strands.cc d_hair_strands/hair_strands.h
+  d_hair_strands/query_strands.cc d_hair_strands/query_strands.h)
+# The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
+target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
+  PRIVATE nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
+set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_recon_tests camera_summary_test.cc feature_matching_test.cc frontend_test.cc hair_stage_test.cc render_test.cc)
-  target_link_libraries(hair_recon_tests PRIVATE hair_recon GTest::gtest_main opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
+  add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc
+                 b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc)
+  target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

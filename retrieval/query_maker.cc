@@ -4,9 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 #include "formats/example_model.h"
-#include "indexer/oriented_point_kdtree.h"
+#include "index/oriented_point_kdtree.h"
 
 namespace hair {
 namespace {

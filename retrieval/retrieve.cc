@@ -11,17 +11,14 @@
 #include <map>
 #include <mutex>
 
-#include "formats/errors.h"
-#include "indexer/stored_kdtree.h"
+#include "base/errors.h"
+#include "base/timer.h"
+#include "index/stored_kdtree.h"
 #include "retrieval/strand_distance.h"
 #include "retrieval/top_k.h"
 
 namespace hair {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 bool Within(double value, double reference, double low, double high) { return reference > 0 && value >= low * reference && value <= high * reference; }
 
@@ -153,13 +150,13 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
   options.Check();
   if (query.strands.size() == 0) throw ValueError("retrieval: the query has no strand points");
   if (query.strands.tangents.size() != query.strands.positions.size()) throw ValueError("retrieval: query positions and tangents differ in length");
-  const auto start = Clock::now();
+  const Stopwatch start;
   RetrievalResult result;
   result.styles = index.size();
   result.query_points = query.strands.size();
   std::vector<std::size_t> candidates = PruneByShape(index, query, options);
   result.candidates = candidates.size();
-  result.seconds_prune = SecondsSince(start);
+  result.seconds_prune = start.Seconds();
   tbb::task_arena arena(options.jobs > 0 ? options.jobs : tbb::task_arena::automatic);
 
   const bool fast = !options.exhaustive && candidates.size() > std::size_t(options.exact_candidates);
@@ -168,7 +165,7 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
     // k-th point instead did worse on average at 35,000 styles: recall@20 0.80 against 0.85 with
     // 300 exact candidates, 0.93 against 0.95 with 1,000; benchmarks/RESULTS.md.) Exhaustive
     // ranking uses it only for the order.
-    const auto fast_start = Clock::now();
+    const Stopwatch fast_start;
     const OrientedPoints few = CoarseSamples(query.strands, options.fast_query_points);
     std::vector<std::pair<double, std::size_t>> scores(candidates.size());
     arena.execute([&] {
@@ -190,11 +187,11 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
     // Best first lowers the top K's threshold soonest, so that the rest are abandoned early; in
     // index order neighbouring styles share shards and file pages (benchmarks/RESULTS.md).
     if (!options.best_first) std::sort(candidates.begin(), candidates.end());
-    result.seconds_fast = SecondsSince(fast_start);
+    result.seconds_fast = fast_start.Seconds();
   }
   result.exact = candidates.size();
 
-  const auto rank_start = Clock::now();
+  const Stopwatch rank_start;
   TopK top(std::size_t(options.top_k));
   std::atomic<std::size_t> done{0}, abandoned{0};
   std::atomic<bool> stop{false};
@@ -229,8 +226,8 @@ RetrievalResult Retrieve(const HairIndex& index, const RetrievalQuery& query, co
     result.ranked.push_back({i, s.style_id, s.source_path, distance, distance / double(query.strands.size()), shifts.count(i) ? shifts[i] : std::array<float, 3>{0, 0, 0}});
   }
   result.abandoned = abandoned;
-  result.seconds_rank = SecondsSince(rank_start);
-  result.seconds_total = SecondsSince(start);
+  result.seconds_rank = rank_start.Seconds();
+  result.seconds_total = start.Seconds();
   return result;
 }
 

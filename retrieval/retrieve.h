@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "base/progress.h"
 #include "formats/mesh.h"
 #include "formats/oriented_points.h"
-#include "formats/progress.h"
-#include "retrieval/hair_index.h"
+#include "index/hair_index.h"
 
 namespace hair {
 

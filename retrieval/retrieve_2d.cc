@@ -8,8 +8,9 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "formats/errors.h"
-#include "indexer/oriented_point_kdtree.h"
+#include "base/errors.h"
+#include "base/timer.h"
+#include "index/oriented_point_kdtree.h"
 #include "retrieval/strand_distance.h"
 #include "retrieval/top_k.h"
 
@@ -91,7 +92,7 @@ double StrandDistance2D(const std::vector<ProjectedView>& query, const std::vect
 
 Retrieval2DResult Retrieve2D(const HairIndex& index, const OrientedPoints& query_strands, const std::vector<std::size_t>& candidates, const Retrieval2DOptions& options) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   const std::vector<ProjectedView> query = ProjectIntoViews(query_strands, options, /*self_occlusion=*/false);
   Retrieval2DResult result;
   result.candidates = candidates.size();
@@ -110,7 +111,7 @@ Retrieval2DResult Retrieve2D(const HairIndex& index, const OrientedPoints& query
     const StyleRecord& s = index.style(i);
     result.ranked.push_back({i, s.style_id, s.source_path, distance, distance / double(result.query_points)});
   }
-  result.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds_total = start.Seconds();
   return result;
 }
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "formats/oriented_points.h"
-#include "retrieval/hair_index.h"
+#include "index/hair_index.h"
 #include "retrieval/retrieve.h"
 
 namespace hair {

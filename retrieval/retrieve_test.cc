@@ -6,15 +6,15 @@
 #include <cmath>
 #include <filesystem>
 
-#include "formats/errors.h"
+#include "base/errors.h"
 #include "formats/example_model.h"
 #include "formats/strand_formats.h"
+#include "index/style_record.h"
 #include "indexer/index_build.h"
-#include "indexer/style_record.h"
-#include "indexer/synth.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve_2d.h"
 #include "retrieval/strand_distance.h"
+#include "synth/synth.h"
 
 namespace hair {
 namespace {

@@ -7,8 +7,8 @@
 #include <limits>
 
 #include "formats/oriented_points.h"
-#include "indexer/oriented_point_kdtree.h"
-#include "indexer/stored_kdtree.h"
+#include "index/oriented_point_kdtree.h"
+#include "index/stored_kdtree.h"
 
 namespace hair {
 

@@ -22,8 +22,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-$root/demo-out}
 build=${HAIR_BUILD_DIR:-$root/build}
 "$root/scripts/build.sh"
-hairindex="$build/indexer/hairindex"
-hairrecon="$build/recon/hairrecon"
+hairindex="$build/tools/hairindex"
+hairrecon="$build/tools/hairrecon"
 mkdir -p "$out"
 report="$out/report.txt"
 tmp_report=$(mktemp "$out/.report.XXXXXX")

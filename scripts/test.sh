@@ -43,7 +43,7 @@ if CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$sanitize_build" -DCMAKE_BUIL
   ctest_counts "$sanitize_build/ctest.log"
   echo "== fuzzing (${fuzz_seconds} s per reader) =="
   fuzz_log="$sanitize_build/fuzz.log"
-  "$root/scripts/fuzz.sh" "$sanitize_build" "$fuzz_seconds" "$build/indexer/hairindex" 2>&1 | tee "$fuzz_log" | grep -E "^fuzz" || true
+  "$root/scripts/fuzz.sh" "$sanitize_build" "$fuzz_seconds" "$build/tools/hairindex" 2>&1 | tee "$fuzz_log" | grep -E "^fuzz" || true
   fuzz_line=$(grep -E '^fuzz: [0-9]+ passed, [0-9]+ failed' "$fuzz_log" | tail -n 1)
   if [ -n "$fuzz_line" ]; then
     passed=$((passed + $(sed -E 's/fuzz: ([0-9]+) passed.*/\1/' <<<"$fuzz_line")))

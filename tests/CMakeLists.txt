@@ -9,7 +9,7 @@ gtest_discover_tests(hair_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR
 
 # Stage A of `hairrecon run` on a rendered scene (COLMAP included: about two minutes).
 add_executable(hair_frontend_tests frontend_e2e_test.cc)
-target_link_libraries(hair_frontend_tests PRIVATE hair_recon nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(hair_frontend_tests PRIVATE hair_measures nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(hair_frontend_tests PRIVATE
   HAIRINDEX_BINARY="$<TARGET_FILE:hairindex>"
   HAIRRECON_BINARY="$<TARGET_FILE:hairrecon>")

@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "base/errors.h"
 #include "formats/cameras.h"
-#include "formats/errors.h"
-#include "tests/run_shell.h"
 #include "formats/strand_formats.h"
+#include "tests/run_shell.h"
 
 namespace hair {
 namespace {

@@ -14,15 +14,16 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "base/errors.h"
+#include "base/file_io.h"
+#include "base/json_file.h"
+#include "benchmarks/measures/frontend_accuracy.h"
+#include "benchmarks/measures/hair_accuracy.h"
 #include "formats/cameras.h"
-#include "formats/errors.h"
-#include "formats/file_io.h"
-#include "tests/run_shell.h"
-#include "formats/mesh.h"
 #include "formats/hair_model.h"
+#include "formats/mesh.h"
 #include "formats/strand_formats.h"
-#include "recon/frontend_accuracy.h"
-#include "recon/hair_accuracy.h"
+#include "tests/run_shell.h"
 
 namespace hair {
 namespace {
@@ -34,10 +35,7 @@ using Result = ShellResult;
 
 Result Hairrecon(const std::string& args) { return RunShell(std::string(HAIRRECON_BINARY) + " " + args); }
 
-json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+json ReadJson(const fs::path& p) { return ReadJsonFile(p); }
 
 // The database the scenes' style comes from, indexed for stage B's retrieval.
 constexpr int kStyles = 40;

@@ -7,8 +7,8 @@
 #include <span>
 #include <string_view>
 
+#include "base/errors.h"
 #include "formats/cameras.h"
-#include "formats/errors.h"
 #include "formats/strand_formats.h"
 
 namespace {

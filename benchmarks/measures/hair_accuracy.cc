@@ -1,0 +1,280 @@
+#include "benchmarks/measures/hair_accuracy.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <unordered_map>
+
+#include "base/errors.h"
+#include "base/json_file.h"
+#include "formats/camera_summary.h"
+#include "formats/image_files.h"
+#include "formats/oriented_points.h"
+#include "formats/strand_formats.h"
+#include "recon/a_head_shape/depth_maps.h"
+#include "recon/a_head_shape/head_alignment.h"
+#include "recon/b_strands_2d/strands_2d.h"
+#include "recon/d_hair_strands/query_strands.h"
+
+namespace hair {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / double(v.size());
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// A hash grid over oriented points for radius queries.
+class PointGrid {
+ public:
+  PointGrid(const OrientedPoints& points, double cell) : points_(points), cell_(cell) {
+    for (std::size_t i = 0; i < points.size(); ++i) cells_[Key(&points.positions[3 * i], 0, 0, 0)].push_back(std::uint32_t(i));
+  }
+  // True when a point lies within `distance` of p with a tangent whose dot with t is at least `min_dot`.
+  bool Match(const float* p, const float* t, double distance, double min_dot) const {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(Key(p, dx, dy, dz));
+          if (it == cells_.end()) continue;
+          for (std::uint32_t i : it->second) {
+            const float* q = &points_.positions[3 * i];
+            const float* u = &points_.tangents[3 * i];
+            if (std::hypot(q[0] - p[0], q[1] - p[1], q[2] - p[2]) <= distance && u[0] * t[0] + u[1] * t[1] + u[2] * t[2] >= min_dot) return true;
+          }
+        }
+    return false;
+  }
+
+ private:
+  std::uint64_t Key(const float* p, int dx, int dy, int dz) const {
+    const std::int64_t x = std::int64_t(std::floor(p[0] / cell_)) + dx, y = std::int64_t(std::floor(p[1] / cell_)) + dy, z = std::int64_t(std::floor(p[2] / cell_)) + dz;
+    return (std::uint64_t(x & 0x1FFFFF) << 42) | (std::uint64_t(y & 0x1FFFFF) << 21) | std::uint64_t(z & 0x1FFFFF);
+  }
+  const OrientedPoints& points_;
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
+};
+
+double MatchedFraction(const OrientedPoints& from, const PointGrid& to, double distance, double min_dot) {
+  if (from.size() == 0) return 0;
+  // At most 20,000 points, evenly strided: the fraction, not every point, is wanted.
+  const std::size_t stride = std::max<std::size_t>(1, from.size() / 20000);
+  std::size_t matched = 0, total = 0;
+  for (std::size_t i = 0; i < from.size(); i += stride, ++total) matched += to.Match(&from.positions[3 * i], &from.tangents[3 * i], distance, min_dot);
+  return double(matched) / double(total);
+}
+
+HairModel Transformed(const HairModel& model, const Similarity& s) {
+  HairModel out = model;
+  for (std::size_t i = 0; i < model.num_points(); ++i) {
+    const auto p = s.Apply(std::array<double, 3>{model.points[3 * i], model.points[3 * i + 1], model.points[3 * i + 2]});
+    for (int k = 0; k < 3; ++k) out.points[3 * i + std::size_t(k)] = float(p[std::size_t(k)]);
+  }
+  return out;
+}
+
+// The strands drawn as 1-pixel lines into camera `c`.
+cv::Mat DrawStrands(const HairModel& model, const CameraRig& rig, std::size_t c) {
+  const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames[c]);
+  cv::Mat mask = cv::Mat::zeros(in.height, in.width, CV_8U);
+  for (std::size_t s = 0; s < model.num_strands(); ++s) {
+    std::vector<cv::Point> line;
+    for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
+      const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
+      if (p[2] <= 0) continue;
+      line.push_back(cv::Point(int(std::lround(p[0])), int(std::lround(p[1]))));
+    }
+    if (line.size() >= 2) cv::polylines(mask, line, false, cv::Scalar(255), 1, cv::LINE_8);
+  }
+  return mask;
+}
+
+double IoU(const cv::Mat& a, const cv::Mat& b) {
+  const double inter = cv::countNonZero((a > 0) & (b > 0)), uni = cv::countNonZero((a > 0) | (b > 0));
+  return uni == 0 ? 1 : inter / uni;
+}
+
+}  // namespace
+
+PrecisionRecall OrientedPointScore(const HairModel& estimate, const HairModel& truth, double distance, double angle) {
+  const OrientedPoints e = SampleStrandsByArcLength(estimate, 0.002), t = SampleStrandsByArcLength(truth, 0.002);
+  const double min_dot = std::cos(angle * std::numbers::pi / 180);
+  const PointGrid eg(e, distance), tg(t, distance);
+  PrecisionRecall r;
+  r.distance_mm = distance * 1000, r.angle_deg = angle;
+  r.precision = MatchedFraction(e, tg, distance, min_dot);
+  r.recall = MatchedFraction(t, eg, distance, min_dot);
+  r.f1 = r.precision + r.recall > 0 ? 2 * r.precision * r.recall / (r.precision + r.recall) : 0;
+  return r;
+}
+
+HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::optional<std::uint64_t> true_style, const OrientationOptions& orientation) {
+  HairAccuracy a;
+  const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
+  const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
+  const json report = ReadJsonFile(run / "run.json");
+  if (!report.contains("hair")) throw FormatError((run / "run.json").string() + ": no \"hair\" section (stage B did not run)");
+  const json& hair = report.at("hair");
+  if (hair.contains("error")) throw FormatError((run / "run.json").string() + ": stage B failed: " + hair.at("error").get<std::string>());
+  std::map<int, std::size_t> truth_of_index;
+  for (std::size_t i = 0; i < truth.frames.size(); ++i) truth_of_index[truth.frames[i].index] = i;
+  for (const CameraFrame& f : estimate.frames) {
+    if (!truth_of_index.count(f.index)) throw FormatError((run / "cameras.json").string() + ": frame " + std::to_string(f.index) + " is not in the scene");
+  }
+
+  // Hair masks.
+  std::vector<double> iou, accuracy;
+  for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+    const cv::Mat estimate_mask = ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE);
+    const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
+    const cv::Mat e = estimate_mask > 127, t = true_mask > 127;
+    iou.push_back(IoU(e, t));
+    accuracy.push_back(1 - double(cv::countNonZero(e != t)) / double(t.total()));
+  }
+  a.mask_iou = iou;
+  a.mask_iou_mean = Mean(iou), a.mask_accuracy_mean = Mean(accuracy);
+  a.mask_iou_min = iou.empty() ? 0 : *std::min_element(iou.begin(), iou.end());
+
+  // Orientation on the strand frames.
+  std::vector<double> errors, confident;
+  std::size_t pixels = 0;
+  for (const json& jc : hair.value("strand_frames", json::array())) {
+    const std::size_t c = jc.get<std::size_t>();
+    const int index = estimate.frames.at(c).index;
+    const cv::Mat image = ReadImageFile(run / estimate.frames[c].file, cv::IMREAD_COLOR);
+    const cv::Mat true_theta = ReadImageFile(scene / "truth" / NumberedPngName("orientation", index), cv::IMREAD_UNCHANGED);
+    const cv::Mat estimate_mask = ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE);
+    if (true_theta.type() != CV_16U || true_theta.size() != image.size()) throw FormatError(scene.string() + ": truth orientation " + std::to_string(index) + " is not uint16 of the frame's size");
+    const OrientationMap map = ComputeOrientationMap(image, orientation);
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const std::uint16_t t = true_theta.at<std::uint16_t>(y, x);
+        if (t == 0 || estimate_mask.at<std::uint8_t>(y, x) <= 127) continue;
+        const double true_angle = double(t - 1) / 65534.0 * std::numbers::pi;
+        const double error = OrientationDifference(map.theta.at<float>(y, x), true_angle) * 180 / std::numbers::pi;
+        errors.push_back(error);
+        ++pixels;
+        if (map.confidence.at<float>(y, x) >= 0.3f) confident.push_back(error);
+      }
+    }
+  }
+  a.orientation_mean_deg = Mean(errors), a.orientation_median_deg = Median(errors), a.orientation_confident_mean_deg = Mean(confident);
+  a.orientation_confident_fraction = pixels ? double(confident.size()) / double(pixels) : 0;
+
+  // Retrieval rank.
+  if (true_style && fs::exists(run / "retrieval.json")) {
+    const json retrieval = ReadJsonFile(run / "retrieval.json");
+    int rank = 0;
+    for (const json& s : retrieval.at("ranked")) {
+      ++rank;
+      if (s.at("style_id").get<std::uint64_t>() == *true_style) {
+        a.true_style_rank = rank;
+        break;
+      }
+    }
+  }
+
+  // Alignment of the estimated head frame to the truth's, by the camera centres.
+  std::vector<std::array<double, 3>> from, to;
+  for (const CameraFrame& f : estimate.frames) from.push_back(CameraCentre(f)), to.push_back(CameraCentre(truth.frames[truth_of_index.at(f.index)]));
+  const Similarity align = FitSimilarity(from, to);
+  const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
+  if (fs::exists(run / "hair.hair")) {
+    const HairModel output = ReadHairModel(run / "hair.hair");
+    // Table 1: the output hair's lines against the true masks, with the estimated cameras.
+    std::vector<double> table;
+    for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
+      table.push_back(IoU(DrawStrands(output, estimate, c), true_mask > 127));
+    }
+    a.table1_iou_mean = Mean(table);
+    double variance = 0;
+    for (double v : table) variance += (v - a.table1_iou_mean) * (v - a.table1_iou_mean);
+    a.table1_iou_sd = table.empty() ? 0 : std::sqrt(variance / double(table.size()));
+    const HairModel aligned = Transformed(output, align);
+    for (const auto& [d, angle] : std::vector<std::pair<double, double>>{{0.002, 20}, {0.003, 30}, {0.004, 40}}) a.strands.push_back(OrientedPointScore(aligned, true_strands, d, angle));
+  }
+  // The lift, with the truth's depth and cameras and with the run's.
+  {
+    HairModel true_lift, estimated_lift;
+    std::vector<std::vector<std::array<double, 3>>> estimated_pieces;
+    auto append = [](HairModel& model, const std::vector<std::vector<std::array<double, 3>>>& pieces, const Similarity* s) {
+      for (const auto& piece : pieces) {
+        for (const auto& p : piece) {
+          const std::array<double, 3> q = s ? s->Apply(p) : p;
+          model.points.insert(model.points.end(), {float(q[0]), float(q[1]), float(q[2])});
+        }
+        model.strand_offsets.push_back(std::uint32_t(model.num_points()));
+      }
+    };
+    QueryStrandOptions query_options;
+    for (const json& jc : hair.value("strand_frames", json::array())) {
+      const std::size_t c = jc.get<std::size_t>();
+      const int index = estimate.frames.at(c).index;
+      const cv::Mat image = ReadImageFile(run / estimate.frames[c].file, cv::IMREAD_COLOR);
+      cv::Mat probability;
+      ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE).convertTo(probability, CV_32F, 1.0 / 255);
+      const std::vector<Strand2d> traced = TraceStrands2d(ComputeOrientationMap(image, orientation), probability, Strand2dOptions());
+      CameraRig one_true = truth;
+      one_true.frames = {truth.frames[truth_of_index.at(index)]};
+      const cv::Mat true_depth = DepthFromPng16(ReadImageFile(scene / "truth" / NumberedPngName("depth", index), cv::IMREAD_UNCHANGED));
+      append(true_lift, LiftStrands(traced, true_depth, one_true, 0, query_options), nullptr);
+      const cv::Mat run_depth = DepthFromPng16(ReadImageFile(run / "depth" / NumberedPngName("depth", long(c)), cv::IMREAD_UNCHANGED));
+      auto pieces = LiftStrands(traced, run_depth, estimate, c, query_options);
+      estimated_pieces.insert(estimated_pieces.end(), pieces.begin(), pieces.end());
+    }
+    append(estimated_lift, estimated_pieces, &align);
+    const OrientedPoints t = SampleStrandsByArcLength(true_strands, 0.002);
+    const PointGrid tg(t, 0.005);
+    auto undirected = [&](const HairModel& m) {
+      const OrientedPoints p = SampleStrandsByArcLength(m, 0.002);
+      OrientedPoints r = p;
+      for (float& v : r.tangents) v = -v;
+      // A point counts when it matches either way.
+      std::size_t matched = 0, total = 0;
+      const std::size_t stride = std::max<std::size_t>(1, p.size() / 20000);
+      for (std::size_t i = 0; i < p.size(); i += stride, ++total) {
+        matched += tg.Match(&p.positions[3 * i], &p.tangents[3 * i], 0.005, std::cos(std::numbers::pi / 6)) ||
+                   tg.Match(&r.positions[3 * i], &r.tangents[3 * i], 0.005, std::cos(std::numbers::pi / 6));
+      }
+      return total ? double(matched) / double(total) : 0.0;
+    };
+    a.lift_true_depth_precision = undirected(true_lift);
+    a.lift_estimated_precision = undirected(estimated_lift);
+    OrientStrands(estimated_pieces, query_options);
+    HairModel oriented;
+    append(oriented, estimated_pieces, &align);
+    a.lift_estimated_directed_precision = MatchedFraction(SampleStrandsByArcLength(oriented, 0.002), tg, 0.005, std::cos(std::numbers::pi / 6));
+  }
+  const HairModel query = Transformed(ReadHairModel(run / "query_strands.ply"), align);
+  a.query_in_true_frame = query;
+  const OrientedPoints q = SampleStrandsByArcLength(query, 0.002), t = SampleStrandsByArcLength(true_strands, 0.002);
+  const PointGrid tg(t, 0.005);
+  a.query_precision = MatchedFraction(q, tg, 0.005, std::cos(std::numbers::pi / 6));
+  OrientedPoints reversed = q;
+  for (float& v : reversed.tangents) v = -v;
+  const double backwards = MatchedFraction(reversed, tg, 0.005, std::cos(std::numbers::pi / 6));
+  a.query_flipped_fraction = a.query_precision + backwards > 0 ? backwards / (a.query_precision + backwards) : 0;
+  return a;
+}
+
+}  // namespace hair

@@ -1,0 +1,63 @@
+// Stage B's results against a rendered scene's truth (issue 8's measures): the benchmarks print
+// them (benchmarks/hair_measure) and the end-to-end tests bound them.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "formats/cameras.h"
+#include "formats/hair_model.h"
+#include "recon/b_strands_2d/orientation_map.h"
+
+namespace hair {
+
+struct PrecisionRecall {
+  double distance_mm = 0, angle_deg = 0;
+  double precision = 0, recall = 0, f1 = 0;
+};
+
+struct HairAccuracy {
+  /// Hair masks against the true hair masks, over the registered frames.
+  double mask_iou_mean = 0, mask_iou_min = 0, mask_accuracy_mean = 0;
+  std::vector<double> mask_iou;  // Per registered frame (camera order).
+  /// Orientation maps of the strand frames against the true 2D orientation, over the pixels
+  /// that are hair in both: mean and median error, degrees; and over the pixels whose
+  /// confidence is at least 0.3.
+  double orientation_mean_deg = 0, orientation_median_deg = 0, orientation_confident_mean_deg = 0;
+  double orientation_confident_fraction = 0;
+  /// The paper's Table 1: the output hair drawn as lines into each registered frame with the
+  /// estimated cameras, IoU against the true hair mask; mean and deviation over frames.
+  double table1_iou_mean = 0, table1_iou_sd = 0;
+  /// Rank of the true style in retrieval.json (1 = first; 0: not in the top K or unknown).
+  int true_style_rank = 0;
+  /// Oriented points of the output hair against the true strands, after the similarity that
+  /// maps the estimated camera centres to the true ones.
+  std::vector<PrecisionRecall> strands;
+  /// Query strands' points within 5 mm and 30 degrees of a true strand point (direction included):
+  /// how much of the query is right, and how many of its points point the wrong way.
+  double query_precision = 0, query_flipped_fraction = 0;
+  /// Where the query's error comes from: the strand frames' 2D strands (traced again on the
+  /// run's frames and hair masks) lifted with the true depth and cameras, with the run's depth and
+  /// cameras (then aligned), and the run's lift after orientation: the fraction of points within
+  /// 5 mm of a true strand point with a tangent within 30 degrees either way (undirected), and
+  /// directed after orienting.
+  double lift_true_depth_precision = 0, lift_estimated_precision = 0, lift_estimated_directed_precision = 0;
+  /// The query strands moved by the camera-centre similarity into the truth's frame: what the
+  /// retrieval would see with a perfect head frame (for the oracle ablation).
+  HairModel query_in_true_frame;
+};
+
+/// `scene`: a `hairrecon render` folder; `run`: `hairrecon run scene/video.mp4 --index ...`'s
+/// output. `true_style`: the scene's style id in the index (the scene sets' style_index), when
+/// known. Throws IoError / FormatError on missing or bad files.
+HairAccuracy MeasureHair(const std::filesystem::path& scene, const std::filesystem::path& run, std::optional<std::uint64_t> true_style,
+                         const OrientationOptions& orientation = {});
+
+/// Oriented-point precision, recall and F1 of `estimate` against `truth` (both in one frame),
+/// sampled at 2 mm; a point matches when a point of the other lies within `distance` metres with
+/// a tangent within `angle` degrees (directions included).
+PrecisionRecall OrientedPointScore(const HairModel& estimate, const HairModel& truth, double distance, double angle);
+
+}  // namespace hair

@@ -1,0 +1,372 @@
+#include "recon/a_head_shape/head_shape.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "base/checksum.h"
+#include "base/errors.h"
+#include "base/file_io.h"
+#include "base/json_file.h"
+#include "formats/camera_geometry.h"
+#include "formats/camera_summary.h"
+#include "formats/image_files.h"
+#include "formats/mesh.h"
+#include "scenes/render.h"
+#include "synth/procedural_head.h"
+
+namespace hair {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void HeadShapeOptions::Check() const {
+  frames.Check();
+  masks.Check();
+  colmap.Check();
+  alignment.Check();
+  hull.Check();
+  depth.Check();
+  if (min_frames < 3) throw ValueError("run: min_frames must be at least 3");
+  if (!(feature_margin >= 0 && feature_margin <= 1)) throw ValueError("run: feature_margin must be in [0, 1] face heights");
+  if (min_registered < 3) throw ValueError("run: min_registered must be at least 3");
+  if (!(min_registered_fraction >= 0 && min_registered_fraction <= 1)) throw ValueError("run: min_registered_fraction must be in [0, 1]");
+  if (!(min_coverage >= 0 && warn_coverage >= min_coverage && warn_coverage <= 360)) throw ValueError("run: bad coverage limits");
+}
+
+namespace {
+
+std::string NumberedName(const char* stem, std::size_t i) { return NumberedPngName(stem, long(i)); }
+
+// An image an earlier run wrote.
+cv::Mat ReadImage(const fs::path& path, int flags) {
+  try {
+    return ReadImageFile(path, flags);
+  } catch (const IoError& e) {
+    throw IoError(std::string(e.what()) + " (written by an earlier run: delete the output folder to start again)");
+  }
+}
+
+std::string FileChecksum(const fs::path& path) { return ChecksumHex(Checksum64(ReadFileBytes(path))); }
+
+json FaceJson(const std::optional<FaceDetection>& face) {
+  if (!face) return nullptr;
+  json landmarks = json::array();
+  for (const cv::Point2f& p : face->landmarks) landmarks.push_back({p.x, p.y});
+  return {{"box", {face->box.x, face->box.y, face->box.width, face->box.height}}, {"score", face->score}, {"landmarks", landmarks}};
+}
+
+std::optional<FaceDetection> FaceFromJson(const json& j) {
+  if (j.is_null()) return std::nullopt;
+  FaceDetection face;
+  const auto box = j.at("box");
+  face.box = cv::Rect(box.at(0).get<int>(), box.at(1).get<int>(), box.at(2).get<int>(), box.at(3).get<int>());
+  face.score = j.at("score").get<double>();
+  const auto& landmarks = j.at("landmarks");
+  if (landmarks.size() != 68) throw FormatError("faces.json: expected 68 landmarks per face");
+  for (std::size_t k = 0; k < 68; ++k) face.landmarks[k] = cv::Point2f(landmarks[k].at(0).get<float>(), landmarks[k].at(1).get<float>());
+  return face;
+}
+
+json FrameTableJson(const FrameTable& t) {
+  json frames = json::array();
+  for (const FrameRecord& f : t.frames) frames.push_back({{"index", f.index}, {"time", f.time}, {"sharpness", f.sharpness}, {"blurred", f.blurred}, {"file", f.file}});
+  return {{"video", t.video}, {"video_fps", t.video_fps}, {"video_frames", t.video_frames}, {"width", t.width}, {"height", t.height}, {"frames", frames}};
+}
+
+FrameTable FrameTableFromJson(const json& j) {
+  FrameTable t;
+  t.video = j.at("video").get<std::string>();
+  t.video_fps = j.at("video_fps").get<double>();
+  t.video_frames = j.at("video_frames").get<int>();
+  t.width = j.at("width").get<int>(), t.height = j.at("height").get<int>();
+  for (const json& f : j.at("frames")) {
+    FrameRecord r;
+    r.index = f.at("index").get<int>(), r.time = f.at("time").get<double>(), r.sharpness = f.at("sharpness").get<double>();
+    r.blurred = f.at("blurred").get<bool>(), r.file = f.at("file").get<std::string>();
+    t.frames.push_back(r);
+  }
+  return t;
+}
+
+
+json OptionsJson(const HeadShapeOptions& o) {
+  return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width}}},
+          {"faces", {{"landmark_model", o.faces.landmark_model}, {"min_score", o.faces.min_score}}},
+          {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}}},
+          {"colmap", {{"binary", o.colmap.binary}, {"max_features", o.colmap.max_features}, {"sequential_overlap", o.colmap.sequential_overlap},
+                      {"max_image_size", o.colmap.max_image_size}, {"use_masks", o.colmap.use_masks}, {"peak_threshold", o.colmap.peak_threshold},
+                      {"init_min_inliers", o.colmap.init_min_inliers}, {"init_min_tri_angle", o.colmap.init_min_tri_angle},
+                      {"reproducible", o.colmap.reproducible}, {"random_seed", o.colmap.random_seed}, {"focal_length", o.colmap.focal_length}}},
+          {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
+                         {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks},
+                         {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
+                         {"level_max_tilt", o.alignment.level_max_tilt}}},
+          {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
+                    {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
+          {"depth", {{"enabled", o.depth_maps}, {"band", o.depth.band}, {"steps", o.depth.steps}, {"patch_radius", o.depth.patch_radius},
+                     {"neighbours", o.depth.neighbours}, {"min_correlation", o.depth.min_correlation}, {"stride", o.depth.stride}}},
+          {"feature_margin", o.feature_margin}, {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
+          {"min_coverage", o.min_coverage}, {"warn_coverage", o.warn_coverage}};
+}
+
+// A picture to look at: the middle frame with its mask outline and landmarks, and the hull seen
+// from above the front with the estimated camera centres (blue to red along the video).
+void WritePreview(const HeadShapeResult& r, const fs::path& path) {
+  const std::size_t camera = r.camera_frame.size() / 2;
+  cv::Mat frame = r.images[r.camera_frame[camera]].clone();
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(r.masks[r.camera_frame[camera]].clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(frame, contours, -1, cv::Scalar(60, 220, 60), 2);
+  if (const auto& face = r.faces[r.camera_frame[camera]]) {
+    for (const cv::Point2f& p : face->landmarks) cv::circle(frame, p, 2, cv::Scalar(40, 40, 230), cv::FILLED);
+  }
+  CameraIntrinsics k;
+  k.width = frame.cols, k.height = frame.rows;
+  k.fx = k.fy = 0.5 * k.height / std::tan(25 * std::numbers::pi / 180);
+  k.cx = 0.5 * (k.width - 1), k.cy = 0.5 * (k.height - 1);
+  const std::array<double, 3> centre{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]};
+  const double eye_azimuth = 0.6;
+  const std::array<double, 3> eye{centre[0] + 0.95 * std::sin(eye_azimuth), centre[1] + 0.85, centre[2] + 0.95 * std::cos(eye_azimuth)};
+  const auto pose = LookAt(eye, centre);
+  RenderOptions options;
+  options.shadows = false;
+  options.room = false;
+  options.skin_colour = {0.30f, 0.40f, 0.58f};
+  const HairRenderer renderer(&r.hull.mesh, nullptr, options);
+  cv::Mat view = renderer.Render(k, pose).image;
+  CameraRig rig;
+  rig.intrinsics = k;
+  CameraFrame f;
+  f.world_to_camera = pose;
+  rig.frames.push_back(f);
+  cv::Point previous(-1, -1);
+  const std::size_t n = r.alignment.cameras.frames.size();
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto p = rig.Project(0, CameraCentre(r.alignment.cameras.frames[c]));
+    if (p[2] <= 0) continue;
+    const cv::Point q(int(std::lround(p[0])), int(std::lround(p[1])));
+    const double t = n > 1 ? double(c) / double(n - 1) : 0;
+    const cv::Scalar colour(255 * (1 - t), 60, 255 * t);
+    if (previous.x >= 0) cv::line(view, previous, q, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    cv::circle(view, q, 4, colour, cv::FILLED, cv::LINE_AA);
+    previous = q;
+  }
+  const auto head = rig.Project(0, centre);
+  cv::drawMarker(view, cv::Point(int(head[0]), int(head[1])), cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 10, 1);
+  cv::Mat sheet;
+  cv::hconcat(frame, view, sheet);
+  WritePngAtomically(sheet, path);
+}
+
+
+// Stage A's results, written last (after every stage) so that a failed run presents none.
+const std::vector<std::string> kHeadShapeResults{"cameras.json", "hull.ply", "hull.vdb", "hull.json", "preview.png"};
+
+void WriteHeadShapeResults(const HeadShapeResult& r, const fs::path& output) {
+  WriteTriangleMesh(r.hull.mesh, output / "hull.ply");
+  WriteHullVdb(r.hull, output / "hull.vdb");
+  json azimuths = json::array(), confidence = json::array();
+  for (double a : r.alignment.azimuths) azimuths.push_back(a * 180 / std::numbers::pi);
+  for (float c : r.hull.confidence) confidence.push_back(std::round(c * 1000) / 1000);
+  json landmarks = json::array();
+  for (std::size_t i = 0; i < r.alignment.landmarks.size(); ++i) landmarks.push_back({{"dlib_index", r.alignment.landmark_ids[i]}, {"position", r.alignment.landmarks[i]}});
+  WriteJsonFile(output / "hull.json",
+                json{{"units", "metres, degrees"}, {"voxel_size", r.hull.voxel_size}, {"occupied_voxels", r.hull.num_occupied()},
+                     {"camera_azimuths", azimuths},
+                     {"confident_ranges", {r.alignment.confident_ranges[0] * 180 / std::numbers::pi, r.alignment.confident_ranges[1] * 180 / std::numbers::pi,
+                                           r.alignment.confident_ranges[2] * 180 / std::numbers::pi, r.alignment.confident_ranges[3] * 180 / std::numbers::pi}},
+                     {"landmarks", landmarks}, {"vertex_confidence", confidence}});
+  WritePreview(r, output / "preview.png");
+  WriteCamerasJson(r.alignment.cameras, output / "cameras.json");
+}
+
+// Features on the head only: the person mask above the chin. Shoulders and body do not turn with
+// the head, and in a fixed-camera video they would pull the solution to a still camera. Frames
+// without a face take the chin line of the nearest frame with one.
+std::vector<fs::path> WriteFeatureMasks(const HeadShapeResult& r, double feature_margin, const fs::path& folder) {
+  fs::create_directories(folder);
+  std::vector<fs::path> files;
+  const std::size_t n = r.masks.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t nearest = i;
+    for (std::size_t d = 0; d < n && !r.faces[nearest]; ++d) {
+      if (i >= d && r.faces[i - d]) nearest = i - d;
+      else if (i + d < n && r.faces[i + d]) nearest = i + d;
+    }
+    cv::Mat feature_mask = r.masks[i].clone();
+    if (r.faces[nearest]) {
+      const cv::Rect& box = r.faces[nearest]->box;
+      const int chin = std::clamp(box.y + box.height + box.height / 6, 0, feature_mask.rows);
+      feature_mask.rowRange(chin, feature_mask.rows).setTo(0);
+      // Optionally not at the silhouette: a feature on the occluding contour is no fixed point of
+      // the head (it slides around the outline as the head turns); see HeadShapeOptions.
+      const int margin = int(std::lround(feature_margin * box.height));
+      if (margin > 0) cv::erode(feature_mask, feature_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
+    }
+    files.push_back(folder / NumberedName("mask", i));
+    WritePngAtomically(feature_mask, files.back());
+  }
+  return files;
+}
+
+}  // namespace
+
+HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions& options, StageRunner& runner) {
+  options.Check();
+  if (!fs::is_regular_file(video)) throw IoError(video.string() + ": no such video file");
+  const fs::path& output = runner.folder();
+  const ProgressCallback& progress = runner.callbacks().progress;
+  runner.Withdraw(kHeadShapeResults);
+  const json parameters = OptionsJson(options);
+  runner.BeginSection("", parameters);
+  json& run = runner.Report();
+  run["video"] = video.string();
+  HeadShapeResult r;
+  std::vector<const FrameRecord*> kept;
+  const fs::path frames_folder = output / "frames", masks_folder = output / "masks", colmap_folder = output / "colmap", depth_folder = output / "depth";
+  try {
+    // 1. Sharp frames.
+    const auto read_frames = [&] {
+      kept = r.frame_table.Kept();
+      for (const FrameRecord* f : kept) r.images.push_back(ReadImage(frames_folder / f->file, cv::IMREAD_COLOR));
+    };
+    runner.Run({"frames", {FileChecksum(video), parameters["frames"]}, {"frames", "frames.json"},
+                [&] {
+                  r.frame_table = ExtractFrames(video, options.frames, frames_folder, progress);
+                  WriteJsonFile(output / "frames.json", FrameTableJson(r.frame_table), 1);
+                  read_frames();
+                },
+                [&] {
+                  r.frame_table = FrameTableFromJson(ReadJsonFile(output / "frames.json"));
+                  read_frames();
+                }});
+    if (int(kept.size()) < options.min_frames) {
+      throw ValueError("run: only " + std::to_string(kept.size()) + " sharp frames in " + video.string() + " (at least " + std::to_string(options.min_frames) +
+                       " are needed); film a longer, steadier turn of the head");
+    }
+
+    // 2. Faces, landmarks and person masks.
+    runner.Run({"masks", {parameters["faces"], parameters["masks"]}, {"masks", "faces.json"},
+                [&] {
+                  r.faces = DetectFaces(r.images, options.faces);
+                  r.masks = ComputePersonMasks(r.images, r.faces, options.masks, progress);
+                  fs::create_directories(masks_folder);
+                  for (std::size_t i = 0; i < r.masks.size(); ++i) WritePngAtomically(r.masks[i], masks_folder / NumberedName("mask", i));
+                  json faces = json::array();
+                  for (const auto& f : r.faces) faces.push_back(FaceJson(f));
+                  WriteJsonFile(output / "faces.json", faces);
+                },
+                [&] {
+                  const json faces = ReadJsonFile(output / "faces.json");
+                  if (faces.size() != kept.size()) throw FormatError((output / "faces.json").string() + ": one entry per kept frame expected");
+                  for (const json& f : faces) r.faces.push_back(FaceFromJson(f));
+                  for (std::size_t i = 0; i < kept.size(); ++i) r.masks.push_back(ReadImage(masks_folder / NumberedName("mask", i), cv::IMREAD_GRAYSCALE));
+                }});
+    run["frames_with_face"] = std::count_if(r.faces.begin(), r.faces.end(), [](const auto& f) { return f.has_value(); });
+
+    // 3. Cameras by COLMAP.
+    std::vector<std::string> names;
+    for (const FrameRecord* f : kept) names.push_back(f->file);
+    runner.Run({"cameras", {parameters["colmap"], parameters["feature_margin"]}, {"colmap", "feature_masks"},
+                [&] {
+                  std::vector<fs::path> image_files;
+                  for (const FrameRecord* f : kept) image_files.push_back(frames_folder / f->file);
+                  const std::vector<fs::path> mask_files = WriteFeatureMasks(r, options.feature_margin, output / "feature_masks");
+                  r.sfm = RunColmap(image_files, mask_files, options.colmap, colmap_folder, progress);
+                  WriteJsonFile(colmap_folder / "timings.json",
+                                json{{"features", r.sfm.seconds_features}, {"matching", r.sfm.seconds_matching}, {"mapping", r.sfm.seconds_mapping}, {"version", r.sfm.version}}, 1);
+                },
+                [&] {
+                  r.sfm = ReadColmapTextModel(colmap_folder / "model", names);
+                  const json timings = ReadJsonFile(colmap_folder / "timings.json");
+                  r.sfm.seconds_features = timings.value("features", 0.0), r.sfm.seconds_matching = timings.value("matching", 0.0), r.sfm.seconds_mapping = timings.value("mapping", 0.0);
+                  r.sfm.version = timings.value("version", std::string());
+                }});
+    r.registered = r.sfm.registered;
+    const int registered = int(r.sfm.rig.frames.size());
+    run["registered"] = registered;
+    run["registered_ratio"] = double(registered) / double(kept.size());
+    run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
+                     {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
+                     {"version", r.sfm.version}};
+    if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept.size())) {
+      throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept.size()) +
+                       " frames; the person needs texture and the video a slow, steady turn (see " + (colmap_folder / "mapping.log").string() + ")");
+    }
+
+    // 4. The canonical head frame from the triangulated landmarks.
+    runner.Run({"head frame", parameters["alignment"], {}, [&] {
+                  for (const CameraFrame& f : r.sfm.rig.frames) r.camera_frame.push_back(std::size_t(f.index));
+                  std::vector<std::optional<FaceDetection>> camera_faces;
+                  for (std::size_t c : r.camera_frame) camera_faces.push_back(r.faces[c]);
+                  static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
+                  r.alignment = AlignToHead(r.sfm.rig, camera_faces, generic, options.alignment);
+                  // cameras.json: frame files, video frame numbers and times.
+                  for (CameraFrame& f : r.alignment.cameras.frames) {
+                    const FrameRecord* record = kept[std::size_t(f.index)];
+                    f.file = "frames/" + record->file;
+                    f.index = record->index;
+                    f.time = record->time;
+                  }
+                  r.coverage_degrees = (r.alignment.azimuth_max - r.alignment.azimuth_min) * 180 / std::numbers::pi;
+                }, kAlwaysCompute});
+    char span[160];
+    std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,
+                  r.alignment.azimuth_max * 180 / std::numbers::pi);
+    if (r.coverage_degrees < options.min_coverage) throw ValueError("run: " + std::string(span) + "; turn the head further (at least " +
+                                                                    std::to_string(int(options.min_coverage)) + " degrees, 90 or more for the best result)");
+    if (r.coverage_degrees < options.warn_coverage) runner.Warn(std::string(span) + ", less than 90: the unseen sides and back come from the database");
+
+    // 5. The visual hull.
+    std::vector<cv::Mat> camera_masks;
+    for (std::size_t c : r.camera_frame) camera_masks.push_back(r.masks[c]);
+    runner.Run({"hull", parameters["hull"], {}, [&] {
+                  r.hull = CarveVisualHull(r.alignment.cameras, camera_masks, options.hull);
+                  MeshVisualHull(r.hull, r.alignment.confident_ranges);
+                }, kAlwaysCompute});
+
+    // 6. Depth maps. Keyed on the cameras themselves too: depth is camera z, and the head frame's scale sets it.
+    if (options.depth_maps) {
+      runner.Run({"depth", {parameters["depth"], CamerasToJson(r.alignment.cameras)}, {"depth"},
+                  [&] {
+                    std::vector<cv::Mat> camera_images;
+                    for (std::size_t c : r.camera_frame) camera_images.push_back(r.images[c]);
+                    r.depths = ComputeDepthMaps(r.alignment.cameras, camera_images, camera_masks, r.hull.mesh, options.depth, progress);
+                    fs::create_directories(depth_folder);
+                    for (std::size_t c = 0; c < r.depths.size(); ++c) {
+                      const cv::Mat png = DepthToPng16(r.depths[c]);
+                      WritePngAtomically(png, depth_folder / NumberedName("depth", c));
+                      // What a rerun loads (0.1 mm steps), so that a resumed run gives the same hair as this one.
+                      r.depths[c] = DepthFromPng16(png);
+                    }
+                  },
+                  [&] {
+                    for (std::size_t c = 0; c < r.camera_frame.size(); ++c)
+                      r.depths.push_back(DepthFromPng16(ReadImage(depth_folder / NumberedName("depth", c), cv::IMREAD_UNCHANGED)));
+                  }});
+    }
+
+    // The results, last.
+    WriteHeadShapeResults(r, output);
+    run["coverage_degrees"] = r.coverage_degrees;
+    run["landmarks_used"] = r.alignment.landmarks.size();
+    run["landmark_rms_m"] = r.alignment.landmark_rms;
+    run["levelling_degrees"] = r.alignment.levelling_degrees;
+    run["head_scale"] = r.alignment.model_to_head.scale;
+    run["hull"] = {{"occupied_voxels", r.hull.num_occupied()}, {"vertices", r.hull.mesh.num_vertices()}, {"faces", r.hull.mesh.num_faces()}};
+    runner.WriteReport();
+  } catch (const std::exception& e) {
+    runner.WriteFailure(e.what());
+    throw;
+  }
+  r.stages = runner.records();
+  r.warnings = runner.warnings();
+  return r;
+}
+
+}  // namespace hair

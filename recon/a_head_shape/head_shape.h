@@ -1,0 +1,93 @@
+// Part A of the paper ("Input Frames to Rough Head Shape"), stage A of `hairrecon run`: video ->
+// sharp frames -> faces and landmarks -> person masks -> cameras by COLMAP -> the canonical head
+// frame -> visual hull -> depth maps. Every stage writes what it made into the output folder for
+// inspection; the stage runner (recon/stage_runner.h) loads a stage whose outputs were made from
+// the same inputs instead of redoing it.
+//
+// Output folder:
+//   frames/frame-NNNNN.png   the kept frames;  frames.json  the frame table
+//   faces.json               per kept frame: face box, score, 68 landmarks
+//   masks/mask-NNNNN.png     person masks (255 person)
+//   colmap/                  COLMAP's workspace and logs; colmap/model the text model
+//   cameras.json             registered frames, in the head frame (formats/README.md)
+//   hull.ply, hull.vdb       the visual hull (mesh; OpenVDB bool grid "hull")
+//   hull.json                azimuths, confident ranges, per-vertex confidence
+//   depth/depth-NNNNN.png    uint16 camera z in 0.1 mm per registered frame (0: none)
+//   preview.png              the middle frame with its mask and landmarks beside the hull and cameras
+//   run.json                 stages with timings, parameters, warnings, measures
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formats/cameras.h"
+#include "recon/a_head_shape/colmap_sfm.h"
+#include "recon/a_head_shape/depth_maps.h"
+#include "recon/a_head_shape/face_landmarks.h"
+#include "recon/a_head_shape/head_alignment.h"
+#include "recon/a_head_shape/person_mask.h"
+#include "recon/a_head_shape/video_frames.h"
+#include "recon/a_head_shape/visual_hull.h"
+#include "recon/stage_runner.h"
+
+namespace hair {
+
+struct HeadShapeOptions {
+  FrameSamplingOptions frames;
+  FaceOptions faces;
+  PersonMaskOptions masks;
+  ColmapOptions colmap;
+  HeadAlignmentOptions alignment;
+  VisualHullOptions hull;
+  DepthOptions depth;
+  /// COLMAP's features are taken inside the person mask above the chin and at least this many
+  /// face heights (of the frame's dlib face box) inside its outline. Off by default: a margin of
+  /// 0.05 brought the focal length of a short bob selfie from 12% short to 3% (the head frame's
+  /// scale from 1.16 to 1.05) but took a waist-length selfie's from 13% long to 16% and lost its
+  /// true style, and changed nothing that matters on 80-frame scenes (benchmarks/RESULTS.md, "The
+  /// head frame's scale").
+  double feature_margin = 0;
+  /// Fewer kept frames than this is an error.
+  int min_frames = 8;
+  /// Fewer registered frames than this (or than this fraction of the kept ones) is an error.
+  int min_registered = 6;
+  double min_registered_fraction = 0.3;
+  /// Views spanning less than this are an error, degrees; below `warn_coverage` a warning (the
+  /// paper needs 90 degrees; below it the database fills in what is unseen).
+  double min_coverage = 15;
+  double warn_coverage = 90;
+  /// Skip the depth maps (they are only needed from stage B on).
+  bool depth_maps = true;
+
+  void Check() const;
+};
+
+struct HeadShapeResult {
+  FrameTable frame_table;
+  std::vector<cv::Mat> images;                       // Kept frames.
+  std::vector<std::optional<FaceDetection>> faces;   // Per kept frame.
+  std::vector<cv::Mat> masks;                        // Per kept frame.
+  std::vector<int> registered;                       // Per kept frame: 1 when COLMAP placed it.
+  ColmapResult sfm;                                  // Model frame.
+  HeadAlignment alignment;                           // Cameras in the head frame.
+  std::vector<std::size_t> camera_frame;             // Per camera: its kept frame.
+  VisualHull hull;
+  std::vector<cv::Mat> depths;                       // Per camera (empty when not computed).
+  std::vector<StageRecord> stages;
+  std::vector<std::string> warnings;
+  double coverage_degrees = 0;
+};
+
+/// Runs part A on `video` with `runner` (its folder is the output folder; run.json's top level).
+/// Throws IoError (unreadable video, COLMAP missing or failing), FormatError (no frames),
+/// ValueError (no face, too few frames or registrations, views too narrow), each naming the reason
+/// and what would fix it; run.json is then written with the error and nothing is presented as a
+/// result (cameras.json and the hull are written last).
+HeadShapeResult RunRoughHeadShape(const std::filesystem::path& video, const HeadShapeOptions& options, StageRunner& runner);
+
+}  // namespace hair

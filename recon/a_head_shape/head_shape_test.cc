@@ -1,0 +1,390 @@
+// Unit tests of stage A's parts: similarity and camera transfer, view confidence, visual hull,
+// COLMAP's text model, frame extraction, person masks, depth files.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <thread>
+
+#include "base/errors.h"
+#include "formats/example_model.h"
+#include "formats/image_files.h"
+#include "formats/vec3.h"
+#include "recon/a_head_shape/colmap_sfm.h"
+#include "recon/a_head_shape/depth_maps.h"
+#include "recon/a_head_shape/head_alignment.h"
+#include "recon/a_head_shape/person_mask.h"
+#include "recon/a_head_shape/segmentation_network.h"
+#include "recon/a_head_shape/video_frames.h"
+#include "recon/a_head_shape/visual_hull.h"
+#include "scenes/camera_path.h"
+#include "scenes/render.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+fs::path TestFolder(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("hair_frontend_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+CameraIntrinsics Intrinsics(int width, int height, double f) {
+  CameraIntrinsics k;
+  k.width = width, k.height = height, k.fx = k.fy = f, k.cx = 0.5 * (width - 1), k.cy = 0.5 * (height - 1);
+  return k;
+}
+
+TEST(Similarity, FitRecoversAKnownTransformAndMovesCamerasWithThePoints) {
+  Similarity truth;
+  truth.scale = 2.5;
+  const double a = 0.7;  // About z, then the translation.
+  truth.rotation = {std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1};
+  truth.translation = {0.3, -1.2, 4.0};
+  SplitMix64 random(7);
+  std::vector<Vec3> from, to;
+  for (int i = 0; i < 20; ++i) {
+    from.push_back({random.Uniform() - 0.5, random.Uniform() - 0.5, random.Uniform() - 0.5});
+    to.push_back(truth.Apply(from.back()));
+  }
+  const Similarity fit = FitSimilarity(from, to);
+  EXPECT_NEAR(fit.scale, 2.5, 1e-9);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(fit.rotation[std::size_t(k)], truth.rotation[std::size_t(k)], 1e-9);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fit.translation[std::size_t(k)], truth.translation[std::size_t(k)], 1e-9);
+  EXPECT_THROW(FitSimilarity({from[0], from[1]}, {to[0], to[1]}), ValueError);
+
+  // A point and the cameras moved together: the same pixel, the depth times the scale.
+  CameraRig rig;
+  rig.intrinsics = Intrinsics(640, 480, 600);
+  CameraFrame frame;
+  frame.world_to_camera = LookAt({0.4, 0.2, 1.0}, {0, 0, 0});
+  rig.frames.push_back(frame);
+  const CameraRig moved = truth.Apply(rig);
+  for (const Vec3& p : from) {
+    const auto before = rig.Project(0, p), after = moved.Project(0, truth.Apply(p));
+    EXPECT_NEAR(before[0], after[0], 1e-6);
+    EXPECT_NEAR(before[1], after[1], 1e-6);
+    EXPECT_NEAR(after[2], 2.5 * before[2], 1e-9);
+  }
+}
+
+TEST(ViewConfidence, OneInsideTheRangesAndAGaussianOfTheAngleOutside) {
+  const double d = std::numbers::pi / 180;
+  // Cameras from -30 to +30 degrees: confident from -120 to -60 and from 60 to 120.
+  const std::array<double, 4> ranges{-120 * d, -60 * d, 60 * d, 120 * d};
+  EXPECT_EQ(ViewConfidence(ranges, -90 * d), 1.0);
+  EXPECT_EQ(ViewConfidence(ranges, 100 * d), 1.0);
+  const double sigma = std::numbers::pi / 18;
+  EXPECT_NEAR(ViewConfidence(ranges, 0), std::exp(-std::pow(60 * d, 2) / (2 * sigma * sigma)), 1e-12);
+  EXPECT_NEAR(ViewConfidence(ranges, 130 * d), std::exp(-std::pow(10 * d, 2) / (2 * sigma * sigma)), 1e-12);
+  EXPECT_NEAR(ViewConfidence(ranges, 180 * d), std::exp(-std::pow(60 * d, 2) / (2 * sigma * sigma)), 1e-12);  // Wraps at pi.
+  EXPECT_NEAR(HeadAzimuth({1, 1.72, 0}), std::numbers::pi / 2, 1e-12);
+}
+
+// Cameras on three rings around a sphere and the sphere's analytic silhouettes.
+struct SphereViews {
+  CameraRig rig;
+  std::vector<cv::Mat> masks;
+  Vec3 centre{0, 1.72, 0};
+  double radius = 0.1;
+};
+
+SphereViews MakeSphereViews() {
+  SphereViews s;
+  s.rig.intrinsics = Intrinsics(160, 120, 150);
+  for (double elevation : {-0.4, 0.0, 0.5}) {
+    for (int i = 0; i < 8; ++i) {
+      const double azimuth = 2 * std::numbers::pi * i / 8 + elevation;
+      const Vec3 eye{s.centre[0] + 0.8 * std::cos(elevation) * std::sin(azimuth), s.centre[1] + 0.8 * std::sin(elevation),
+                     s.centre[2] + 0.8 * std::cos(elevation) * std::cos(azimuth)};
+      CameraFrame f;
+      f.world_to_camera = LookAt(eye, s.centre);
+      s.rig.frames.push_back(f);
+      cv::Mat mask = cv::Mat::zeros(120, 160, CV_8U);
+      for (int y = 0; y < 120; ++y) {
+        for (int x = 0; x < 160; ++x) {
+          const auto ray = PixelRay(s.rig.intrinsics, f.world_to_camera, x, y);
+          const Vec3 oc{ray[0] - s.centre[0], ray[1] - s.centre[1], ray[2] - s.centre[2]};
+          const double b = oc[0] * ray[3] + oc[1] * ray[4] + oc[2] * ray[5];
+          const double c = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - s.radius * s.radius;
+          if (b * b - c >= 0) mask.at<unsigned char>(y, x) = 255;
+        }
+      }
+      s.masks.push_back(mask);
+    }
+  }
+  return s;
+}
+
+double SphereIoU(const VisualHull& hull, const SphereViews& s) {
+  std::size_t inter = 0, uni = 0;
+  for (int z = 0; z < hull.dims[2]; ++z) {
+    for (int y = 0; y < hull.dims[1]; ++y) {
+      for (int x = 0; x < hull.dims[0]; ++x) {
+        const double p[3] = {hull.origin[0] + x * hull.voxel_size - s.centre[0], hull.origin[1] + y * hull.voxel_size - s.centre[1],
+                             hull.origin[2] + z * hull.voxel_size - s.centre[2]};
+        const bool inside = p[0] * p[0] + p[1] * p[1] + p[2] * p[2] <= s.radius * s.radius;
+        const bool carved = hull.occupied[hull.Index(x, y, z)] != 0;
+        inter += inside && carved, uni += inside || carved;
+      }
+    }
+  }
+  return double(inter) / double(uni);
+}
+
+TEST(VisualHull, CarvesASphereFromItsSilhouettesAndToleratesAWrongMask) {
+  SphereViews s = MakeSphereViews();
+  VisualHullOptions options;
+  options.voxel_size = 0.005;
+  const VisualHull hull = CarveVisualHull(s.rig, s.masks, options);
+  // 24 views of a sphere: the hull is the sphere with small polyhedral caps between the views.
+  EXPECT_GT(SphereIoU(hull, s), 0.85);
+  // One empty mask (a failed segmentation) is outvoted...
+  s.masks[5].setTo(0);
+  const VisualHull tolerant = CarveVisualHull(s.rig, s.masks, options);
+  EXPECT_GT(SphereIoU(tolerant, s), 0.85);
+  // ...but without tolerance it removes everything that view sees.
+  options.tolerance = 0;
+  EXPECT_THROW(CarveVisualHull(s.rig, s.masks, options), ValueError);
+  // The mesh is closed around the sphere, and confidence follows the azimuth.
+  VisualHull meshed = hull;
+  const double d = std::numbers::pi / 180;
+  MeshVisualHull(meshed, {-100 * d, -80 * d, 80 * d, 100 * d});
+  ASSERT_GT(meshed.mesh.num_vertices(), 100u);
+  meshed.mesh.Validate("hull");
+  double side = 0, front = 0;
+  int sides = 0, fronts = 0;
+  for (std::size_t v = 0; v < meshed.mesh.num_vertices(); ++v) {
+    const float* p = &meshed.mesh.vertices[3 * v];
+    const double r = std::hypot(p[0] - s.centre[0], p[1] - s.centre[1], p[2] - s.centre[2]);
+    EXPECT_NEAR(r, s.radius, 0.02);
+    const double g = std::abs(HeadAzimuth({p[0], p[1], p[2]})) / d;
+    if (g > 82 && g < 98) side += meshed.confidence[v], ++sides;
+    if (g < 30) front += meshed.confidence[v], ++fronts;
+  }
+  EXPECT_NEAR(side / sides, 1.0, 1e-9);
+  EXPECT_LT(front / fronts, 0.01);
+}
+
+TEST(Colmap, ReadsATextModelAndNamesTheLineOfAnError) {
+  const fs::path dir = TestFolder("colmap");
+  std::ofstream(dir / "cameras.txt") << "# Camera list\n1 SIMPLE_PINHOLE 640 480 600 320 240\n";
+  // Identity rotation, translation (0.1, 0, 1); the second image has no 2D points (an empty line).
+  std::ofstream(dir / "images.txt") << "# Image list\n1 1 0 0 0 0.1 0 1 1 frame-00002.png\n10 20 -1\n"
+                                       "2 0.7071067811865476 0 0.7071067811865476 0 0 0 2 1 frame-00000.png\n\n";
+  std::ofstream(dir / "points3D.txt") << "# 3D points\n1 0 0 1 255 255 255 0.5 1 0\n2 0 1 1 255 255 255 1.5 1 0\n";
+  const ColmapResult model = ReadColmapTextModel(dir, {"frame-00000.png", "frame-00001.png", "frame-00002.png"});
+  ASSERT_EQ(model.rig.frames.size(), 2u);
+  EXPECT_EQ(model.registered, (std::vector<int>{1, 0, 1}));
+  EXPECT_EQ(model.rig.frames[0].index, 0);  // Sorted by position in the list.
+  EXPECT_NEAR(model.rig.intrinsics.cx, 319.5, 1e-12);  // COLMAP's pixel centres are at +0.5.
+  EXPECT_NEAR(model.rig.intrinsics.fx, 600, 1e-12);
+  // 90 degrees about y: x_cam = z_world.
+  EXPECT_NEAR(model.rig.frames[0].world_to_camera[2], 1.0, 1e-9);
+  EXPECT_NEAR(model.rig.frames[1].world_to_camera[3], 0.1, 1e-12);
+  EXPECT_EQ(model.num_points, 2);
+  EXPECT_NEAR(model.mean_reprojection_error, 1.0, 1e-12);
+
+  std::ofstream(dir / "images.txt") << "# Image list\n1 1 0 0 0 0.1 0 1 1 other.png\n\n";
+  try {
+    ReadColmapTextModel(dir, {"frame-00000.png"});
+    FAIL() << "an unknown image was accepted";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("images.txt:2"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "images.txt") << "1 1 0 0 zero 0.1 0 1 1 frame-00000.png\n\n";
+  EXPECT_THROW(ReadColmapTextModel(dir, {"frame-00000.png"}), FormatError);
+  EXPECT_THROW(RunColmap({dir / "x.png"}, {}, [] { ColmapOptions o; o.binary = "/nonexistent/colmap"; return o; }(), dir / "work"), IoError);
+  fs::remove_all(dir);
+}
+
+TEST(Colmap, MutatedModelsGiveFormatErrorsNotCrashes) {
+  const fs::path dir = TestFolder("colmap_fuzz");
+  const std::string cameras = "# Camera list\n1 SIMPLE_PINHOLE 640 480 600 320 240\n";
+  const std::string images = "# Image list\n1 1 0 0 0 0.1 0 1 1 frame-00000.png\n10 20 -1\n2 1 0 0 0 0 0 2 1 frame-00001.png\n\n";
+  const std::string points = "# 3D points\n1 0 0 1 255 255 255 0.5 1 0\n";
+  SplitMix64 random(11);
+  int parsed = 0, refused = 0;
+  for (int round = 0; round < 300; ++round) {
+    std::string texts[3] = {cameras, images, points};
+    std::string& victim = texts[round % 3];
+    // Flip, delete or insert a few characters, sometimes a whole line.
+    for (int edit = 0; edit < 1 + round % 4; ++edit) {
+      const std::size_t at = std::size_t(random.Uniform() * double(victim.size()));
+      const int kind = int(random.Uniform() * 3);
+      const char c = " 0123456789.-e\nxNAN#"[std::size_t(random.Uniform() * 21)];
+      if (kind == 0 && at < victim.size()) victim[at] = c;
+      if (kind == 1 && at < victim.size()) victim.erase(at, 1 + std::size_t(random.Uniform() * 8));
+      if (kind == 2) victim.insert(at, 1, c);
+    }
+    std::ofstream(dir / "cameras.txt") << texts[0];
+    std::ofstream(dir / "images.txt") << texts[1];
+    std::ofstream(dir / "points3D.txt") << texts[2];
+    try {
+      const ColmapResult model = ReadColmapTextModel(dir, {"frame-00000.png", "frame-00001.png"});
+      for (const CameraFrame& f : model.rig.frames) {
+        for (double v : f.world_to_camera) ASSERT_TRUE(std::isfinite(v));
+      }
+      ++parsed;
+    } catch (const FormatError&) {
+      ++refused;
+    } catch (const IoError&) {
+      ++refused;
+    }
+  }
+  EXPECT_GT(parsed, 0);
+  EXPECT_GT(refused, 0);
+  fs::remove_all(dir);
+}
+
+// A textured test video: a pattern that moves, with one frame smeared.
+fs::path WriteVideo(const fs::path& dir, int frames, int blurred_frame) {
+  const fs::path path = dir / "clip.avi";
+  cv::VideoWriter writer(path.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(320, 240));
+  EXPECT_TRUE(writer.isOpened());
+  cv::Mat pattern(240, 320, CV_8UC3);
+  cv::randu(pattern, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::GaussianBlur(pattern, pattern, cv::Size(3, 3), 0);
+  for (int i = 0; i < frames; ++i) {
+    cv::Mat frame;
+    const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, i, 0, 1, 0);
+    cv::warpAffine(pattern, frame, shift, pattern.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+    if (i == blurred_frame) cv::blur(frame, frame, cv::Size(15, 1));  // Motion blur.
+    writer.write(frame);
+  }
+  writer.release();
+  return path;
+}
+
+TEST(VideoFrames, SamplesTheRateDropsBlurredFramesAndRefusesBadFiles) {
+  const fs::path dir = TestFolder("video");
+  const fs::path video = WriteVideo(dir, 60, 30);
+  FrameSamplingOptions options;
+  options.fps = 10;
+  const FrameTable table = ExtractFrames(video, options, dir / "frames");
+  EXPECT_EQ(table.video_frames, 60);
+  ASSERT_EQ(table.frames.size(), 20u);  // Every third frame of 30 fps.
+  EXPECT_EQ(table.frames[10].index, 30);
+  EXPECT_TRUE(table.frames[10].blurred);
+  EXPECT_EQ(table.Kept().size(), 19u);
+  EXPECT_TRUE(fs::exists(dir / "frames" / table.Kept().back()->file));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "frames"), fs::directory_iterator()), 19);
+  // A frame budget spreads the frames over the whole video.
+  options.max_frames = 5;
+  const FrameTable few = ExtractFrames(video, options, dir / "few");
+  ASSERT_EQ(few.frames.size(), 5u);
+  EXPECT_EQ(few.frames.front().index, 0);
+  EXPECT_EQ(few.frames.back().index, 57);
+
+  std::ofstream(dir / "notes.mp4") << "not a video at all";
+  EXPECT_THROW(ExtractFrames(dir / "notes.mp4", options, dir / "bad"), IoError);
+  EXPECT_THROW(ExtractFrames(dir / "missing.mp4", options, dir / "bad"), IoError);
+  // Truncated: the container says 60 frames, a third of them decode.
+  const std::uintmax_t size = fs::file_size(video);
+  fs::copy_file(video, dir / "cut.avi");
+  fs::resize_file(dir / "cut.avi", size / 3);
+  try {
+    ExtractFrames(dir / "cut.avi", options, dir / "cut");
+    FAIL() << "a truncated video was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.avi"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(VideoFrames, AppliesRotationMetadata) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh installs it)";
+  const fs::path dir = TestFolder("rotation");
+  const fs::path video = WriteVideo(dir, 12, -1);
+  // A phone's portrait video: landscape pixels with a rotation of 90 degrees in the metadata.
+  // (ffmpeg writes the rotation when it copies a stream, not when it encodes one.)
+  const std::string command = "ffmpeg -loglevel error -y -i '" + video.string() + "' -c:v libx264 '" + (dir / "landscape.mp4").string() +
+                              "' && ffmpeg -loglevel error -y -i '" + (dir / "landscape.mp4").string() + "' -c copy -metadata:s:v rotate=90 '" +
+                              (dir / "portrait.mp4").string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const FrameTable table = ExtractFrames(dir / "portrait.mp4", FrameSamplingOptions(), dir / "frames");
+  EXPECT_EQ(table.width, 240);
+  EXPECT_EQ(table.height, 320);
+  fs::remove_all(dir);
+}
+
+TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
+  // A textured grey background and a "person": a skin-coloured head with dark hair above it, a
+  // neck and a shirt below.
+  cv::Mat image(240, 320, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(150), cv::Scalar::all(210));
+  cv::Mat truth = cv::Mat::zeros(240, 320, CV_8U);
+  cv::ellipse(image, cv::Point(160, 95), cv::Size(48, 50), 0, 0, 360, cv::Scalar(40, 50, 70), cv::FILLED);   // Hair.
+  cv::ellipse(image, cv::Point(160, 115), cv::Size(38, 48), 0, 0, 360, cv::Scalar(120, 150, 205), cv::FILLED);  // Face.
+  cv::rectangle(image, cv::Rect(140, 150, 40, 30), cv::Scalar(110, 140, 195), cv::FILLED);                    // Neck.
+  cv::rectangle(image, cv::Rect(95, 175, 130, 65), cv::Scalar(160, 60, 30), cv::FILLED);                      // Shirt.
+  cv::rectangle(truth, cv::Rect(140, 150, 40, 30), cv::Scalar(255), cv::FILLED);
+  cv::ellipse(truth, cv::Point(160, 95), cv::Size(48, 50), 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  cv::ellipse(truth, cv::Point(160, 115), cv::Size(38, 48), 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(truth, cv::Rect(95, 175, 130, 65), cv::Scalar(255), cv::FILLED);
+  FaceDetection face;
+  face.box = cv::Rect(128, 85, 64, 64);
+  const auto masks = ComputePersonMasks({image, image}, {face, std::nullopt}, PersonMaskOptions());
+  ASSERT_EQ(masks.size(), 2u);
+  EXPECT_GT(MaskIoU(masks[0], truth), 0.9);
+  EXPECT_GT(MaskIoU(masks[1], truth), 0.9);  // From its neighbour.
+  EXPECT_THROW(ComputePersonMasks({image}, {std::nullopt}, PersonMaskOptions()), ValueError);
+}
+
+TEST(PersonMask, AGraphCutIsTheSameWhateverTheThreadAndWhateverRanBeforeIt) {
+  // Pure noise: GrabCut's k-means start decides the cut.
+  cv::Mat image(120, 160, CV_8UC3);
+  cv::theRNG().state = 12345;
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::Mat seeds(image.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
+  cv::circle(seeds, cv::Point(80, 60), 40, cv::Scalar(cv::GC_PR_FGD), cv::FILLED);
+  cv::circle(seeds, cv::Point(80, 60), 5, cv::Scalar(cv::GC_FGD), cv::FILLED);
+  seeds.row(0).setTo(cv::GC_BGD);
+  auto cut = [&] {
+    cv::Mat s = seeds.clone();
+    ReproducibleGrabCut(image, s, 3);
+    return cv::Mat((s == cv::GC_FGD) | (s == cv::GC_PR_FGD));
+  };
+  const cv::Mat first = cut();
+  for (int i = 0; i < 1000; ++i) cv::theRNG().next();
+  const cv::Mat again = cut();
+  cv::Mat other;
+  std::thread([&] {
+    for (int i = 0; i < 77; ++i) cv::theRNG().next();
+    other = cut();
+  }).join();
+  EXPECT_EQ(cv::countNonZero(first != again), 0);
+  EXPECT_EQ(cv::countNonZero(first != other), 0);
+  // OpenCV's own grabCut with the generator where other work left it cuts otherwise.
+  auto plain = [&](std::uint64_t state) {
+    cv::Mat s = seeds.clone(), background, foreground;
+    cv::theRNG().state = state;
+    cv::grabCut(image, s, cv::Rect(), background, foreground, 3, cv::GC_INIT_WITH_MASK);
+    return cv::Mat((s == cv::GC_FGD) | (s == cv::GC_PR_FGD));
+  };
+  int differing = 0;
+  const cv::Mat reference = plain(1);
+  for (std::uint64_t state = 2; state < 12; ++state) differing += cv::countNonZero(plain(state * 7919) != reference) > 0 ? 1 : 0;
+  EXPECT_GT(differing, 0);
+}
+
+TEST(DepthFiles, RoundTripInTenthsOfAMillimetre) {
+  cv::Mat depth(4, 5, CV_32F, cv::Scalar(0));
+  depth.at<float>(1, 2) = 0.61234f;
+  depth.at<float>(3, 4) = 1.5f;
+  const cv::Mat back = DepthFromPng16(DepthToPng16(depth));
+  EXPECT_NEAR(back.at<float>(1, 2), 0.6123f, 1e-6);
+  EXPECT_EQ(back.at<float>(0, 0), 0.0f);
+  EXPECT_THROW(DepthFromPng16(cv::Mat(2, 2, CV_8U)), FormatError);
+}
+
+}  // namespace
+}  // namespace hair

@@ -1,0 +1,47 @@
+// Person masks S_i (the paper, section A, uses a semantic segmentation network): automatic, from
+// the face and graph cuts. The frame with the surest face is cut by GrabCut (colour models of
+// person and background, a graph cut between them) seeded by the face box: the inner face is
+// person, the frame's edges away from the head are background. Every other frame is cut from its
+// neighbour's mask, outwards in time (eroded: person; dilated: unknown), its own face, when found,
+// held as person: the temporal model. Optionally a user-supplied segmentation network (ONNX or
+// Caffe, through OpenCV's dnn module) replaces the cut.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/progress.h"
+#include "recon/a_head_shape/face_landmarks.h"
+
+namespace hair {
+
+struct PersonMaskOptions {
+  /// The cut runs at this width, pixels (masks are scaled back up): GrabCut's cost grows with the
+  /// pixel count, and the hull needs no finer silhouettes.
+  int work_width = 320;
+  /// GrabCut iterations per frame.
+  int iterations = 4;
+  /// A frame without a face takes its neighbour's mask: the band that stays unknown around it,
+  /// as a fraction of the work width (head motion between frames).
+  double propagation_band = 0.04;
+  /// ONNX or Caffe person segmentation model (empty: the graph cut). Its output channel 0 (or the
+  /// class `person_class`) is read as a person probability at the model's input size.
+  std::string network;
+  int person_class = 15;  // PASCAL VOC's "person", the usual class set of such models.
+  int network_input = 513;
+
+  void Check() const;
+};
+
+/// One CV_8U mask (255 person) per image, of the image's size. Throws ValueError when no image
+/// has a face (nothing to seed the cut with), IoError when the network cannot be read.
+std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, const std::vector<std::optional<FaceDetection>>& faces,
+                                        const PersonMaskOptions& options, const ProgressCallback& progress = {});
+
+/// Intersection over union of two masks (non-zero is inside); 1 when both are empty.
+double MaskIoU(const cv::Mat& a, const cv::Mat& b);
+
+}  // namespace hair

@@ -1,0 +1,242 @@
+#include "recon/b_strands_2d/hair_segmentation.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/errors.h"
+#include "recon/a_head_shape/segmentation_network.h"
+
+namespace hair {
+
+void HairSegmentationOptions::Check() const {
+  if (work_width < 64 || work_width > 4096) throw ValueError("hair masks: the work width must be in [64, 4096] pixels");
+  if (iterations < 1 || iterations > 20) throw ValueError("hair masks: GrabCut iterations must be in [1, 20]");
+  if (!(hairline_above_brows >= 0 && hairline_above_brows < 3)) throw ValueError("hair masks: the hairline height must be in [0, 3) face heights");
+  if (!(face_shrink >= 0 && face_shrink < 0.9)) throw ValueError("hair masks: the face shrink must be in [0, 0.9)");
+  if (!(edge_softness >= 0 && edge_softness < 50)) throw ValueError("hair masks: the edge softness must be in [0, 50) pixels");
+  if (network_input < 16 || network_input > 4096) throw ValueError("hair masks: the network input must be in [16, 4096] pixels");
+  orientation.Check();
+}
+
+std::optional<SkinColour> FaceSkinColour(const std::vector<cv::Point2f>& face, double scale, const cv::Mat& image) {
+  if (face.size() != 68) return std::nullopt;
+  // The cheeks and nose: the diamond between landmarks 2, 14, 28 and 33.
+  std::vector<cv::Point> corners;
+  for (int k : {2, 14, 28, 33}) corners.push_back(face[std::size_t(k)] * float(scale));
+  std::vector<cv::Point> hull;
+  cv::convexHull(corners, hull);
+  cv::Mat inside = cv::Mat::zeros(image.size(), CV_8U), lab;
+  cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+  cv::cvtColor(image, lab, cv::COLOR_BGR2Lab);
+  std::array<std::vector<float>, 3> channels;
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x)
+      if (inside.at<std::uint8_t>(y, x))
+        for (int c = 0; c < 3; ++c) channels[std::size_t(c)].push_back(float(lab.at<cv::Vec3b>(y, x)[c]));
+  if (channels[0].size() < 20) return std::nullopt;
+  // Robust per channel (median, MAD): cheeks hold shadows, stubble and nostrils too. The spread
+  // is capped: shading spreads lightness, and hair differs from skin mostly in lightness.
+  SkinColour skin;
+  const float floors[3] = {6.0f, 2.5f, 2.5f};  // Lab units (OpenCV's 8-bit scaling).
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::vector<float>& v = channels[c];
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    skin.median[c] = v[v.size() / 2];
+    for (float& x : v) x = std::abs(x - skin.median[c]);
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    skin.spread[c] = std::clamp(1.4826f * v[v.size() / 2], floors[c], 2 * floors[c]);
+  }
+  return skin;
+}
+
+MaskScore ScoreHairMask(const cv::Mat& probability, const cv::Mat& truth) {
+  CV_Assert(probability.size() == truth.size());
+  const cv::Mat estimate = probability > 0.5f, real = truth > 0;
+  const double inter = cv::countNonZero(estimate & real), uni = cv::countNonZero(estimate | real);
+  MaskScore score;
+  score.iou = uni == 0 ? 1.0 : inter / uni;
+  score.accuracy = 1.0 - double(cv::countNonZero(estimate != real)) / double(truth.total());
+  return score;
+}
+
+namespace {
+
+// Seeds from texture alone: coherent orientation (hair) against flat or chaotic regions.
+void TextureSeeds(const cv::Mat& work, const HairSegmentationOptions& options, cv::Mat& seeds) {
+  OrientationMap map = ComputeOrientationMap(work, options.orientation);
+  cv::Mat coherence;
+  cv::GaussianBlur(map.confidence, coherence, cv::Size(), 0.03 * work.cols);
+  std::vector<float> values(coherence.begin<float>(), coherence.end<float>());
+  auto quantile = [&](double q) {
+    std::vector<float> v = values;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(q * double(v.size() - 1)), v.end());
+    return v[std::size_t(q * double(v.size() - 1))];
+  };
+  const float low = quantile(0.25), mid = quantile(0.5), high = quantile(0.8);
+  // The photographed hair is the subject: sure hair only in the central region.
+  const cv::Rect centre(work.cols / 5, work.rows / 6, work.cols * 3 / 5, work.rows * 2 / 3);
+  for (int y = 0; y < work.rows; ++y) {
+    for (int x = 0; x < work.cols; ++x) {
+      const float c = coherence.at<float>(y, x);
+      std::uint8_t label = c > mid ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      if (c >= high && centre.contains({x, y})) label = cv::GC_FGD;
+      if (c <= low) label = cv::GC_BGD;
+      seeds.at<std::uint8_t>(y, x) = label;
+    }
+  }
+}
+
+cv::Mat SkinDistance(const cv::Mat& work, const SkinColour& skin) {
+  cv::Mat lab, distance(work.size(), CV_32F);
+  cv::cvtColor(work, lab, cv::COLOR_BGR2Lab);
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x) {
+      const cv::Vec3b v = lab.at<cv::Vec3b>(y, x);
+      float d = 0;
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(float(v[c]) - skin.median[std::size_t(c)]) / skin.spread[std::size_t(c)]);
+      distance.at<float>(y, x) = d;
+    }
+  return distance;
+}
+
+// Seeds from the person mask, the face and the head's projected position.
+bool HeadSeeds(const cv::Mat& work, const HairCues& cues, double scale, const HairSegmentationOptions& options, cv::Mat& seeds) {
+  const bool has_face = cues.face.size() == 68;
+  if (!has_face && !cues.head_centre) return false;
+  cv::Point2f centre;
+  double radius = 0;
+  if (has_face) {
+    // From the landmarks (they fit the image better than the head frame's projection): the
+    // cranium's centre sits above the jaw's widest points.
+    const cv::Point2f left = cues.face[0] * float(scale), right = cues.face[16] * float(scale);
+    const double width = cv::norm(right - left);
+    centre = 0.5f * (left + right) - cv::Point2f(0, float(0.25 * width));
+    radius = 0.62 * width;
+    if (cues.head_centre && cues.head_radius * scale > radius) radius = cues.head_radius * scale;  // A turned face looks narrow.
+  } else {
+    centre = *cues.head_centre * float(scale), radius = cues.head_radius * scale;
+  }
+  cv::Mat person;
+  if (!cues.person.empty()) cv::resize(cues.person, person, seeds.size(), 0, 0, cv::INTER_NEAREST);
+  else person = cv::Mat(seeds.size(), CV_8U, cv::Scalar(255));
+  double chin = centre.y + 0.9 * radius, hairline = centre.y - 0.5 * radius;
+  std::vector<cv::Point> face_polygon;
+  if (has_face) {
+    std::vector<cv::Point2f> outline;
+    for (int k = 0; k <= 16; ++k) outline.push_back(cues.face[std::size_t(k)] * float(scale));
+    for (int k = 26; k >= 17; --k) outline.push_back(cues.face[std::size_t(k)] * float(scale));
+    cv::Point2f mid(0, 0);
+    for (const cv::Point2f& p : outline) mid += p;
+    mid *= 1.0f / float(outline.size());
+    for (const cv::Point2f& p : outline) face_polygon.push_back(mid + (p - mid) * float(1 - options.face_shrink));
+    const double brows = 0.5 * (cues.face[19].y + cues.face[24].y) * scale;
+    chin = cues.face[8].y * scale;
+    hairline = brows - options.hairline_above_brows * (chin - brows);
+  }
+  // Skin: this face's cheeks, or the video's skin colour when the face is not seen.
+  cv::Mat skin_distance;
+  std::optional<SkinColour> skin = has_face ? FaceSkinColour(cues.face, scale, work) : cues.skin;
+  if (skin) skin_distance = SkinDistance(work, *skin);
+  for (int y = 0; y < seeds.rows; ++y) {
+    for (int x = 0; x < seeds.cols; ++x) {
+      std::uint8_t& label = seeds.at<std::uint8_t>(y, x);
+      const double d = std::hypot(x - centre.x, y - centre.y);
+      // An unsure person mask (a single photo's cut) may have missed hair around the head.
+      if (person.at<std::uint8_t>(y, x) == 0 && (cues.person_is_sure || d > 1.5 * radius)) {
+        label = cv::GC_BGD;
+        continue;
+      }
+      const float skin = skin_distance.empty() ? 1e9f : skin_distance.at<float>(y, x);
+      const bool in_person = person.at<std::uint8_t>(y, x) > 0;
+      label = cv::GC_PR_BGD;
+      if (in_person && d < 1.3 * radius && y < chin) label = cv::GC_PR_FGD;
+      // Sure hair: between the hairline and the top of the cranium (the head's circle).
+      if (in_person && d < 0.95 * radius && y < hairline) label = cv::GC_FGD;
+      if (cues.back_view && d < 0.8 * radius && y < centre.y + 0.3 * radius) label = cv::GC_FGD;
+      // Skin-coloured: probably not hair (the cut decides; a shadowed cheek can match brown hair).
+      if (skin < options.skin_distance) label = cv::GC_PR_BGD;
+      else if (skin < 2 * options.skin_distance && label == cv::GC_FGD) label = cv::GC_PR_FGD;
+    }
+  }
+  if (!face_polygon.empty()) {
+    // The face is skin, where it looks like skin: landmarks of a turned face (or of the generic
+    // head projected) can reach over hair.
+    cv::Mat polygon = cv::Mat::zeros(seeds.size(), CV_8U);
+    cv::fillPoly(polygon, std::vector<std::vector<cv::Point>>{face_polygon}, cv::Scalar(255));
+    for (int y = 0; y < seeds.rows; ++y)
+      for (int x = 0; x < seeds.cols; ++x) {
+        if (!polygon.at<std::uint8_t>(y, x)) continue;
+        const bool skin_like = skin_distance.empty() || skin_distance.at<float>(y, x) < options.skin_distance;
+        seeds.at<std::uint8_t>(y, x) = skin_like ? cv::GC_BGD : cv::GC_PR_BGD;
+      }
+  }
+  return true;
+}
+
+}  // namespace
+
+cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options) {
+  options.Check();
+  if (image.empty() || image.type() != CV_8UC3) throw ValueError("hair masks: expected an 8-bit BGR image");
+  if (!options.network.empty()) {
+    static thread_local std::string loaded;
+    static thread_local cv::dnn::Net net;
+    if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
+    return NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
+  }
+  const double scale = std::min(1.0, double(options.work_width) / image.cols);
+  cv::Mat work;
+  cv::resize(image, work, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::Mat seeds(work.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
+  if (!HeadSeeds(work, cues, scale, options, seeds)) TextureSeeds(work, options, seeds);
+  cv::Mat hair;
+  if (cv::countNonZero(seeds == cv::GC_FGD) == 0 && cv::countNonZero(seeds == cv::GC_PR_FGD) == 0) {
+    hair = cv::Mat::zeros(work.size(), CV_8U);
+  } else if (cv::countNonZero((seeds == cv::GC_BGD) | (seeds == cv::GC_PR_BGD)) == 0) {
+    hair = cv::Mat(work.size(), CV_8U, cv::Scalar(255));
+  } else {
+    ReproducibleGrabCut(work, seeds, options.iterations);
+    hair = (seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD);
+    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  }
+  cv::Mat probability;
+  hair.convertTo(probability, CV_32F, 1.0 / 255);
+  cv::resize(probability, probability, image.size(), 0, 0, cv::INTER_LINEAR);
+  if (options.edge_softness > 0) cv::GaussianBlur(probability, probability, cv::Size(), options.edge_softness);
+  if (!cues.person.empty() && cues.person_is_sure) probability.setTo(0, cues.person == 0);
+  return probability;
+}
+
+}  // namespace hair
+
+#include "recon/a_head_shape/face_landmarks.h"
+
+namespace hair {
+
+namespace {
+constexpr double kPhotoMinFaceWidth = 0.15;
+}  // namespace
+
+cv::Mat SegmentHairInPhoto(const cv::Mat& image, const FaceOptions& faces, const HairSegmentationOptions& options,
+                           bool* used_face) {
+  const std::vector<std::optional<FaceDetection>> found = DetectFaces({image}, faces);
+  HairCues cues;
+  // A face much smaller than the photo is someone in the background, not the subject.
+  // A single photo's person cut, seeded by the face alone, often leaves the hair out; instead the
+  // photo's border away from the head is background.
+  if (found[0] && found[0]->box.width >= kPhotoMinFaceWidth * image.cols) {
+    cues.face.assign(found[0]->landmarks.begin(), found[0]->landmarks.end());
+    cues.person = cv::Mat(image.size(), CV_8U, cv::Scalar(255));
+    const int border = std::max(2, image.cols / 25);
+    cues.person.rowRange(0, border).setTo(0);
+    cues.person.colRange(0, border).setTo(0);
+    cues.person.colRange(image.cols - border, image.cols).setTo(0);
+    cues.person_is_sure = false;
+  }
+  if (used_face) *used_face = !cues.face.empty();
+  return SegmentHair(image, cues, options);
+}
+
+}  // namespace hair

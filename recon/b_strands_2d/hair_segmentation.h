@@ -1,0 +1,86 @@
+// Hair segmentation (the paper, section B and appendix, trains a network on 13,900 labelled
+// images; no such set is available here): a graph cut (GrabCut's colour models) per image, seeded
+// from what the reconstruction already knows. The face (landmarks) is skin; outside the person
+// mask is background; the top of the head, above the hairline a face implies, is hair; the rest
+// of the head is left to the cut. A frame without a face (back views) takes the head's projected
+// position from the cameras instead. A photo with neither face nor person mask is seeded by
+// texture: hair is where oriented filters respond coherently (the orientation confidence).
+// A user-supplied network (ONNX or Caffe, through OpenCV's dnn) can replace the cut.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "recon/b_strands_2d/orientation_map.h"
+
+namespace hair {
+
+struct HairSegmentationOptions {
+  /// The cut runs at this width, pixels (the probability is scaled back up).
+  int work_width = 320;
+  int iterations = 3;
+  /// Hair seeds lie this far above the brows, in face heights (brows to chin): above the usual
+  /// hairline.
+  double hairline_above_brows = 0.5;
+  /// The face polygon (jaw and brows), shrunk towards its centre by this fraction, is skin.
+  double face_shrink = 0.12;
+  /// Pixels within this many robust deviations (per Lab channel) of the cheeks' colour are skin.
+  double skin_distance = 2.5;
+  /// Softening of the cut's edge for the probability, pixels at full size.
+  double edge_softness = 1.5;
+  /// ONNX or Caffe hair (or face-parsing) network; empty: the graph cut. The channel `hair_class`
+  /// of its output (softmax over channels), or its only channel, is the hair probability.
+  std::string network;
+  int hair_class = 13;   // CelebAMask-HQ's face-parsing classes put hair at 13 (BiSeNet's order).
+  int network_input = 512;
+  OrientationOptions orientation;  // For the texture seeds.
+
+  void Check() const;
+};
+
+/// A skin colour: per Lab channel (OpenCV's 8-bit scaling) a median and a robust spread.
+struct SkinColour {
+  std::array<float, 3> median{}, spread{};
+};
+
+/// The skin colour of a face's cheeks and nose (68 landmarks times `scale` in `image`'s pixels).
+std::optional<SkinColour> FaceSkinColour(const std::vector<cv::Point2f>& face, double scale, const cv::Mat& image);
+
+/// What is known about one image.
+struct HairCues {
+  cv::Mat person;                          // CV_8U, 255 person; empty: unknown.
+  std::vector<cv::Point2f> face;           // 68 landmarks, dlib numbering (empty: no face seen).
+  std::optional<cv::Point2f> head_centre;  // The head's centre projected, pixels.
+  double head_radius = 0;                  // The head's radius projected, pixels.
+  bool back_view = false;                  // The camera sees the back of the head.
+  bool person_is_sure = true;              // Outside `person` is surely not hair.
+  std::optional<SkinColour> skin;          // The person's skin, for frames without a face.
+};
+
+/// A hair probability per pixel, CV_32F in [0, 1], of the image's size. Throws IoError when the
+/// network cannot be read.
+cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options);
+
+/// Intersection over union and pixel accuracy of a probability thresholded at 0.5 against a
+/// truth mask (non-zero is hair).
+struct MaskScore {
+  double iou = 0, accuracy = 0;
+};
+MaskScore ScoreHairMask(const cv::Mat& probability, const cv::Mat& truth);
+
+}  // namespace hair
+
+namespace hair {
+
+struct FaceOptions;
+
+/// One photo on its own: dlib's face and landmarks, then the hair cut with the photo's border away
+/// from the head as background; texture seeds when no face is found. `used_face` says which.
+cv::Mat SegmentHairInPhoto(const cv::Mat& image, const FaceOptions& faces, const HairSegmentationOptions& options,
+                           bool* used_face = nullptr);
+
+}  // namespace hair

@@ -1,0 +1,114 @@
+#include "recon/d_hair_strands/hair_strands.h"
+
+#include <iterator>
+
+#include "base/errors.h"
+#include "base/json_file.h"
+#include "formats/oriented_points.h"
+#include "formats/strand_formats.h"
+#include "index/hair_index.h"
+#include "recon/d_hair_strands/hair_hull.h"
+
+namespace hair {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+const std::vector<std::string> kHairStrandsResults{"hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"};
+
+void HairStrandsOptions::Check() const {
+  query.Check();
+  retrieval.Check();
+  if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
+}
+
+json HairStrandsOptions::ToJson() const {
+  return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
+          {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}}};
+}
+
+namespace {
+
+json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path) {
+  json ranked = json::array();
+  for (const RankedStyle& s : v.retrieval.ranked) {
+    ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}, {"shift_m", s.shift}});
+  }
+  // Its timing is in run.json: this file depends on the inputs only.
+  return {{"index", index_path.string()}, {"styles", v.retrieval.styles}, {"candidates", v.retrieval.candidates}, {"exact", v.retrieval.exact},
+          {"query_points", v.retrieval.query_points}, {"pruned_by", v.pruned_by_hull ? "X_h" : "query strands"}, {"pruning_widened", v.widened},
+          {"ranked", ranked}};
+}
+
+}  // namespace
+
+HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const fs::path& index_path, const HairStrandsOptions& options,
+                                 StageRunner& runner) {
+  options.Check();
+  const fs::path& output = runner.folder();
+  const CameraRig& rig = head.alignment.cameras;
+  json& report = runner.Report();
+  HairStrandsResult r;
+
+  // 1. X_h, the rough hair shape, and whether the frames cut it off below.
+  runner.Run({"hair hull", {{"visibility_tolerance", options.visibility_tolerance}}, {}, [&] {
+                r.hair_hull = HairHull(head.hull.mesh, rig, strands_2d.hair, strands_2d.used, head.depths, options.visibility_tolerance);
+                r.hull_cut_below = HairHullCutBelow(r.hair_hull, rig, strands_2d.used);
+                report["hair_hull"] = {{"vertices", r.hair_hull.num_vertices()}, {"faces", r.hair_hull.num_faces()}, {"area_m2", SurfaceArea(r.hair_hull)},
+                                       {"cut_below", r.hull_cut_below}};
+                if (r.hair_hull.num_faces() == 0) runner.Warn("no hull face is hair in most views that see it; X_h is empty and retrieval prunes by the strands");
+              }, kAlwaysCompute});
+
+  // 2. 3D query strands: lifted onto the depth maps, oriented from the crown and by gravity, merged.
+  runner.Run({"strands 3d", options.ToJson()["query"], {}, [&] {
+                std::vector<std::vector<std::array<double, 3>>> lifted;
+                for (std::size_t i = 0; i < strands_2d.traced.size(); ++i) {
+                  const std::size_t camera = strands_2d.strand_cameras[i];
+                  auto pieces = LiftStrands(strands_2d.traced[i], head.depths[camera], rig, camera, options.query);
+                  lifted.insert(lifted.end(), std::make_move_iterator(pieces.begin()), std::make_move_iterator(pieces.end()));
+                }
+                report["strands_lifted"] = lifted.size();
+                r.flipped = OrientStrands(lifted, options.query);
+                r.query = MergeStrands(std::move(lifted), options.query);
+                if (r.query.num_strands() == 0) throw ValueError("hair: no 3D strand could be lifted (no hair with depth in the strand frames)");
+                report["strands_flipped"] = r.flipped;
+                report["query_strands"] = r.query.num_strands();
+              }, kAlwaysCompute});
+
+  // 3. Retrieval (Eq. 1), the best style placed in the head frame.
+  if (!index_path.empty()) {
+    runner.Run({"retrieval", {index_path.string(), options.database}, {"retrieval.json"}, [&] {
+                  const HairIndex index(index_path);
+                  r.retrieval = RetrieveForVideo(index, r.query, r.hair_hull.num_faces() > 0 ? std::optional<TriangleMesh>(r.hair_hull) : std::nullopt,
+                                                 r.hull_cut_below, options.retrieval, runner.callbacks().progress);
+                  for (const std::string& warning : r.retrieval->warnings) runner.Warn(warning);
+                  r.query = r.retrieval->query;
+                  report["strands_flipped_by_votes"] = r.retrieval->flipped_by_votes;
+                  const RankedStyle& best = r.retrieval->retrieval.ranked[0];
+                  const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
+                  const StyleRecord& style = index.style(best.index);
+                  // The styles live in the generic head's frame, which stage A's head frame is aligned to;
+                  // the query was moved onto the style by `shift`: the style goes the other way.
+                  r.best = ReadHairModel(database / style.source_path);
+                  for (std::size_t p = 0; p < r.best.num_points(); ++p)
+                    for (std::size_t k = 0; k < 3; ++k) r.best.points[3 * p + k] -= best.shift[k];
+                  WriteJsonFile(output / "retrieval.json", RetrievalJson(*r.retrieval, index_path), 1);
+                  report["retrieval"] = {{"styles", r.retrieval->retrieval.styles}, {"candidates", r.retrieval->retrieval.candidates}, {"best_style_id", style.style_id},
+                                         {"best_source", style.source_path}, {"best_mean_distance_m", best.mean_distance},
+                                         {"seconds", r.retrieval->retrieval.seconds_total}};
+                }, kAlwaysCompute});
+  }
+
+  // The results, last.
+  WriteTriangleMesh(r.hair_hull, output / "hair_hull.ply");
+  WriteHairModel(r.query, output / "query_strands.ply", StrandFormat::kPly);
+  if (!r.best.points.empty()) {
+    WriteHairModel(r.best, output / "hair.hair", StrandFormat::kCemYukselHair);
+    WriteHairModel(r.best, output / "hair.data", StrandFormat::kUscData);
+    WriteHairModel(r.best, output / "hair.usda", StrandFormat::kUsda);
+    WriteHairModel(r.best, output / "hair.ply", StrandFormat::kPly);
+  }
+  return r;
+}
+
+}  // namespace hair

@@ -1,0 +1,64 @@
+// Part D of the paper ("3D Hair Strand Estimation"), the second half of stage B of `hairrecon run`,
+// on parts A and B:
+//   hair hull   X_h: the hull's vertices labelled by the mean hair probability of the frames that
+//               see them (above 0.5: hair), the hair faces kept (hair_hull.h);
+//   strands 3d  the 2D strands lifted with the depth maps, oriented, merged to about 100
+//               (query_strands.h);
+//   retrieval   with an index: the top K by Eq. 1 (retrieval/video_retrieval.h), the best style
+//               written in the head frame.
+// Output folder, beside parts A and B (written last):
+//   hair_hull.ply                   X_h
+//   query_strands.ply               the 3D query strands (root to tip)
+//   retrieval.json                  the ranked styles and distances
+//   hair.hair hair.data hair.usda hair.ply   the best style
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "formats/hair_model.h"
+#include "formats/mesh.h"
+#include "recon/a_head_shape/head_shape.h"
+#include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/d_hair_strands/query_strands.h"
+#include "recon/stage_runner.h"
+#include "retrieval/video_retrieval.h"
+
+namespace hair {
+
+struct HairStrandsOptions {
+  QueryStrandOptions query;
+  VideoRetrievalOptions retrieval;
+  /// A hull vertex is seen by a frame when it lies within this of the frame's depth, metres.
+  double visibility_tolerance = 0.01;
+  /// The database folder of the index's style files (empty: the one index.json records).
+  std::string database;
+
+  void Check() const;
+  /// The options as run.json's "hair" parameters record them.
+  nlohmann::json ToJson() const;
+};
+
+struct HairStrandsResult {
+  TriangleMesh hair_hull;                // X_h.
+  bool hull_cut_below = false;           // X_h reaches the frames' bottom edge (RetrievalQuery).
+  HairModel query;                       // 3D query strands (after the direction vote).
+  std::size_t flipped = 0;               // Strands the direction estimate reversed.
+  std::optional<VideoRetrievalResult> retrieval;
+  HairModel best;                        // The best style (empty without an index).
+};
+
+/// The results of part D that are written last; removed at the start of stage B.
+extern const std::vector<std::string> kHairStrandsResults;
+
+/// Runs part D on parts A and B with `runner` (current section). `index` empty: no retrieval.
+/// Throws ValueError (no strands, no style passes the pruning), IoError / FormatError (index,
+/// style file).
+HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const std::filesystem::path& index,
+                                 const HairStrandsOptions& options, StageRunner& runner);
+
+}  // namespace hair

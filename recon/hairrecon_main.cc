@@ -1,8 +1,0 @@
-// hairrecon: the online side -- video in, hair model out.
-#include "formats/allocator_tuning.h"
-#include "recon/hairrecon_commands.h"
-
-int main(int argc, char** argv) {
-  hair::KeepFreedMemoryForReuse();
-  return hair::RunCommandTable("hairrecon", "video to 3D hair model", hair::HairreconCommands(), argc, argv);
-}

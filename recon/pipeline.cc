@@ -1,0 +1,41 @@
+#include "recon/pipeline.h"
+
+#include "base/errors.h"
+
+namespace hair {
+
+void ReconstructionOptions::Check() const {
+  head_shape.Check();
+  strands_2d.Check();
+  hair_strands.Check();
+}
+
+ReconstructionResult RunReconstruction(const std::filesystem::path& video, const std::filesystem::path& output, const ReconstructionOptions& options,
+                                       const StageCallbacks& callbacks) {
+  options.Check();
+  StageRunner runner(output, callbacks);
+  ReconstructionResult result;
+  result.head_shape = RunRoughHeadShape(video, options.head_shape, runner);
+  if (options.head_shape.depth_maps) {
+    const HeadShapeResult& head = result.head_shape;
+    runner.Withdraw(kHairStrandsResults);
+    nlohmann::json parameters = options.strands_2d.ToJson();
+    parameters.update(options.hair_strands.ToJson());
+    runner.BeginSection("hair", parameters);
+    try {
+      if (head.depths.size() != head.alignment.cameras.frames.size()) throw ValueError("hair: stage B needs stage A's depth maps (run without --no-depth)");
+      result.strands_2d = RunImagesToStrands2d(head, options.strands_2d, runner);
+      result.hair_strands = RunHairStrands(head, *result.strands_2d, options.index, options.hair_strands, runner);
+      runner.WriteReport();
+    } catch (const std::exception& e) {
+      runner.WriteFailure(e.what());
+      throw;
+    }
+    result.hair_stages = runner.records();
+    result.hair_warnings = runner.warnings();
+  }
+  runner.Finish();
+  return result;
+}
+
+}  // namespace hair

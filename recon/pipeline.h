@@ -1,0 +1,48 @@
+// `hairrecon run`: a video of a person's head to its hair, the paper's parts in order, each a
+// sequence of stages run by one StageRunner (recon/stage_runner.h) into one output folder:
+//
+//   part A, rough head shape (recon/a_head_shape/head_shape.h), run.json's top level:
+//     frames -> masks -> cameras -> head frame -> hull -> depth
+//   part B, images to 2D strands (recon/b_strands_2d/images_to_strands_2d.h), run.json's "hair":
+//     hair masks -> strands 2d
+//   part D, 3D hair strands (recon/d_hair_strands/hair_strands.h), run.json's "hair":
+//     hair hull -> strands 3d -> retrieval
+//
+// (Part C, the face model, is not built yet.) A rerun loads the stages whose inputs did not
+// change; a failure leaves the earlier stages' outputs and a run.json that names it.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+
+#include "recon/a_head_shape/head_shape.h"
+#include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/d_hair_strands/hair_strands.h"
+#include "recon/stage_runner.h"
+
+namespace hair {
+
+struct ReconstructionOptions {
+  HeadShapeOptions head_shape;          // Part A.
+  Strands2dStageOptions strands_2d;     // Part B.
+  HairStrandsOptions hair_strands;      // Part D.
+  /// The hairstyle index to retrieve from (empty: parts B and D without retrieval).
+  std::filesystem::path index;
+
+  void Check() const;
+};
+
+struct ReconstructionResult {
+  HeadShapeResult head_shape;
+  std::optional<Strands2dResult> strands_2d;      // Without depth maps, parts B and D do not run.
+  std::optional<HairStrandsResult> hair_strands;
+  std::vector<StageRecord> hair_stages;           // Parts B and D (part A's are in head_shape).
+  std::vector<std::string> hair_warnings;
+};
+
+/// Runs the reconstruction of `video` into `output`. Throws as RunRoughHeadShape and
+/// RunHairStrands do; run.json then names the error in the section of the part that failed.
+ReconstructionResult RunReconstruction(const std::filesystem::path& video, const std::filesystem::path& output, const ReconstructionOptions& options,
+                                       const StageCallbacks& callbacks = {});
+
+}  // namespace hair

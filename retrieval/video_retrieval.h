@@ -1,0 +1,69 @@
+// Retrieval for a video's query (the paper, section D), the policy on top of Retrieve(): the
+// pruning bounds widened while they leave fewer than K styles, and the best styles' vote on each
+// query strand's direction, with the query ranked again. Stage B of `hairrecon run` calls this.
+#pragma once
+
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/progress.h"
+#include "formats/hair_model.h"
+#include "formats/mesh.h"
+#include "index/hair_index.h"
+#include "retrieval/retrieve.h"
+
+namespace hair {
+
+struct VideoRetrievalOptions {
+  /// Retrieval with the query moved onto each candidate (6 rounds, at most 3 cm): the head frame
+  /// from the landmarks is off the database's by up to centimetres. X_h's area bounds a style's
+  /// rough-mesh area from below only: X_h holds only the hull the views saw and the masks call
+  /// hair, so it under-measures the hair (on the end-to-end test's bob, 0.42 to 0.46 of the true
+  /// style's rough-mesh area, against the paper's upper bound of 1.5), and whether the upper bound
+  /// pruned the true style turned on whether X_h touched the frame's bottom edge in just over or
+  /// just under half of the frames (benchmarks/RESULTS.md, "Reproducible runs").
+  RetrievalOptions retrieval = [] {
+    RetrievalOptions o;
+    o.align_rounds = 6;
+    o.area_max = std::numeric_limits<double>::infinity();
+    return o;
+  }();
+  /// X_h is as large as the head frame's scale says, and that scale is a few percent off (up to
+  /// 15% on short videos: COLMAP's focal length). The paper's bounds prune to speed the ranking
+  /// up, not to cut the answer short: while they leave fewer than K styles, they are widened by
+  /// `widening_step` a step, up to `widening_steps` steps (1.1 and 4: about 1.46 times), and past
+  /// that the query strands' own width prunes instead. Decided by the pruning alone (cheap).
+  double widening_step = 1.1;
+  int widening_steps = 4;
+  /// After a first retrieval, the best this many styles vote on each query strand's direction,
+  /// and the query is ranked again, for up to `direction_vote_rounds` rounds (until no strand
+  /// flips; 0 votes: the crown-and-gravity estimate alone). The estimate fails where hair is pulled
+  /// back (ponytails, buns): on bench-6 one round took the strands pointing against the truth from
+  /// 92% to 0.5%.
+  int direction_votes = 5;
+  int direction_vote_rounds = 3;
+  /// A vote counts a style's strand within this of a query point, metres.
+  double vote_distance = 0.01;
+
+  void Check() const;
+};
+
+struct VideoRetrievalResult {
+  RetrievalResult retrieval;     // Of the final round; ranked is never empty.
+  HairModel query;               // The query strands, with the strands the votes flipped reversed.
+  bool pruned_by_hull = false;   // X_h pruned (else the query strands' width did).
+  double widened = 1;            // The factor X_h's bounds were widened by.
+  std::size_t kept = 0;          // Styles within the (widened) bounds.
+  std::size_t flipped_by_votes = 0;
+  std::vector<std::string> warnings;
+};
+
+/// Ranks `index`'s styles for `query` (3D strands in the head frame) pruned by `hull` (X_h; none:
+/// by the strands), `hull_cut_below` as in RetrievalQuery. Deterministic. Throws ValueError naming
+/// `index` when no style passes the pruning.
+VideoRetrievalResult RetrieveForVideo(const HairIndex& index, HairModel query, const std::optional<TriangleMesh>& hull, bool hull_cut_below,
+                                      const VideoRetrievalOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace hair

@@ -1,0 +1,89 @@
+#include "scenes/scene_set.h"
+
+#include <nlohmann/json.hpp>
+
+#include "base/errors.h"
+#include "base/file_io.h"
+#include "base/json_file.h"
+#include "synth/hairstyle_generator.h"
+#include "synth/procedural_head.h"
+
+namespace hair {
+
+SceneOptions SceneSpec::Options() const {
+  SceneOptions options;
+  options.path.kind = path;
+  options.path.frames = frames;
+  options.path.width = width, options.path.height = height;
+  options.path.azimuth_min = -view_range / 2, options.path.azimuth_max = view_range / 2;
+  options.path.seed = style_index + 1;
+  options.render.root_colour = root_colour, options.render.tip_colour = tip_colour;
+  options.render.light_direction = light;
+  options.render.room_follows_camera = path == CameraPathKind::kInterview;
+  return options;
+}
+
+std::vector<SceneSpec> SceneSet(const std::string& name) {
+  const std::array<float, 3> black_root{0.02f, 0.015f, 0.012f}, black_tip{0.05f, 0.04f, 0.03f};
+  const std::array<float, 3> brown_root{0.09f, 0.055f, 0.03f}, brown_tip{0.30f, 0.20f, 0.10f};
+  const std::array<float, 3> blond_root{0.35f, 0.25f, 0.12f}, blond_tip{0.75f, 0.60f, 0.35f};
+  const std::array<float, 3> red_root{0.25f, 0.07f, 0.03f}, red_tip{0.45f, 0.15f, 0.06f};
+  using K = CameraPathKind;
+  if (name == "ci") {
+    // Style indices: categories cycle buzz, crop, bob, shoulder, long, waist, ponytail, bun.
+    return {{"ci-bob-selfie", 2, K::kSelfie, 40, 320, 240, 120, brown_root, brown_tip},
+            {"ci-long-interview", 4, K::kInterview, 40, 320, 240, 150, black_root, black_tip, {-0.4, 0.7, 0.6}},
+            {"ci-ponytail-selfie", 6, K::kSelfie, 40, 320, 240, 90, blond_root, blond_tip, {0.5, 0.8, 0.3}}};
+  }
+  if (name == "benchmark") {
+    std::vector<SceneSpec> set;
+    const std::array<float, 3>* roots[4] = {&brown_root, &black_root, &blond_root, &red_root};
+    const std::array<float, 3>* tips[4] = {&brown_tip, &black_tip, &blond_tip, &red_tip};
+    const double ranges[3] = {90, 120, 150};
+    const std::array<double, 3> lights[3] = {{0.35, 0.75, 0.55}, {-0.5, 0.7, 0.5}, {0.1, 0.9, 0.4}};
+    for (std::uint64_t i = 0; i < 12; ++i) {
+      SceneSpec s;
+      s.style_index = i;  // Twelve styles: every category, and four again with other textures.
+      s.path = i % 2 == 0 ? K::kSelfie : K::kInterview;
+      s.frames = 80, s.width = 640, s.height = 480;
+      s.view_range = ranges[i % 3];
+      s.root_colour = *roots[i % 4], s.tip_colour = *tips[i % 4];
+      s.light = lights[(i / 3) % 3];
+      s.name = "bench-" + std::to_string(i) + "-" + DefaultDatabaseStyle(1, i).category + "-" + CameraPathKindName(s.path);
+      set.push_back(s);
+    }
+    return set;
+  }
+  throw ValueError("scene set \"" + name + "\": expected ci or benchmark");
+}
+
+void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {
+  const std::vector<SceneSpec> set = SceneSet(name);
+  std::filesystem::create_directories(output);
+  nlohmann::json listing{{"format", "hair-toolkit scene set"}, {"version", 1}, {"set", name}, {"scenes", nlohmann::json::array()}};
+  ProceduralHead head;
+  int head_roots = -1;
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    const SceneSpec& s = set[i];
+    const HairstyleParameters style = DefaultDatabaseStyle(1, s.style_index);
+    listing["scenes"].push_back({{"name", s.name}, {"style_index", s.style_index}, {"category", style.category}, {"path", CameraPathKindName(s.path)},
+                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"strands", s.strands}});
+    if (!std::filesystem::exists(output / s.name / "scene.json")) {
+      if (head_roots != s.strands) {
+        ProceduralHeadOptions head_options;
+        head_options.num_roots = s.strands;
+        head = BuildProceduralHead(head_options);
+        head_roots = s.strands;
+      }
+      HairGrowthOptions growth;
+      growth.vertices_per_strand = s.vertices;
+      SceneOptions scene_options = s.Options();
+      scene_options.render.face_landmarks = head.landmarks;
+      RenderScene(GrowHairstyle(head, style, growth), head.mesh, scene_options, output / s.name);
+    }
+    if (progress && !progress(i + 1, set.size())) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");
+  }
+  WriteJsonFile(output / "set.json", listing, 1);
+}
+
+}  // namespace hair

@@ -1,0 +1,40 @@
+// The fixed scene sets (issue 6) that the accuracy benchmarks and end-to-end tests render: each
+// scene names a style of the default procedural database (seed 1, so the style is also in any
+// `hairindex synth` database of that seed), a camera path, a view range, a hair colour and a light.
+//   ci:        3 scenes of 40 frames at 320 x 240 (renders within CI's time);
+//   benchmark: 12 scenes of 80 frames at 640 x 480: short to long hair, straight to curly, both
+//              path kinds, view ranges from 90 to 150 degrees.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "base/progress.h"
+#include "scenes/render_scene.h"
+
+namespace hair {
+
+struct SceneSpec {
+  std::string name;
+  std::uint64_t style_index = 0;  // In the default database of seed 1 (DefaultDatabaseStyle(1, i)).
+  CameraPathKind path = CameraPathKind::kSelfie;
+  int frames = 40, width = 320, height = 240;
+  double view_range = 120;  // Degrees, centred on the face.
+  std::array<float, 3> root_colour{0.09f, 0.055f, 0.03f}, tip_colour{0.30f, 0.20f, 0.10f};
+  std::array<double, 3> light{0.35, 0.75, 0.55};
+  int strands = 10'000, vertices = 24;
+
+  SceneOptions Options() const;
+};
+
+/// "ci" or "benchmark"; throws ValueError otherwise.
+std::vector<SceneSpec> SceneSet(const std::string& name);
+
+/// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene
+/// whose folder already holds a scene.json is kept (delete it to render it again). Progress:
+/// scenes done / total.
+void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress = {});
+
+}  // namespace hair

@@ -1,0 +1,320 @@
+#include "tools/hairrecon_commands.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "base/cli_parse.h"
+#include "base/errors.h"
+#include "base/file_io.h"
+#include "base/progress_bar.h"
+#include "formats/camera_summary.h"
+#include "formats/cameras.h"
+#include "formats/image_files.h"
+#include "formats/mesh.h"
+#include "formats/strand_formats.h"
+#include "index/hair_index.h"
+#include "recon/pipeline.h"
+#include "retrieval/query_maker.h"
+#include "retrieval/retrieve.h"
+#include "scenes/render_scene.h"
+#include "scenes/scene_set.h"
+#include "synth/procedural_head.h"
+
+namespace hair {
+
+int RunCameras(int argc, char** argv) {
+  CLI::App app("Check a cameras.json and print its frames, intrinsics, camera azimuths and distances.", argv[0]);
+  std::string input;
+  bool json = false;
+  std::array<double, 3> head_centre{0.0, 1.72, 0.0};
+  app.add_option("file", input, "cameras.json (renderer ground truth or reconstruction estimate)")->required();
+  app.add_option("--head-centre", head_centre, "Head centre in metres (x y z)")->expected(3);
+  app.add_flag("--json", json, "Print JSON instead of text");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const CameraRig rig = ReadCamerasJson(input);
+  std::fputs(FormatCameraSummary(rig, SummarizeCameras(rig, head_centre), json).c_str(), stdout);
+  return kExitOk;
+}
+
+int RunQuery(int argc, char** argv) {
+  CLI::App app("Rank the styles of an index by the strand distance (Eq. 1) to query strands; print the top K.", argv[0]);
+  std::string index_path, strands_path, hull_path;
+  bool json = false, no_prune = false;
+  RetrievalOptions options;
+  app.add_option("--index", index_path, "Index folder (hairindex build)")->required();
+  app.add_option("--strands", strands_path, "Query strands in the head frame (any strand format; detected by content)")->required();
+  app.add_option("--hull", hull_path, "The rough hair shape X_h (.obj .ply .off), for pruning");
+  app.add_option("-k,--top", options.top_k, "Styles to list")->capture_default_str();
+  app.add_option("--point-cap", options.point_cap, "Most one query point counts, metres")->capture_default_str();
+  app.add_option("--jobs", options.jobs, "Worker threads (0: every core)")->capture_default_str();
+  app.add_flag("--no-prune", no_prune, "Rank every style (no shape pruning)");
+  app.add_flag("--exhaustive", options.exhaustive, "Rank every candidate by the exact Eq. 1 (the baseline; no fast stage)");
+  app.add_option("--exact-candidates", options.exact_candidates, "Fast path: the fewest candidates the fast stage sends to the exact stage")->capture_default_str();
+  app.add_option("--exact-ratio", options.exact_ratio, "Fast path: also every candidate whose fast score is within this factor of the K-th best (0: a fixed count)")->capture_default_str();
+  bool hull_cut_below = false;
+  app.add_flag("--hull-cut-below", hull_cut_below, "X_h was cut off below by the frames: bound the styles' height and area only from below");
+  app.add_option("--align-rounds", options.align_rounds, "Move the query onto each exact candidate by its best translation first (rounds; 0: no move)")->capture_default_str();
+  app.add_option("--fast-query-points", options.fast_query_points, "Fast path: query points the fast stage uses")->capture_default_str();
+  app.add_flag("--json", json, "Print JSON");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  options.prune = !no_prune;
+  const HairIndex index(index_path);
+  RetrievalQuery query;
+  query.strands = SampleStrandsByArcLength(ReadHairModel(strands_path), index.sample_spacing());
+  if (query.strands.size() == 0) throw ValueError(strands_path + ": no strand of two or more points");
+  if (!hull_path.empty()) query.hull = ReadTriangleMesh(hull_path);
+  query.hull_cut_below = hull_cut_below;
+  const RetrievalResult result = Retrieve(index, query, options);
+  if (json) {
+    nlohmann::json out{{"styles", result.styles}, {"candidates", result.candidates}, {"abandoned", result.abandoned}, {"exact", result.exact},
+                       {"exhaustive", options.exhaustive}, {"query_points", result.query_points},
+                       {"seconds", {{"prune", result.seconds_prune}, {"fast", result.seconds_fast}, {"rank", result.seconds_rank}, {"total", result.seconds_total}}}, {"ranked", nlohmann::json::array()}};
+    for (std::size_t r = 0; r < result.ranked.size(); ++r) {
+      const RankedStyle& s = result.ranked[r];
+      out["ranked"].push_back({{"rank", r + 1}, {"index", s.index}, {"style_id", s.style_id}, {"source_path", s.source_path}, {"distance", s.distance}, {"mean_distance", s.mean_distance}});
+    }
+    std::printf("%s\n", out.dump(1).c_str());
+  } else {
+    std::printf("%zu query points; %zu of %zu styles kept by pruning (%s); %zu ranked exactly (%s), %zu abandoned early; %.3f s (prune %.3f, fast %.3f, exact %.3f)\n",
+                result.query_points, result.candidates, result.styles, query.hull ? "X_h" : "query width", result.exact, options.exhaustive ? "exhaustive" : "fast path",
+                result.abandoned, result.seconds_total, result.seconds_prune, result.seconds_fast, result.seconds_rank);
+    std::printf("%4s  %10s  %12s  %s\n", "rank", "style", "mean (mm)", "source");
+    for (std::size_t r = 0; r < result.ranked.size(); ++r) {
+      const RankedStyle& s = result.ranked[r];
+      std::printf("%4zu  %10llu  %12.3f  %s\n", r + 1, static_cast<unsigned long long>(s.style_id), 1000 * s.mean_distance, s.source_path.c_str());
+    }
+  }
+  return kExitOk;
+}
+
+int RunMakeQuery(int argc, char** argv) {
+  CLI::App app("Make a video-like query from one style of an index: visible outer strands within an azimuth range, fragmented, noisy, a few flipped; and X_h.",
+               argv[0]);
+  std::string index_path, database, output, hull_output;
+  std::size_t style = 0;
+  QueryMakerOptions options;
+  app.add_option("--index", index_path, "Index folder")->required();
+  app.add_option("--style", style, "Style to imitate: its position in the index (0-based)")->required();
+  app.add_option("--database", database, "Database folder holding the style files (default: the one index.json records)");
+  app.add_option("-o,--output", output, "Query strands (.data .hair .ply .obj .usda)")->required();
+  app.add_option("--hull-output", hull_output, "X_h mesh (.obj .ply .off)");
+  app.add_option("--azimuth-min", options.azimuth_min, "Degrees")->capture_default_str();
+  app.add_option("--azimuth-max", options.azimuth_max, "Degrees")->capture_default_str();
+  app.add_option("--fragments", options.fragments, "Query strands")->capture_default_str();
+  app.add_option("--seed", options.seed, "Random seed")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const HairIndex index(index_path);
+  if (style >= index.size()) throw ValueError("make-query: --style " + std::to_string(style) + " is not below the index's " + std::to_string(index.size()) + " styles");
+  const std::filesystem::path folder = database.empty() ? std::filesystem::path(index.database()) : std::filesystem::path(database);
+  options.sample_spacing = index.sample_spacing();
+  const MadeQuery made = MakeVideoLikeQuery(ReadHairModel(folder / index.style(style).source_path), index.ReadRoughMesh(style), options);
+  WriteHairModel(made.fragments, output, StrandFormatFromExtension(output));
+  if (!hull_output.empty()) WriteTriangleMesh(*made.query.hull, hull_output);
+  std::printf("%s: %zu query strands from style %llu (%s), azimuths %.0f to %.0f degrees%s\n", output.c_str(), made.fragments.num_strands(),
+              static_cast<unsigned long long>(index.style(style).style_id), index.style(style).source_path.c_str(), options.azimuth_min, options.azimuth_max,
+              hull_output.empty() ? "" : ("; X_h " + hull_output).c_str());
+  return kExitOk;
+}
+
+int RunRender(int argc, char** argv) {
+  CLI::App app("Render a hair model on a head along a camera path: frames, an H.264 video and the truth (cameras, masks, depth, 2D orientation).", argv[0]);
+  std::string model_path, head_path, path = "selfie", output;
+  bool preview = false, no_blur = false;
+  SceneOptions options;
+  app.add_option("model", model_path, "Hair model (any strand format)")->required();
+  app.add_option("--head", head_path, "Head mesh (.obj .ply .off) in the model's frame (default: the procedural head)");
+  app.add_option("--path", path, "interview, selfie, turntable, or a cameras.json to follow")->capture_default_str();
+  app.add_option("--frames", options.path.frames, "Frames")->capture_default_str();
+  app.add_option("--width", options.path.width, "Pixels")->capture_default_str();
+  app.add_option("--height", options.path.height, "Pixels")->capture_default_str();
+  app.add_option("--azimuth-min", options.path.azimuth_min, "Degrees (0: the face's direction)")->capture_default_str();
+  app.add_option("--azimuth-max", options.path.azimuth_max, "Degrees")->capture_default_str();
+  app.add_option("--distance", options.path.distance, "Camera distance from the head centre, metres")->capture_default_str();
+  app.add_option("--hair-radius", options.render.hair_radius, "Strand radius, metres")->capture_default_str();
+  app.add_option("--root-colour", options.render.root_colour, "Hair albedo at the root (linear RGB)")->expected(3);
+  app.add_option("--tip-colour", options.render.tip_colour, "Hair albedo at the tip (linear RGB)")->expected(3);
+  app.add_option("--light", options.render.light_direction, "Direction towards the light (x y z)")->expected(3);
+  app.add_option("--samples", options.render.samples_per_side, "Antialiasing: n x n samples per pixel")->capture_default_str();
+  app.add_option("--noise", options.noise, "Sensor noise, 8-bit levels")->capture_default_str();
+  app.add_option("--exposure-jitter", options.exposure_jitter, "Frame-to-frame exposure change, fraction")->capture_default_str();
+  app.add_flag("--no-blur", no_blur, "No motion blur");
+  app.add_option("--seed", options.path.seed, "Seed of the path's shake, noise and exposure")->capture_default_str();
+  app.add_option("--jobs", options.render.jobs, "Worker threads (0: every core)")->capture_default_str();
+  app.add_flag("--preview", preview, "A quick look at any model: a 24-frame turntable at 320 x 240 (and preview.png, eight views)");
+  app.add_option("-o,--output", output, "Scene folder (written as OUTPUT.partial, renamed when complete; a rerun resumes)")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  const HairModel hair = ReadHairModel(model_path);
+  TriangleMesh head;
+  if (head_path.empty()) {
+    ProceduralHead procedural = BuildProceduralHead(ProceduralHeadOptions());
+    head = std::move(procedural.mesh);
+    options.render.face_landmarks = std::move(procedural.landmarks);
+  } else {
+    head = ReadTriangleMesh(head_path);
+  }
+  if (no_blur) options.blur_samples = 1;
+  if (preview) {
+    options.path.kind = CameraPathKind::kTurntable;
+    options.path.frames = 24, options.path.width = 320, options.path.height = 240;
+    options.blur_samples = 1, options.noise = 0, options.exposure_jitter = 0;
+  } else if (path.size() > 5 && path.substr(path.size() - 5) == ".json") {
+    options.cameras = ReadCamerasJson(path);
+  } else {
+    options.path.kind = CameraPathKindFromName(path);
+  }
+  // A fixed camera filming a turning head: the room stays still in the image.
+  options.render.room_follows_camera = !options.cameras && options.path.kind == CameraPathKind::kInterview;
+  ProgressBar bar("render");
+  const SceneReport report = RenderScene(hair, head, options, output, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  if (preview) {
+    // Eight views side by side, for a look without a video player.
+    std::vector<cv::Mat> views;
+    const CameraRig rig = ReadCamerasJson(std::filesystem::path(output) / "cameras.json");
+    for (std::size_t f = 0; f < 24; f += 3) views.push_back(cv::imread((std::filesystem::path(output) / rig.frames.at(f).file).string()));
+    cv::Mat top, bottom, sheet;
+    cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
+    cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);
+    cv::vconcat(top, bottom, sheet);
+    WritePngAtomically(sheet, std::filesystem::path(output) / "preview.png");
+  }
+  std::printf("%s: %d frames rendered (%d kept from an earlier run), %.2f s a frame%s\n", output.c_str(), report.frames, report.frames_kept, report.seconds_per_frame,
+              report.video_codec.empty() ? "" : ", video.mp4 (H.264)");
+  return kExitOk;
+}
+
+int RunRenderSet(int argc, char** argv) {
+  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480) with its truth.", argv[0]);
+  std::string set, output;
+  app.add_option("set", set, "ci or benchmark")->required();
+  app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  ProgressBar bar("render-set " + set);
+  RenderSceneSet(set, output, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  std::printf("%s: scene set %s (%zu scenes)\n", output.c_str(), set.c_str(), SceneSet(set).size());
+  return kExitOk;
+}
+
+int RunRun(int argc, char** argv) {
+  CLI::App app("Reconstruct the hair from a video: frames, person masks, COLMAP cameras, head frame, visual hull, depth maps (stage A; a rerun "
+               "reuses the stages whose inputs did not change), then hair masks, X_h, 2D and 3D strands and, with --index, the best style (stage B).",
+               argv[0]);
+  std::string video, output, index;
+  ReconstructionOptions run_options;
+  HeadShapeOptions& options = run_options.head_shape;
+  bool no_depth = false;
+  app.add_option("video", video, "The video (mp4, avi, mkv, mov; a turn of the head)")->required();
+  app.add_option("--index", index, "Hairstyle index to retrieve from (hairindex build)");
+  app.add_option("-o,--output", output, "Output folder")->required();
+  app.add_option("--fps", options.frames.fps, "Frames per second taken from the video")->capture_default_str();
+  app.add_option("--max-frames", options.frames.max_frames, "At most this many frames, spread over the video (0: all)")->capture_default_str();
+  app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
+  app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
+  app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
+  app.add_option("--feature-margin", options.feature_margin, "COLMAP's features at least this many face heights inside the person's outline")->capture_default_str();
+  bool fast = false;
+  app.add_flag("--fast", fast, "COLMAP on every core with its own matcher: feature extraction in parallel, but two runs of one video give different cameras and hair");
+  app.add_option("--seed", options.colmap.random_seed, "COLMAP's random seed")->capture_default_str();
+  app.add_option("--focal", options.colmap.focal_length, "The frames' focal length in pixels, when known (held fixed; 0: estimated)")->capture_default_str();
+  app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
+  app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
+  app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
+  app.add_option("--depth-band", options.depth.band, "Depth maps: search band behind the hull, metres (0: the hull's depth)")->capture_default_str();
+  app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  Strands2dStageOptions& images_options = run_options.strands_2d;
+  HairStrandsOptions& hair_options = run_options.hair_strands;
+  app.add_option("--database", hair_options.database, "Database folder of the index's style files (default: the one the index records)");
+  app.add_option("--hair-network", images_options.segmentation.network, "A hair segmentation network (ONNX or Caffe) instead of the graph cut");
+  app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
+  app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
+  app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
+  app.add_option("--align-rounds", hair_options.retrieval.retrieval.align_rounds, "Retrieval: move the query onto each candidate first (rounds; 0: trust the head frame)")->capture_default_str();
+  app.add_option("--direction-votes", hair_options.retrieval.direction_votes, "Best styles that vote on the query strands' directions (0: none)")->capture_default_str();
+  bool colmap_defaults = false;
+  app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  options.depth_maps = !no_depth;
+  options.colmap.reproducible = !fast;
+  if (colmap_defaults) {
+    options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
+    options.colmap.peak_threshold = 0.0067, options.colmap.init_min_inliers = 100, options.colmap.init_min_tri_angle = 16;
+  }
+  run_options.index = index;
+  std::unique_ptr<ProgressBar> bar;
+  StageCallbacks callbacks;
+  callbacks.stage = [&](const std::string& stage) {
+    if (bar) bar->Finish();
+    bar = std::make_unique<ProgressBar>(stage);
+  };
+  callbacks.progress = [&](std::size_t done, std::size_t total) {
+    if (bar) bar->Update(done, total);
+    return true;
+  };
+  const ReconstructionResult run = RunReconstruction(video, output, run_options, callbacks);
+  if (bar) bar->Finish();
+  bar.reset();
+  const HeadShapeResult& result = run.head_shape;
+  for (const std::string& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  double total = 0;
+  for (const StageRecord& s : result.stages) {
+    std::printf("  %-11s %7.1f s%s\n", s.name.c_str(), s.seconds, s.reused ? " (reused)" : "");
+    total += s.seconds;
+  }
+  std::printf("%s: %zu of %zu frames registered, views span %.0f degrees, hull %zu vertices, %.1f s\n", output.c_str(), result.alignment.cameras.frames.size(),
+              result.images.size(), result.coverage_degrees, result.hull.mesh.num_vertices(), total);
+  if (!run.hair_strands) {
+    std::printf("(stage B, the hair, needs the depth maps: run without --no-depth)\n");
+    return kExitOk;
+  }
+  const Strands2dResult& images = *run.strands_2d;
+  const HairStrandsResult& hair = *run.hair_strands;
+  for (const std::string& w : run.hair_warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const StageRecord& s : run.hair_stages) {
+    std::printf("  %-11s %7.1f s\n", s.name.c_str(), s.seconds);
+    total += s.seconds;
+  }
+  std::size_t used = std::size_t(std::count(images.used.begin(), images.used.end(), 1)), traced = 0;
+  for (const auto& t : images.traced) traced += t.size();
+  std::printf("%s: hair in %zu frames, X_h %zu faces, %zu 2D strands in %zu frames, %zu query strands", output.c_str(), used, hair.hair_hull.num_faces(), traced,
+              images.strand_cameras.size(), hair.query.num_strands());
+  if (hair.retrieval) {
+    const RetrievalResult& retrieval = hair.retrieval->retrieval;
+    std::printf(", best style %llu (%s) of %zu, mean distance %.1f mm", static_cast<unsigned long long>(retrieval.ranked[0].style_id),
+                retrieval.ranked[0].source_path.c_str(), retrieval.styles, retrieval.ranked[0].mean_distance * 1000);
+  } else {
+    std::printf(" (no --index: no retrieval)");
+  }
+  std::printf("; %.1f s in all\n", total);
+  return kExitOk;
+}
+
+std::span<const Command> HairreconCommands() {
+  static const Command commands[] = {
+      {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
+      {"query", "Rank an index's styles by the strand distance (Eq. 1) to query strands", &RunQuery},
+      {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
+      {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
+      {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
+      {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
+  };
+  return commands;
+}
+
+}  // namespace hair
