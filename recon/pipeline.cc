@@ -16,6 +16,8 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
   StageRunner runner(output, callbacks);
   ReconstructionResult result;
   result.head_shape = RunRoughHeadShape(video, options.head_shape, runner);
+  result.head_shape_stages = runner.records();
+  result.head_shape_warnings = runner.warnings();
   if (options.head_shape.depth_maps) {
     const HeadShapeResult& head = result.head_shape;
     runner.Withdraw(kHairStrandsResults);

@@ -34,6 +34,8 @@ struct ReconstructionOptions {
 
 struct ReconstructionResult {
   HeadShapeResult head_shape;
+  std::vector<StageRecord> head_shape_stages;     // Part A.
+  std::vector<std::string> head_shape_warnings;
   std::optional<Strands2dResult> strands_2d;      // Without depth maps, parts B and D do not run.
   std::optional<HairStrandsResult> hair_strands;
   std::vector<StageRecord> hair_stages;           // Parts B and D (part A's are in head_shape).

@@ -271,9 +271,9 @@ int RunRun(int argc, char** argv) {
   if (bar) bar->Finish();
   bar.reset();
   const HeadShapeResult& result = run.head_shape;
-  for (const std::string& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const std::string& w : run.head_shape_warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   double total = 0;
-  for (const StageRecord& s : result.stages) {
+  for (const StageRecord& s : run.head_shape_stages) {
     std::printf("  %-11s %7.1f s%s\n", s.name.c_str(), s.seconds, s.reused ? " (reused)" : "");
     total += s.seconds;
   }

@@ -17,6 +17,7 @@
 #include "formats/camera_summary.h"
 #include "formats/image_files.h"
 #include "formats/mesh.h"
+#include "recon/stage_runner.h"
 #include "scenes/render.h"
 #include "synth/procedural_head.h"
 
@@ -214,107 +215,181 @@ std::vector<fs::path> WriteFeatureMasks(const HeadShapeResult& r, double feature
   return files;
 }
 
+// Part A's stages, each a Stage for the runner: what it computes, what it writes, how it loads.
+// The checks between stages (enough frames, registrations and coverage) are the sequence's.
+class HeadShapeStages {
+ public:
+  HeadShapeStages(const fs::path& video, const HeadShapeOptions& options, const StageRunner& runner, HeadShapeResult& r)
+      : video_(video), options_(options), parameters_(OptionsJson(options)), output_(runner.folder()), progress_(runner.callbacks().progress), r_(r) {}
+
+  const json& parameters() const { return parameters_; }
+  std::size_t kept_frames() const { return kept_.size(); }
+
+  // 1. The sharp frames of the video (video_frames.h).
+  Stage SharpFrames() {
+    return {"frames", {FileChecksum(video_), parameters_["frames"]}, {"frames", "frames.json"},
+            [this] {
+              r_.frame_table = ExtractFrames(video_, options_.frames, output_ / "frames", progress_);
+              WriteJsonFile(output_ / "frames.json", FrameTableJson(r_.frame_table), 1);
+              ReadKeptFrames();
+            },
+            [this] {
+              r_.frame_table = FrameTableFromJson(ReadJsonFile(output_ / "frames.json"));
+              ReadKeptFrames();
+            }};
+  }
+
+  // 2. Faces with their 68 landmarks (face_landmarks.h) and person masks (person_mask.h).
+  Stage FacesAndPersonMasks() {
+    return {"masks", {parameters_["faces"], parameters_["masks"]}, {"masks", "faces.json"},
+            [this] {
+              r_.faces = DetectFaces(r_.images, options_.faces);
+              r_.masks = ComputePersonMasks(r_.images, r_.faces, options_.masks, progress_);
+              fs::create_directories(output_ / "masks");
+              for (std::size_t i = 0; i < r_.masks.size(); ++i) WritePngAtomically(r_.masks[i], output_ / "masks" / NumberedName("mask", i));
+              json faces = json::array();
+              for (const auto& f : r_.faces) faces.push_back(FaceJson(f));
+              WriteJsonFile(output_ / "faces.json", faces);
+            },
+            [this] {
+              const json faces = ReadJsonFile(output_ / "faces.json");
+              if (faces.size() != kept_.size()) throw FormatError((output_ / "faces.json").string() + ": one entry per kept frame expected");
+              for (const json& f : faces) r_.faces.push_back(FaceFromJson(f));
+              for (std::size_t i = 0; i < kept_.size(); ++i) r_.masks.push_back(ReadImage(output_ / "masks" / NumberedName("mask", i), cv::IMREAD_GRAYSCALE));
+            }};
+  }
+
+  // 3. Camera poses by COLMAP from features on the head (colmap_sfm.h, feature_matching.h).
+  Stage CamerasByColmap() {
+    const fs::path colmap = output_ / "colmap";
+    return {"cameras", {parameters_["colmap"], parameters_["feature_margin"]}, {"colmap", "feature_masks"},
+            [this, colmap] {
+              std::vector<fs::path> image_files;
+              for (const FrameRecord* f : kept_) image_files.push_back(output_ / "frames" / f->file);
+              const std::vector<fs::path> mask_files = WriteFeatureMasks(r_, options_.feature_margin, output_ / "feature_masks");
+              r_.sfm = RunColmap(image_files, mask_files, options_.colmap, colmap, progress_);
+              WriteJsonFile(colmap / "timings.json",
+                            json{{"features", r_.sfm.seconds_features}, {"matching", r_.sfm.seconds_matching}, {"mapping", r_.sfm.seconds_mapping}, {"version", r_.sfm.version}}, 1);
+            },
+            [this, colmap] {
+              std::vector<std::string> names;
+              for (const FrameRecord* f : kept_) names.push_back(f->file);
+              r_.sfm = ReadColmapTextModel(colmap / "model", names);
+              const json timings = ReadJsonFile(colmap / "timings.json");
+              r_.sfm.seconds_features = timings.value("features", 0.0), r_.sfm.seconds_matching = timings.value("matching", 0.0);
+              r_.sfm.seconds_mapping = timings.value("mapping", 0.0), r_.sfm.version = timings.value("version", std::string());
+            }};
+  }
+
+  // 4. The canonical head frame: the generic head's landmarks fitted to the triangulated ones (head_alignment.h).
+  Stage HeadFrame() {
+    return {"head frame", parameters_["alignment"], {},
+            [this] {
+              for (const CameraFrame& f : r_.sfm.rig.frames) r_.camera_frame.push_back(std::size_t(f.index));
+              std::vector<std::optional<FaceDetection>> camera_faces;
+              for (std::size_t c : r_.camera_frame) camera_faces.push_back(r_.faces[c]);
+              static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
+              r_.alignment = AlignToHead(r_.sfm.rig, camera_faces, generic, options_.alignment);
+              // cameras.json: frame files, video frame numbers and times.
+              for (CameraFrame& f : r_.alignment.cameras.frames) {
+                const FrameRecord* record = kept_[std::size_t(f.index)];
+                f.file = "frames/" + record->file;
+                f.index = record->index;
+                f.time = record->time;
+              }
+              r_.coverage_degrees = (r_.alignment.azimuth_max - r_.alignment.azimuth_min) * 180 / std::numbers::pi;
+            },
+            kAlwaysCompute};
+  }
+
+  // 5. The visual hull of the person masks (visual_hull.h).
+  Stage CarveHull() {
+    return {"hull", parameters_["hull"], {},
+            [this] {
+              r_.hull = CarveVisualHull(r_.alignment.cameras, CameraMasks(), options_.hull);
+              MeshVisualHull(r_.hull, r_.alignment.confident_ranges);
+            },
+            kAlwaysCompute};
+  }
+
+  // 6. Depth maps behind the hull by photo-consistency (depth_maps.h). Keyed on the cameras
+  // themselves too: depth is camera z, and the head frame's scale sets it.
+  Stage DepthMaps() {
+    const fs::path folder = output_ / "depth";
+    return {"depth", {parameters_["depth"], CamerasToJson(r_.alignment.cameras)}, {"depth"},
+            [this, folder] {
+              std::vector<cv::Mat> camera_images;
+              for (std::size_t c : r_.camera_frame) camera_images.push_back(r_.images[c]);
+              r_.depths = ComputeDepthMaps(r_.alignment.cameras, camera_images, CameraMasks(), r_.hull.mesh, options_.depth, progress_);
+              fs::create_directories(folder);
+              for (std::size_t c = 0; c < r_.depths.size(); ++c) {
+                const cv::Mat png = DepthToPng16(r_.depths[c]);
+                WritePngAtomically(png, folder / NumberedName("depth", c));
+                // What a rerun loads (0.1 mm steps), so that a resumed run gives the same hair as this one.
+                r_.depths[c] = DepthFromPng16(png);
+              }
+            },
+            [this, folder] {
+              for (std::size_t c = 0; c < r_.camera_frame.size(); ++c)
+                r_.depths.push_back(DepthFromPng16(ReadImage(folder / NumberedName("depth", c), cv::IMREAD_UNCHANGED)));
+            }};
+  }
+
+ private:
+  void ReadKeptFrames() {
+    kept_ = r_.frame_table.Kept();
+    for (const FrameRecord* f : kept_) r_.images.push_back(ReadImage(output_ / "frames" / f->file, cv::IMREAD_COLOR));
+  }
+  std::vector<cv::Mat> CameraMasks() const {
+    std::vector<cv::Mat> masks;
+    for (std::size_t c : r_.camera_frame) masks.push_back(r_.masks[c]);
+    return masks;
+  }
+
+  const fs::path& video_;
+  const HeadShapeOptions& options_;
+  const json parameters_;
+  const fs::path output_;
+  const ProgressCallback progress_;
+  HeadShapeResult& r_;
+  std::vector<const FrameRecord*> kept_;
+};
+
 }  // namespace
 
 HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions& options, StageRunner& runner) {
   options.Check();
   if (!fs::is_regular_file(video)) throw IoError(video.string() + ": no such video file");
-  const fs::path& output = runner.folder();
-  const ProgressCallback& progress = runner.callbacks().progress;
+  HeadShapeResult r;
+  HeadShapeStages stages(video, options, runner, r);
   runner.Withdraw(kHeadShapeResults);
-  const json parameters = OptionsJson(options);
-  runner.BeginSection("", parameters);
+  runner.BeginSection("", stages.parameters());
   json& run = runner.Report();
   run["video"] = video.string();
-  HeadShapeResult r;
-  std::vector<const FrameRecord*> kept;
-  const fs::path frames_folder = output / "frames", masks_folder = output / "masks", colmap_folder = output / "colmap", depth_folder = output / "depth";
   try {
-    // 1. Sharp frames.
-    const auto read_frames = [&] {
-      kept = r.frame_table.Kept();
-      for (const FrameRecord* f : kept) r.images.push_back(ReadImage(frames_folder / f->file, cv::IMREAD_COLOR));
-    };
-    runner.Run({"frames", {FileChecksum(video), parameters["frames"]}, {"frames", "frames.json"},
-                [&] {
-                  r.frame_table = ExtractFrames(video, options.frames, frames_folder, progress);
-                  WriteJsonFile(output / "frames.json", FrameTableJson(r.frame_table), 1);
-                  read_frames();
-                },
-                [&] {
-                  r.frame_table = FrameTableFromJson(ReadJsonFile(output / "frames.json"));
-                  read_frames();
-                }});
-    if (int(kept.size()) < options.min_frames) {
-      throw ValueError("run: only " + std::to_string(kept.size()) + " sharp frames in " + video.string() + " (at least " + std::to_string(options.min_frames) +
+    runner.Run(stages.SharpFrames());
+    const std::size_t kept = stages.kept_frames();
+    if (int(kept) < options.min_frames) {
+      throw ValueError("run: only " + std::to_string(kept) + " sharp frames in " + video.string() + " (at least " + std::to_string(options.min_frames) +
                        " are needed); film a longer, steadier turn of the head");
     }
-
-    // 2. Faces, landmarks and person masks.
-    runner.Run({"masks", {parameters["faces"], parameters["masks"]}, {"masks", "faces.json"},
-                [&] {
-                  r.faces = DetectFaces(r.images, options.faces);
-                  r.masks = ComputePersonMasks(r.images, r.faces, options.masks, progress);
-                  fs::create_directories(masks_folder);
-                  for (std::size_t i = 0; i < r.masks.size(); ++i) WritePngAtomically(r.masks[i], masks_folder / NumberedName("mask", i));
-                  json faces = json::array();
-                  for (const auto& f : r.faces) faces.push_back(FaceJson(f));
-                  WriteJsonFile(output / "faces.json", faces);
-                },
-                [&] {
-                  const json faces = ReadJsonFile(output / "faces.json");
-                  if (faces.size() != kept.size()) throw FormatError((output / "faces.json").string() + ": one entry per kept frame expected");
-                  for (const json& f : faces) r.faces.push_back(FaceFromJson(f));
-                  for (std::size_t i = 0; i < kept.size(); ++i) r.masks.push_back(ReadImage(masks_folder / NumberedName("mask", i), cv::IMREAD_GRAYSCALE));
-                }});
+    runner.Run(stages.FacesAndPersonMasks());
     run["frames_with_face"] = std::count_if(r.faces.begin(), r.faces.end(), [](const auto& f) { return f.has_value(); });
 
-    // 3. Cameras by COLMAP.
-    std::vector<std::string> names;
-    for (const FrameRecord* f : kept) names.push_back(f->file);
-    runner.Run({"cameras", {parameters["colmap"], parameters["feature_margin"]}, {"colmap", "feature_masks"},
-                [&] {
-                  std::vector<fs::path> image_files;
-                  for (const FrameRecord* f : kept) image_files.push_back(frames_folder / f->file);
-                  const std::vector<fs::path> mask_files = WriteFeatureMasks(r, options.feature_margin, output / "feature_masks");
-                  r.sfm = RunColmap(image_files, mask_files, options.colmap, colmap_folder, progress);
-                  WriteJsonFile(colmap_folder / "timings.json",
-                                json{{"features", r.sfm.seconds_features}, {"matching", r.sfm.seconds_matching}, {"mapping", r.sfm.seconds_mapping}, {"version", r.sfm.version}}, 1);
-                },
-                [&] {
-                  r.sfm = ReadColmapTextModel(colmap_folder / "model", names);
-                  const json timings = ReadJsonFile(colmap_folder / "timings.json");
-                  r.sfm.seconds_features = timings.value("features", 0.0), r.sfm.seconds_matching = timings.value("matching", 0.0), r.sfm.seconds_mapping = timings.value("mapping", 0.0);
-                  r.sfm.version = timings.value("version", std::string());
-                }});
+    runner.Run(stages.CamerasByColmap());
     r.registered = r.sfm.registered;
     const int registered = int(r.sfm.rig.frames.size());
     run["registered"] = registered;
-    run["registered_ratio"] = double(registered) / double(kept.size());
+    run["registered_ratio"] = double(registered) / double(kept);
     run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
                      {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
                      {"version", r.sfm.version}};
-    if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept.size())) {
-      throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept.size()) +
-                       " frames; the person needs texture and the video a slow, steady turn (see " + (colmap_folder / "mapping.log").string() + ")");
+    if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept)) {
+      throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept) +
+                       " frames; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / "colmap" / "mapping.log").string() + ")");
     }
 
-    // 4. The canonical head frame from the triangulated landmarks.
-    runner.Run({"head frame", parameters["alignment"], {}, [&] {
-                  for (const CameraFrame& f : r.sfm.rig.frames) r.camera_frame.push_back(std::size_t(f.index));
-                  std::vector<std::optional<FaceDetection>> camera_faces;
-                  for (std::size_t c : r.camera_frame) camera_faces.push_back(r.faces[c]);
-                  static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
-                  r.alignment = AlignToHead(r.sfm.rig, camera_faces, generic, options.alignment);
-                  // cameras.json: frame files, video frame numbers and times.
-                  for (CameraFrame& f : r.alignment.cameras.frames) {
-                    const FrameRecord* record = kept[std::size_t(f.index)];
-                    f.file = "frames/" + record->file;
-                    f.index = record->index;
-                    f.time = record->time;
-                  }
-                  r.coverage_degrees = (r.alignment.azimuth_max - r.alignment.azimuth_min) * 180 / std::numbers::pi;
-                }, kAlwaysCompute});
+    runner.Run(stages.HeadFrame());
     char span[160];
     std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,
                   r.alignment.azimuth_max * 180 / std::numbers::pi);
@@ -322,37 +397,11 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
                                                                     std::to_string(int(options.min_coverage)) + " degrees, 90 or more for the best result)");
     if (r.coverage_degrees < options.warn_coverage) runner.Warn(std::string(span) + ", less than 90: the unseen sides and back come from the database");
 
-    // 5. The visual hull.
-    std::vector<cv::Mat> camera_masks;
-    for (std::size_t c : r.camera_frame) camera_masks.push_back(r.masks[c]);
-    runner.Run({"hull", parameters["hull"], {}, [&] {
-                  r.hull = CarveVisualHull(r.alignment.cameras, camera_masks, options.hull);
-                  MeshVisualHull(r.hull, r.alignment.confident_ranges);
-                }, kAlwaysCompute});
-
-    // 6. Depth maps. Keyed on the cameras themselves too: depth is camera z, and the head frame's scale sets it.
-    if (options.depth_maps) {
-      runner.Run({"depth", {parameters["depth"], CamerasToJson(r.alignment.cameras)}, {"depth"},
-                  [&] {
-                    std::vector<cv::Mat> camera_images;
-                    for (std::size_t c : r.camera_frame) camera_images.push_back(r.images[c]);
-                    r.depths = ComputeDepthMaps(r.alignment.cameras, camera_images, camera_masks, r.hull.mesh, options.depth, progress);
-                    fs::create_directories(depth_folder);
-                    for (std::size_t c = 0; c < r.depths.size(); ++c) {
-                      const cv::Mat png = DepthToPng16(r.depths[c]);
-                      WritePngAtomically(png, depth_folder / NumberedName("depth", c));
-                      // What a rerun loads (0.1 mm steps), so that a resumed run gives the same hair as this one.
-                      r.depths[c] = DepthFromPng16(png);
-                    }
-                  },
-                  [&] {
-                    for (std::size_t c = 0; c < r.camera_frame.size(); ++c)
-                      r.depths.push_back(DepthFromPng16(ReadImage(depth_folder / NumberedName("depth", c), cv::IMREAD_UNCHANGED)));
-                  }});
-    }
+    runner.Run(stages.CarveHull());
+    if (options.depth_maps) runner.Run(stages.DepthMaps());
 
     // The results, last.
-    WriteHeadShapeResults(r, output);
+    WriteHeadShapeResults(r, runner.folder());
     run["coverage_degrees"] = r.coverage_degrees;
     run["landmarks_used"] = r.alignment.landmarks.size();
     run["landmark_rms_m"] = r.alignment.landmark_rms;
@@ -364,8 +413,6 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     runner.WriteFailure(e.what());
     throw;
   }
-  r.stages = runner.records();
-  r.warnings = runner.warnings();
   return r;
 }
 

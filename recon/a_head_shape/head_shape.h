@@ -33,9 +33,10 @@
 #include "recon/a_head_shape/person_mask.h"
 #include "recon/a_head_shape/video_frames.h"
 #include "recon/a_head_shape/visual_hull.h"
-#include "recon/stage_runner.h"
 
 namespace hair {
+
+class StageRunner;
 
 struct HeadShapeOptions {
   FrameSamplingOptions frames;
@@ -78,8 +79,6 @@ struct HeadShapeResult {
   std::vector<std::size_t> camera_frame;             // Per camera: its kept frame.
   VisualHull hull;
   std::vector<cv::Mat> depths;                       // Per camera (empty when not computed).
-  std::vector<StageRecord> stages;
-  std::vector<std::string> warnings;
   double coverage_degrees = 0;
 };
 

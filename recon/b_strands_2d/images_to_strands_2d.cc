@@ -1,5 +1,6 @@
 #include "recon/b_strands_2d/images_to_strands_2d.h"
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
 
@@ -11,6 +12,7 @@
 
 #include "base/errors.h"
 #include "formats/image_files.h"
+#include "recon/stage_runner.h"
 
 namespace hair {
 

@@ -11,7 +11,7 @@
 
 #include <opencv2/core.hpp>
 
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include <vector>
 
@@ -19,9 +19,10 @@
 #include "recon/b_strands_2d/hair_segmentation.h"
 #include "recon/b_strands_2d/orientation_map.h"
 #include "recon/b_strands_2d/strands_2d.h"
-#include "recon/stage_runner.h"
 
 namespace hair {
+
+class StageRunner;
 
 struct Strands2dStageOptions {
   HairSegmentationOptions segmentation;

@@ -1,5 +1,7 @@
 #include "recon/d_hair_strands/hair_strands.h"
 
+#include <nlohmann/json.hpp>
+
 #include <iterator>
 
 #include "base/errors.h"
@@ -8,6 +10,7 @@
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
 #include "recon/d_hair_strands/hair_hull.h"
+#include "recon/stage_runner.h"
 
 namespace hair {
 

@@ -18,17 +18,18 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include "formats/hair_model.h"
 #include "formats/mesh.h"
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
 #include "recon/d_hair_strands/query_strands.h"
-#include "recon/stage_runner.h"
 #include "retrieval/video_retrieval.h"
 
 namespace hair {
+
+class StageRunner;
 
 struct HairStrandsOptions {
   QueryStrandOptions query;
