@@ -1,6 +1,7 @@
 #include "scenes/render_scene.h"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -184,6 +185,18 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   if (fs::exists(output)) fs::remove_all(output);
   fs::rename(partial, output);
   return report;
+}
+
+void WriteTurntableSheet(const fs::path& scene) {
+  const CameraRig rig = ReadCamerasJson(scene / "cameras.json");
+  if (rig.frames.size() < 24) throw FormatError((scene / "cameras.json").string() + ": a turntable sheet needs 24 frames");
+  std::vector<cv::Mat> views;
+  for (std::size_t f = 0; f < 24; f += 3) views.push_back(ReadImageFile(scene / rig.frames[f].file, cv::IMREAD_COLOR));
+  cv::Mat top, bottom, sheet;
+  cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
+  cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);
+  cv::vconcat(top, bottom, sheet);
+  WritePngAtomically(sheet, scene / "preview.png");
 }
 
 }  // namespace hair

@@ -55,4 +55,8 @@ struct SceneReport {
 SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const SceneOptions& options, const std::filesystem::path& output,
                         const ProgressCallback& progress = {});
 
+/// preview.png in a rendered turntable scene of at least 24 frames: frames 0, 3, ..., 21 in two
+/// rows of four, for a look at a model without a video player. Throws IoError / FormatError.
+void WriteTurntableSheet(const std::filesystem::path& scene);
+
 }  // namespace hair

@@ -178,17 +178,7 @@ int RunRender(int argc, char** argv) {
     return true;
   });
   bar.Finish();
-  if (preview) {
-    // Eight views side by side, for a look without a video player.
-    std::vector<cv::Mat> views;
-    const CameraRig rig = ReadCamerasJson(std::filesystem::path(output) / "cameras.json");
-    for (std::size_t f = 0; f < 24; f += 3) views.push_back(cv::imread((std::filesystem::path(output) / rig.frames.at(f).file).string()));
-    cv::Mat top, bottom, sheet;
-    cv::hconcat(std::vector<cv::Mat>(views.begin(), views.begin() + 4), top);
-    cv::hconcat(std::vector<cv::Mat>(views.begin() + 4, views.end()), bottom);
-    cv::vconcat(top, bottom, sheet);
-    WritePngAtomically(sheet, std::filesystem::path(output) / "preview.png");
-  }
+  if (preview) WriteTurntableSheet(output);
   std::printf("%s: %d frames rendered (%d kept from an earlier run), %.2f s a frame%s\n", output.c_str(), report.frames, report.frames_kept, report.seconds_per_frame,
               report.video_codec.empty() ? "" : ", video.mp4 (H.264)");
   return kExitOk;
