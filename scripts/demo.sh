@@ -100,7 +100,8 @@ print('  the true style (5): ' + ('rank %d of the %d ranked' % (rank[0], len(ran
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
   echo
   python3 -c "print('total time: %.2f s' % ($end - $start))"
-  echo "open model.usda in Blender (File > Import > Universal Scene Description) or usdview."
+  echo "open run/hair.ply or model.ply in Blender (File > Import > Stanford (.ply): the strands as edges);"
+  echo "model.usda in usdview or a Blender built with USD (Debian's Blender 3.4 is not; README, \"Opening the outputs\")."
 } >>"$tmp_report"
 mv "$tmp_report" "$report"
 trap - EXIT
