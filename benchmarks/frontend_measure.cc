@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
-#include <fstream>
 
+#include "base/json_file.h"
 #include "benchmarks/measures/frontend_accuracy.h"
 
 using json = nlohmann::json;
@@ -37,8 +37,7 @@ int main(int argc, char** argv) {
                     a.hair_depth.median_mm, a.hair_depth.mean_mm, a.skin_depth.median_mm, a.skin_depth.mean_mm, a.hair_depth_scaled.median_mm,
                     a.hair_depth_scaled.mean_mm, a.skin_depth_scaled.median_mm, a.skin_depth_scaled.mean_mm);
       }
-      json run;
-      std::ifstream(std::string(argv[i + 1]) + "/run.json") >> run;
+      const json run = hair::ReadJsonFile(std::string(argv[i + 1]) + "/run.json");
       std::printf("  stages:");
       for (const json& s : run["stages"]) std::printf(" %s %.1f s%s;", s["name"].get<std::string>().c_str(), s["seconds"].get<double>(), s["reused"].get<bool>() ? " (reused)" : "");
       std::printf(" total %.1f s\n", run.value("seconds", 0.0));
