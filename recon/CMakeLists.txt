@@ -2,7 +2,7 @@
 # stage by stage by the stage runner (stage_runner.h; the whole sequence in pipeline.h):
 #   a_head_shape/    part A: frames, faces and landmarks, person masks, COLMAP, head frame, visual hull, depth
 #   b_strands_2d/    part B: hair segmentation, orientation maps, 2D strands
-#   d_hair_strands/  part D: X_h, 3D query strands, retrieval of the best style
+#   d_hair_strands/  part D: X_h, 3D query strands, retrieval, deformation of the top styles
 add_library(hair_recon STATIC
   pipeline.cc pipeline.h
   stage_runner.cc stage_runner.h
@@ -20,17 +20,23 @@ add_library(hair_recon STATIC
   b_strands_2d/images_to_strands_2d.cc b_strands_2d/images_to_strands_2d.h
   b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
   b_strands_2d/strands_2d.cc b_strands_2d/strands_2d.h
+  d_hair_strands/deformable_registration.cc d_hair_strands/deformable_registration.h
+  d_hair_strands/hair_deformation.cc d_hair_strands/hair_deformation.h
   d_hair_strands/hair_hull.cc d_hair_strands/hair_hull.h
   d_hair_strands/hair_strands.cc d_hair_strands/hair_strands.h
-  d_hair_strands/query_strands.cc d_hair_strands/query_strands.h)
+  d_hair_strands/query_strands.cc d_hair_strands/query_strands.h
+  d_hair_strands/strand_transfer.cc d_hair_strands/strand_transfer.h
+  d_hair_strands/surface_queries.cc d_hair_strands/surface_queries.h
+  d_hair_strands/view_correction.cc d_hair_strands/view_correction.h)
 # The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
 target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
-  PRIVATE nlohmann_json::nlohmann_json embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
+  PRIVATE nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
 set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)
   add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc
-                 b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc)
+                 b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
+                 d_hair_strands/deformation_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -74,7 +75,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const std::string index = (root_ / "index").string();
   const Result build = RunShell(std::string(HAIRINDEX_BINARY) + " build " + (root_ / "db").string() + " -o " + index);
   ASSERT_EQ(build.exit_code, 0) << build.output;
-  const Result first = Hairrecon("run " + scene + "/video.mp4 --index " + index + " -o " + out);
+  const Result first = Hairrecon("run " + scene + "/video.mp4 --index " + index + " --deform-steps -o " + out);
   ASSERT_EQ(first.exit_code, 0) << first.output;
   const FrontEndAccuracy a = MeasureFrontEnd(scene, out);
   std::printf("registered %d of %d; aligned %.2f deg %.1f mm; scale %.4f; head frame %.2f deg; azimuths %.1f..%.1f (true %.1f..%.1f); "
@@ -147,6 +148,38 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_LT(h.orientation_mean_deg, 40.0);
   EXPECT_GE(h.true_style_rank, 1);  // In the top 20 (first in all 10 runs).
   EXPECT_EQ(h.strands.size(), 3u);  // Precision and recall are printed: with the wrong style they measure 0.04 and 0.01.
+
+  // The deformation (issue 18): the top 20 rough meshes registered to X_h, view-corrected and
+  // ranked again. Measured on this scene: each mesh 19 to 26 mm (RMS) from X_h before and 3.8 to
+  // 7.9 mm after, 36% to 95% of the vertices matched; retrieval's best style globally deformed
+  // doubles its oriented-point F1 against the truth at (4 mm, 40 deg), 0.132 -> 0.280 (the
+  // deformation takes up the head frame's scale error), but lowers its Table 1 IoU, 0.605 -> 0.532
+  // (X_h, from hair masks of IoU 0.51, is narrower than the hair), and takes it from 9.3 to 19 mm
+  // of the query strands by Eq. 1: so the re-ranking keeps it undeformed, and it is the output.
+  const json deformation = ReadJson(fs::path(out) / "deformation.json");
+  ASSERT_EQ(deformation["ranked"].size(), 20u);
+  std::vector<double> before, after;
+  for (const json& s : deformation["ranked"]) {
+    before.push_back(s["registration_rms_m"]["before"].get<double>());
+    after.push_back(s["registration_rms_m"]["after"].get<double>());
+    EXPECT_GT(s["matched_fraction"].get<double>(), 0.25) << s.dump();
+  }
+  std::sort(before.begin(), before.end()), std::sort(after.begin(), after.end());
+  EXPECT_LT(after[10], 0.5 * before[10]);  // Medians: measured 4.3 against 21.9 mm.
+  EXPECT_LT(after[10], 0.008);
+  for (const char* name : {"retrieved.hair", "retrieved.ply", "rough_mesh.ply", "registered_mesh.ply", "corrected_mesh.ply"}) EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
+  ASSERT_EQ(h.steps.size(), 4u);
+  EXPECT_EQ(h.steps[0].step, "retrieved");
+  EXPECT_EQ(h.steps[1].step, "global");
+  EXPECT_GT(h.steps[1].strands.back().f1, 1.5 * h.steps[0].strands.back().f1);
+  // The output is never farther from the query strands than retrieval's best: each style competes
+  // deformed and undeformed.
+  const double first_retrieved = [&] {
+    for (const json& s : deformation["ranked"])
+      if (s["retrieval_rank"].get<int>() == 1) return s["mean_distance_m"]["retrieved"].get<double>();
+    return 1.0;
+  }();
+  EXPECT_LE(deformation["ranked"][0]["ranked_by_m"].get<double>(), first_retrieved);
   run = ReadJson(fs::path(out) / "run.json");
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
@@ -158,7 +191,8 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const std::string out2 = (root_ / "run2").string();
   const Result second = Hairrecon("run " + scene + "/video.mp4 --index " + index + " -o " + out2);
   ASSERT_EQ(second.exit_code, 0) << second.output;
-  for (const char* name : {"frames.json", "faces.json", "cameras.json", "hull.json", "hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
+  for (const char* name : {"frames.json", "faces.json", "cameras.json", "hull.json", "hair_hull.ply", "query_strands.ply", "retrieval.json", "deformation.json",
+                           "registered_mesh.ply", "retrieved.hair", "hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
     EXPECT_EQ(ReadFileBytes(fs::path(out) / name), ReadFileBytes(fs::path(out2) / name)) << name << " differs between two runs";
   }
   EXPECT_TRUE(ReadJson(fs::path(out2) / "run.json")["parameters"]["colmap"]["reproducible"].get<bool>());
@@ -182,7 +216,8 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const Result no_index = Hairrecon("run " + scene + "/video.mp4 --index " + (root_ / "no_index").string() + " -o " + out);
   EXPECT_EQ(no_index.exit_code, kExitIoError) << no_index.output;
   EXPECT_TRUE(fs::exists(fs::path(out) / "cameras.json"));
-  for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply"}) {
+  for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply", "deformation.json", "retrieved.hair",
+                           "registered_mesh.ply", "steps/global.hair"}) {
     EXPECT_FALSE(fs::exists(fs::path(out) / name)) << name;
   }
   run = ReadJson(fs::path(out) / "run.json");

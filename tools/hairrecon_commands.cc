@@ -203,7 +203,7 @@ int RunRenderSet(int argc, char** argv) {
 
 int RunRun(int argc, char** argv) {
   CLI::App app("Reconstruct the hair from a video: frames, person masks, COLMAP cameras, head frame, visual hull, depth maps (stage A; a rerun "
-               "reuses the stages whose inputs did not change), then hair masks, X_h, 2D and 3D strands and, with --index, the best style (stage B).",
+               "reuses the stages whose inputs did not change), then hair masks, X_h, 2D and 3D strands and, with --index, the best style deformed to the person (stage B).",
                argv[0]);
   std::string video, output, index;
   ReconstructionOptions run_options;
@@ -236,12 +236,23 @@ int RunRun(int argc, char** argv) {
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
   app.add_option("--align-rounds", hair_options.retrieval.retrieval.align_rounds, "Retrieval: move the query onto each candidate first (rounds; 0: trust the head frame)")->capture_default_str();
   app.add_option("--direction-votes", hair_options.retrieval.direction_votes, "Best styles that vote on the query strands' directions (0: none)")->capture_default_str();
+  bool no_deform = false;
+  app.add_flag("--no-deform", no_deform, "Write the retrieved style as it is (no deformation towards X_h, no re-ranking)");
+  app.add_option("--deform-styles", hair_options.deformation.styles, "Retrieved styles deformed and ranked again")->capture_default_str();
+  app.add_option("--deform-smoothness", hair_options.deformation.registration.smoothness, "Registration: smoothness weight per level, coarse to fine")
+      ->delimiter(',')->capture_default_str();
+  app.add_option("--deform-reverse", hair_options.deformation.registration.reverse_weight, "Registration: weight of X_h's vertices pulling M_i' (0: none)")->capture_default_str();
+  bool paper_reranking = false;
+  app.add_flag("--deformed-only", paper_reranking, "Re-rank the deformed styles only (the paper), not each also undeformed");
+  app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   options.depth_maps = !no_depth;
   options.colmap.reproducible = !fast;
+  hair_options.deformation.enabled = !no_deform;
+  hair_options.deformation.keep_undeformed = !paper_reranking;
   if (colmap_defaults) {
     options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
     options.colmap.peak_threshold = 0.0067, options.colmap.init_min_inliers = 100, options.colmap.init_min_tri_angle = 16;
@@ -288,6 +299,11 @@ int RunRun(int argc, char** argv) {
     const RetrievalResult& retrieval = hair.retrieval->retrieval;
     std::printf(", best style %llu (%s) of %zu, mean distance %.1f mm", static_cast<unsigned long long>(retrieval.ranked[0].style_id),
                 retrieval.ranked[0].source_path.c_str(), retrieval.styles, retrieval.ranked[0].mean_distance * 1000);
+    if (hair.deformation) {
+      const DeformedStyle& best = hair.deformation->styles[0];
+      std::printf("; after deformation the best is style %llu (retrieval's %zu.), %s, mean distance %.1f mm", static_cast<unsigned long long>(best.style_id),
+                  best.retrieval_rank, best.deformed ? "deformed" : "undeformed (deforming it took it away from the query strands)", best.distance_ranked * 1000);
+    }
   } else {
     std::printf(" (no --index: no retrieval)");
   }

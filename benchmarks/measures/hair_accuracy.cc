@@ -198,20 +198,26 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   for (const CameraFrame& f : estimate.frames) from.push_back(CameraCentre(f)), to.push_back(CameraCentre(truth.frames[truth_of_index.at(f.index)]));
   const Similarity align = FitSimilarity(from, to);
   const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
-  if (fs::exists(run / "hair.hair")) {
-    const HairModel output = ReadHairModel(run / "hair.hair");
+  for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
+           {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"}, {"output", "hair.hair"}}) {
+    if (!fs::exists(run / file)) continue;
+    const HairModel output = ReadHairModel(run / file);
+    HairAccuracy::StepScore score;
+    score.step = step;
     // Table 1: the output hair's lines against the true masks, with the estimated cameras.
     std::vector<double> table;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
       const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
       table.push_back(IoU(DrawStrands(output, estimate, c), true_mask > 127));
     }
-    a.table1_iou_mean = Mean(table);
+    score.table1_iou_mean = Mean(table);
     double variance = 0;
-    for (double v : table) variance += (v - a.table1_iou_mean) * (v - a.table1_iou_mean);
-    a.table1_iou_sd = table.empty() ? 0 : std::sqrt(variance / double(table.size()));
+    for (double v : table) variance += (v - score.table1_iou_mean) * (v - score.table1_iou_mean);
+    score.table1_iou_sd = table.empty() ? 0 : std::sqrt(variance / double(table.size()));
     const HairModel aligned = Transformed(output, align);
-    for (const auto& [d, angle] : std::vector<std::pair<double, double>>{{0.002, 20}, {0.003, 30}, {0.004, 40}}) a.strands.push_back(OrientedPointScore(aligned, true_strands, d, angle));
+    for (const auto& [d, angle] : std::vector<std::pair<double, double>>{{0.002, 20}, {0.003, 30}, {0.004, 40}}) score.strands.push_back(OrientedPointScore(aligned, true_strands, d, angle));
+    if (step == "output") a.table1_iou_mean = score.table1_iou_mean, a.table1_iou_sd = score.table1_iou_sd, a.strands = score.strands;
+    a.steps.push_back(std::move(score));
   }
   // The lift, with the truth's depth and cameras and with the run's.
   {

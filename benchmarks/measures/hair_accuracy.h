@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "formats/cameras.h"
@@ -35,6 +36,15 @@ struct HairAccuracy {
   /// Oriented points of the output hair against the true strands, after the similarity that
   /// maps the estimated camera centres to the true ones.
   std::vector<PrecisionRecall> strands;
+  /// The same two measures (Table 1 IoU and the oriented-point scores) for each hair the run
+  /// wrote, in the order the deformation makes them: "retrieved" (retrieved.hair), "global" and
+  /// "corrected" (steps/, with --deform-steps), "output" (hair.hair). Absent files are left out.
+  struct StepScore {
+    std::string step;
+    double table1_iou_mean = 0, table1_iou_sd = 0;
+    std::vector<PrecisionRecall> strands;
+  };
+  std::vector<StepScore> steps;
   /// Query strands' points within 5 mm and 30 degrees of a true strand point (direction included):
   /// how much of the query is right, and how many of its points point the wrong way.
   double query_precision = 0, query_flipped_fraction = 0;

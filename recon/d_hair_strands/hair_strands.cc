@@ -17,17 +17,22 @@ namespace hair {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-const std::vector<std::string> kHairStrandsResults{"hair_hull.ply", "query_strands.ply", "retrieval.json", "hair.hair", "hair.data", "hair.usda", "hair.ply"};
+const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_strands.ply",   "retrieval.json",        "hair.hair",          "hair.data",
+                                                   "hair.usda",         "hair.ply",            "retrieved.hair",        "retrieved.data",     "retrieved.usda",
+                                                   "retrieved.ply",     "deformation.json",    "rough_mesh.ply",        "registered_mesh.ply", "corrected_mesh.ply",
+                                                   "steps/global.hair", "steps/corrected.hair"};
 
 void HairStrandsOptions::Check() const {
   query.Check();
   retrieval.Check();
+  deformation.Check();
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
 }
 
 json HairStrandsOptions::ToJson() const {
   return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
-          {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}}};
+          {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}},
+          {"deformation", deformation.ToJson()}};
 }
 
 namespace {
@@ -41,6 +46,26 @@ json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path) {
   return {{"index", index_path.string()}, {"styles", v.retrieval.styles}, {"candidates", v.retrieval.candidates}, {"exact", v.retrieval.exact},
           {"query_points", v.retrieval.query_points}, {"pruned_by", v.pruned_by_hull ? "X_h" : "query strands"}, {"pruning_widened", v.widened},
           {"ranked", ranked}};
+}
+
+json DeformationJson(const HairDeformationResult& d) {
+  json styles = json::array();
+  for (const DeformedStyle& s : d.styles) {
+    styles.push_back({{"retrieval_rank", s.retrieval_rank}, {"style_id", s.style_id}, {"source", s.source_path},
+                      {"mean_distance_m", {{"retrieved", s.distance_retrieved}, {"global", s.distance_global}, {"corrected", s.distance_corrected}}},
+                      {"registration_rms_m", {{"before", s.registration_rms_before}, {"after", s.registration_rms_after}}},
+                      {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction}, {"deformed", s.deformed},
+                      {"ranked_by_m", s.distance_ranked}});
+  }
+  // Its timing is in run.json: this file depends on the inputs only.
+  return {{"ranked", styles}, {"output_deformed", d.styles[0].deformed}};
+}
+
+void WriteHairFiles(const HairModel& hair, const fs::path& output, const std::string& stem) {
+  WriteHairModel(hair, output / (stem + ".hair"), StrandFormat::kCemYukselHair);
+  WriteHairModel(hair, output / (stem + ".data"), StrandFormat::kUscData);
+  WriteHairModel(hair, output / (stem + ".usda"), StrandFormat::kUsda);
+  WriteHairModel(hair, output / (stem + ".ply"), StrandFormat::kPly);
 }
 
 }  // namespace
@@ -79,17 +104,19 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
               }, kAlwaysCompute});
 
   // 3. Retrieval (Eq. 1), the best style placed in the head frame.
+  std::optional<HairIndex> index;
+  fs::path database;
   if (!index_path.empty()) {
     runner.Run({"retrieval", {index_path.string(), options.database}, {"retrieval.json"}, [&] {
-                  const HairIndex index(index_path);
-                  r.retrieval = RetrieveForVideo(index, r.query, r.hair_hull.num_faces() > 0 ? std::optional<TriangleMesh>(r.hair_hull) : std::nullopt,
+                  index.emplace(index_path);
+                  r.retrieval = RetrieveForVideo(*index, r.query, r.hair_hull.num_faces() > 0 ? std::optional<TriangleMesh>(r.hair_hull) : std::nullopt,
                                                  r.hull_cut_below, options.retrieval, runner.callbacks().progress);
                   for (const std::string& warning : r.retrieval->warnings) runner.Warn(warning);
                   r.query = r.retrieval->query;
                   report["strands_flipped_by_votes"] = r.retrieval->flipped_by_votes;
                   const RankedStyle& best = r.retrieval->retrieval.ranked[0];
-                  const fs::path database = options.database.empty() ? fs::path(index.database()) : fs::path(options.database);
-                  const StyleRecord& style = index.style(best.index);
+                  database = options.database.empty() ? fs::path(index->database()) : fs::path(options.database);
+                  const StyleRecord& style = index->style(best.index);
                   // The styles live in the generic head's frame, which stage A's head frame is aligned to;
                   // the query was moved onto the style by `shift`: the style goes the other way.
                   r.best = ReadHairModel(database / style.source_path);
@@ -102,15 +129,44 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                 }, kAlwaysCompute});
   }
 
+  // 4. Deformation of the top styles towards X_h, re-ranking, the best one's strands transferred.
+  if (r.retrieval && options.deformation.enabled) {
+    if (r.hair_hull.num_faces() == 0) {
+      runner.Warn("X_h is empty: the retrieved style is written undeformed");
+    } else {
+      runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
+                    r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query,
+                                                          options.deformation, runner.callbacks().progress);
+                    const HairDeformationResult& d = *r.deformation;
+                    r.best = d.hair;
+                    WriteJsonFile(output / "deformation.json", DeformationJson(d), 1);
+                    const DeformedStyle& best = d.styles[0];
+                    report["deformation"] = {{"styles", d.styles.size()}, {"best_style_id", best.style_id}, {"best_retrieval_rank", best.retrieval_rank},
+                                             {"best_mean_distance_m", {{"retrieved", best.distance_retrieved}, {"global", best.distance_global}, {"corrected", best.distance_corrected}}},
+                                             {"best_invalid_fraction", best.invalid_fraction}, {"output_deformed", best.deformed}, {"seconds", d.seconds}};
+                    double registration = 0, correction = 0, transfer = 0;
+                    for (const DeformedStyle& s : d.styles) registration += s.seconds_registration, correction += s.seconds_correction, transfer += s.seconds_transfer;
+                    report["deformation"]["seconds_summed_over_styles"] = {{"registration", registration}, {"view_correction", correction}, {"transfer_and_distance", transfer}};
+                  }, kAlwaysCompute});
+    }
+  }
+
   // The results, last.
   WriteTriangleMesh(r.hair_hull, output / "hair_hull.ply");
   WriteHairModel(r.query, output / "query_strands.ply", StrandFormat::kPly);
-  if (!r.best.points.empty()) {
-    WriteHairModel(r.best, output / "hair.hair", StrandFormat::kCemYukselHair);
-    WriteHairModel(r.best, output / "hair.data", StrandFormat::kUscData);
-    WriteHairModel(r.best, output / "hair.usda", StrandFormat::kUsda);
-    WriteHairModel(r.best, output / "hair.ply", StrandFormat::kPly);
+  if (r.deformation) {
+    const HairDeformationResult& d = *r.deformation;
+    WriteHairFiles(d.retrieved, output, "retrieved");
+    WriteTriangleMesh(d.rough, output / "rough_mesh.ply");
+    WriteTriangleMesh(d.registered, output / "registered_mesh.ply");
+    WriteTriangleMesh(d.corrected, output / "corrected_mesh.ply");
+    if (options.write_steps) {
+      fs::create_directories(output / "steps");
+      WriteHairModel(d.retrieved_global, output / "steps" / "global.hair", StrandFormat::kCemYukselHair);
+      WriteHairModel(d.retrieved_corrected, output / "steps" / "corrected.hair", StrandFormat::kCemYukselHair);
+    }
   }
+  if (!r.best.points.empty()) WriteHairFiles(r.best, output, "hair");
   return r;
 }
 

@@ -4,13 +4,19 @@
 //               see them (above 0.5: hair), the hair faces kept (hair_hull.h);
 //   strands 3d  the 2D strands lifted with the depth maps, oriented, merged to about 100
 //               (query_strands.h);
-//   retrieval   with an index: the top K by Eq. 1 (retrieval/video_retrieval.h), the best style
-//               written in the head frame.
+//   retrieval   with an index: the top K by Eq. 1 (retrieval/video_retrieval.h);
+//   deformation the top K deformed towards X_h, view-corrected, ranked again; the best one's
+//               strands transferred (hair_deformation.h). Without it (`--no-deform`) the
+//               retrieved style is the output.
 // Output folder, beside parts A and B (written last):
 //   hair_hull.ply                   X_h
 //   query_strands.ply               the 3D query strands (root to tip)
 //   retrieval.json                  the ranked styles and distances
-//   hair.hair hair.data hair.usda hair.ply   the best style
+//   hair.hair hair.data hair.usda hair.ply   the output hair, in the head frame
+//   retrieved.hair .data .usda .ply retrieval's best style, undeformed (with the deformation)
+//   deformation.json                the deformed styles ranked again, with each step's distances
+//   rough_mesh.ply registered_mesh.ply corrected_mesh.ply   the output style's M_i, M_i', M_i''
+//   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
 #pragma once
 
 #include <filesystem>
@@ -24,6 +30,7 @@
 #include "formats/mesh.h"
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/d_hair_strands/hair_deformation.h"
 #include "recon/d_hair_strands/query_strands.h"
 #include "retrieval/video_retrieval.h"
 
@@ -34,6 +41,10 @@ class StageRunner;
 struct HairStrandsOptions {
   QueryStrandOptions query;
   VideoRetrievalOptions retrieval;
+  HairDeformationOptions deformation;
+  /// Also write retrieval's best style after the global deformation and after the view
+  /// correction (steps/), for measuring each step.
+  bool write_steps = false;
   /// A hull vertex is seen by a frame when it lies within this of the frame's depth, metres.
   double visibility_tolerance = 0.01;
   /// The database folder of the index's style files (empty: the one index.json records).
@@ -50,7 +61,8 @@ struct HairStrandsResult {
   HairModel query;                       // 3D query strands (after the direction vote).
   std::size_t flipped = 0;               // Strands the direction estimate reversed.
   std::optional<VideoRetrievalResult> retrieval;
-  HairModel best;                        // The best style (empty without an index).
+  std::optional<HairDeformationResult> deformation;
+  HairModel best;                        // The output hair (empty without an index).
 };
 
 /// The results of part D that are written last; removed at the start of stage B.

@@ -1,0 +1,211 @@
+// The deformation's steps on cases with a known answer (issue 18's tests).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "base/errors.h"
+#include "recon/d_hair_strands/deformable_registration.h"
+#include "recon/d_hair_strands/hair_deformation.h"
+#include "recon/d_hair_strands/strand_transfer.h"
+#include "recon/d_hair_strands/surface_queries.h"
+#include "recon/d_hair_strands/view_correction.h"
+#include "synth/procedural_head.h"
+
+namespace hair {
+namespace {
+
+// A lumpy closed surface about 0.2 m across (an ellipsoid with a bump), so that closest points
+// cannot slide along it freely as on a sphere. Counter-clockwise outward.
+TriangleMesh LumpyMesh(int rings = 16, int segments = 24) {
+  TriangleMesh mesh;
+  auto add = [&](double theta, double phi) {
+    const double bump = 1 + 0.25 * std::exp(-((theta - 1.0) * (theta - 1.0) + (phi - 1.5) * (phi - 1.5)) / 0.2);
+    mesh.vertices.insert(mesh.vertices.end(), {float(0.10 * bump * std::sin(theta) * std::cos(phi)), float(1.70 + 0.12 * bump * std::cos(theta)),
+                                               float(0.09 * bump * std::sin(theta) * std::sin(phi))});
+  };
+  add(0, 0);
+  for (int r = 1; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) add(std::numbers::pi * r / rings, 2 * std::numbers::pi * s / segments);
+  add(std::numbers::pi, 0);
+  const std::uint32_t last = std::uint32_t(mesh.num_vertices() - 1);
+  auto at = [&](int r, int s) { return std::uint32_t(1 + (r - 1) * segments + (s % segments)); };
+  auto face = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) { mesh.faces.insert(mesh.faces.end(), {a, b, c}); };
+  for (int s = 0; s < segments; ++s) face(0, at(1, s + 1), at(1, s));
+  for (int r = 1; r + 1 < rings; ++r)
+    for (int s = 0; s < segments; ++s) face(at(r, s), at(r, s + 1), at(r + 1, s)), face(at(r, s + 1), at(r + 1, s + 1), at(r + 1, s));
+  for (int s = 0; s < segments; ++s) face(last, at(rings - 1, s), at(rings - 1, s + 1));
+  return mesh;
+}
+
+AffineMap SmallAffine() {
+  // About 5 degrees about y, 8% wider, 1.5 cm up and 1 cm forward (with the rotation's offset about the centre).
+  const double c = std::cos(0.09), s = std::sin(0.09);
+  AffineMap a;
+  a.m = {1.08 * c, 0, s, 0, 0, 1, 0, 0.015, -1.08 * s, 0, c, 0.01};
+  return a;
+}
+
+TriangleMesh Moved(const TriangleMesh& mesh, const AffineMap& a) {
+  std::vector<Vec3> v = MeshVertices(mesh);
+  for (Vec3& p : v) p = a.Apply(p);
+  return WithVertices(mesh, v);
+}
+
+TEST(DeformableRegistration, RecoversAnAffineMoveOfTheMeshItself) {
+  const TriangleMesh source = LumpyMesh();
+  const AffineMap truth = SmallAffine();
+  const TriangleMesh target = Moved(source, truth);
+  // Closest points alone let vertices slide along a smooth surface: the term from the target's
+  // vertices pins the correspondence, so it is on here (the defaults are checked below).
+  RegistrationOptions options;
+  options.reverse_weight = 0.5;
+  const RegistrationResult r = RegisterMesh(source, target, options);
+  const std::vector<Vec3> x = MeshVertices(source), got = MeshVertices(r.deformed);
+  double worst = 0, sum = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double e = Norm(got[i] - truth.Apply(x[i]));
+    worst = std::max(worst, e), sum += e;
+  }
+  EXPECT_LT(sum / double(x.size()), 0.0005) << "mean vertex error, metres";
+  EXPECT_LT(worst, 0.002);
+  EXPECT_GT(r.rms_before, 0.005);
+  EXPECT_LT(r.rms_after, 0.001);
+  EXPECT_GT(r.matched_fraction, 0.95);
+  // The transforms themselves: applied to the vertex they belong to they give the deformed mesh,
+  // and their linear part is near the true one where the data fixes it.
+  double linear_error = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_LT(Norm(r.transforms[i].Apply(x[i]) - got[i]), 1e-6);
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 3; ++col) linear_error += std::abs(r.transforms[i].m[std::size_t(4 * row + col)] - truth.m[std::size_t(4 * row + col)]);
+  }
+  EXPECT_LT(linear_error / double(9 * x.size()), 0.01);
+  EXPECT_LT(r.nodes, x.size());  // The deformation graph is coarser than the mesh.
+
+  // The defaults (no reverse term) fit the surface, if not the correspondence.
+  const RegistrationResult by_default = RegisterMesh(source, target, RegistrationOptions());
+  EXPECT_LT(by_default.rms_after, 0.001);
+  EXPECT_GT(by_default.matched_fraction, 0.95);
+}
+
+TEST(DeformableRegistration, AnEmptyTargetLeavesTheMeshWhereItIs) {
+  const TriangleMesh source = LumpyMesh(6, 8);
+  const RegistrationResult r = RegisterMesh(source, TriangleMesh{}, RegistrationOptions());
+  EXPECT_EQ(r.deformed.vertices, source.vertices);
+}
+
+TEST(ViewCorrection, FullConfidenceKeepsTheTargetsAndNoConfidenceRestoresTheOriginalShape) {
+  const TriangleMesh original = LumpyMesh();
+  const std::vector<Vec3> v = MeshVertices(original);
+  // A stretched copy, as a registration to a hull stretched front to back would give.
+  std::vector<Vec3> registered = v;
+  for (Vec3& p : registered) p[2] *= 1.4, p[0] += 0.01;
+  const std::vector<double> all(v.size(), 1.0), none(v.size(), 0.0);
+  const std::vector<Vec3> kept = CorrectView(original, registered, all, registered, ViewCorrectionOptions());
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_LT(Norm(kept[i] - registered[i]), 1e-6);
+
+  const std::vector<Vec3> restored = CorrectView(original, registered, none, registered, ViewCorrectionOptions());
+  // The original shape, moved as a whole (by the mean offset, which the tiny kappa term decides).
+  Vec3 offset{0, 0, 0};
+  for (std::size_t i = 0; i < v.size(); ++i) offset += (restored[i] - v[i]) * (1.0 / double(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_LT(Norm(restored[i] - v[i] - offset), 1e-5);
+  EXPECT_NEAR(offset[0], 0.01, 1e-4);
+}
+
+TEST(ViewCorrection, TheUnseenSideTakesTheOriginalShapeBetweenTheConfidentOnes) {
+  const TriangleMesh original = LumpyMesh();
+  const std::vector<Vec3> v = MeshVertices(original);
+  // Confident where |x| is large (the sides); stretched front to back everywhere.
+  std::vector<Vec3> registered = v;
+  std::vector<double> confidence(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    registered[i][2] *= 1.5;
+    confidence[i] = std::abs(v[i][0]) > 0.06 ? 1.0 : 0.0;
+  }
+  const std::vector<Vec3> corrected = CorrectView(original, registered, confidence, registered, ViewCorrectionOptions());
+  double front_registered = 0, front_corrected = 0, front_original = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (confidence[i] == 1) {
+      EXPECT_LT(Norm(corrected[i] - registered[i]), 1e-4);
+    } else {
+      front_registered = std::max(front_registered, registered[i][2]);
+      front_corrected = std::max(front_corrected, corrected[i][2]);
+      front_original = std::max(front_original, v[i][2]);
+    }
+  }
+  // The front, unseen, comes back most of the way from the stretch towards the original.
+  EXPECT_LT(front_corrected - front_original, 0.5 * (front_registered - front_original));
+}
+
+TEST(ViewCorrection, CorrectedTransformsTakeEachVertexToItsCorrectedPlace) {
+  const TriangleMesh original = LumpyMesh(6, 8);
+  const std::vector<Vec3> v = MeshVertices(original);
+  std::vector<AffineMap> registration(v.size(), SmallAffine());
+  std::vector<Vec3> corrected = v;
+  std::vector<double> confidence(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) corrected[i][1] += 0.02 * double(i % 3), confidence[i] = double(i % 5) / 4;
+  const std::vector<AffineMap> t = CorrectedTransforms(registration, v, corrected, confidence);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    EXPECT_LT(Norm(t[i].Apply(v[i]) - corrected[i]), 1e-9);
+    // Linear part: the registration's where confident, the identity where not.
+    EXPECT_NEAR(t[i].m[0], confidence[i] * registration[i].m[0] + (1 - confidence[i]), 1e-12);
+  }
+}
+
+TEST(StrandTransfer, IsTheIdentityFarFromTheAnchorsAndTheirTransformWhenTheyAgree) {
+  const TriangleMesh mesh = LumpyMesh();
+  const std::vector<Vec3> anchors = MeshVertices(mesh);
+  const AffineMap common = SmallAffine();
+  const StrandTransfer transfer(anchors, std::vector<AffineMap>(anchors.size(), common), 10, 0.01, 0.015);
+  const AffineMap far = transfer.At({1.0, 3.0, 1.0});
+  const AffineMap identity;
+  for (std::size_t e = 0; e < 12; ++e) EXPECT_NEAR(far.m[e], identity.m[e], 1e-12);
+  // On the mesh a point's weights sum to at least 1, so the identity's share is at most 1%.
+  for (std::size_t i = 0; i < anchors.size(); i += 37) {
+    const AffineMap at = transfer.At(anchors[i]);
+    for (std::size_t e = 0; e < 12; ++e) EXPECT_NEAR(at.m[e], common.m[e], 0.01 * std::abs(common.m[e] - identity.m[e]) + 1e-12);
+  }
+  // Strands and oriented points move alike, and tangents stay unit.
+  HairModel strand;
+  strand.points.assign(mesh.vertices.begin() + 15, mesh.vertices.begin() + 21);  // Vertices 5 and 6.
+  strand.strand_offsets = {0, 2};
+  const HairModel moved = transfer.Apply(strand);
+  const Vec3 expected = transfer.At(anchors[5]).Apply(anchors[5]);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(moved.points[k], expected[k], 1e-6);
+  const OrientedPoints points = transfer.Apply(StrandOrientedPoints(strand));
+  EXPECT_NEAR(Norm({points.tangents[0], points.tangents[1], points.tangents[2]}), 1.0, 1e-6);
+}
+
+TEST(SurfaceQueries, ClosestPointAndNearestVerticesAgreeWithBruteForce) {
+  const TriangleMesh mesh = LumpyMesh(8, 12);
+  const ClosestSurfacePoint surface(mesh);
+  const std::vector<Vec3> v = MeshVertices(mesh);
+  const NearestPoints nearest(v);
+  std::vector<std::pair<std::size_t, double>> found;
+  for (const Vec3& q : std::vector<Vec3>{{0.3, 1.7, 0.0}, {0.0, 1.7, 0.0}, {0.05, 1.9, -0.05}}) {
+    const ClosestSurfacePoint::Hit hit = surface.Closest(q);
+    double best_vertex = 1e9;
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (Norm(v[i] - q) < best_vertex) best_vertex = Norm(v[i] - q), best = i;
+    EXPECT_LE(hit.distance, best_vertex + 1e-12);  // A surface point is never farther than the nearest vertex.
+    EXPECT_NEAR(Norm(hit.point - q), hit.distance, 1e-12);
+    nearest.Nearest(q, 3, found);
+    ASSERT_EQ(found.size(), 3u);
+    EXPECT_EQ(found[0].first, best);
+    EXPECT_LE(found[0].second, found[1].second);
+  }
+  EXPECT_THROW(ClosestSurfacePoint(TriangleMesh{}), ValueError);
+}
+
+TEST(HairDeformationOptions, TheDefaultHeadWidthIsTheGenericHeads) {
+  const ProceduralHead head = BuildProceduralHead(ProceduralHeadOptions());
+  const std::array<float, 6> bounds = MeshBounds(head.mesh);
+  // The head frame is the generic head's; the strand transfer's sigma is scaled by its width
+  // (the mesh's left-right extent, ears included).
+  EXPECT_NEAR(HairDeformationOptions().head_width, bounds[3] - bounds[0], 0.005);
+}
+
+}  // namespace
+}  // namespace hair

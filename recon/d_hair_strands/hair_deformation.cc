@@ -1,0 +1,184 @@
+#include "recon/d_hair_strands/hair_deformation.h"
+
+#include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+
+#include "base/errors.h"
+#include "base/timer.h"
+#include "formats/strand_formats.h"
+#include "recon/a_head_shape/head_alignment.h"
+#include "recon/d_hair_strands/surface_queries.h"
+#include "retrieval/oriented_point_grid.h"
+
+namespace hair {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void HairDeformationOptions::Check() const {
+  if (styles < 1 || styles > 1000) throw ValueError("deformation: the number of styles to deform must be in [1, 1000]");
+  registration.Check();
+  view.Check();
+  transfer.Check();
+  if (!(head_width > 0.05 && head_width < 1)) throw ValueError("deformation: the head width must be in (0.05, 1) metres");
+  if (!(point_cap > 0 && point_cap < 1)) throw ValueError("deformation: the point cap must be in (0, 1) metres");
+}
+
+json HairDeformationOptions::ToJson() const {
+  return {{"enabled", enabled},
+          {"styles", styles},
+          {"registration",
+           {{"smoothness", registration.smoothness}, {"iterations_per_level", registration.iterations_per_level}, {"match_distance_m", registration.match_distance},
+            {"normal_agreement", registration.normal_agreement}, {"reverse_weight", registration.reverse_weight}, {"stay_weight", registration.stay_weight}}},
+          {"view_correction", {{"lambda", view.lambda}, {"kappa", view.kappa}}},
+          {"transfer", {{"neighbours", transfer.neighbours}, {"alpha", transfer.alpha}, {"sigma_m", transfer.sigma}, {"reference_head_width_m", transfer.reference_head_width}}},
+          {"head_width_m", head_width},
+          {"point_cap_m", point_cap},
+          {"keep_undeformed", keep_undeformed}};
+}
+
+namespace {
+
+// Everything one style's deformation gives; the strands are transferred only for the styles written.
+struct StyleDeformation {
+  DeformedStyle measures;
+  Vec3 shift{};  // Style frame to head frame.
+  TriangleMesh rough, registered, corrected;
+  std::vector<AffineMap> global, corrected_transforms;
+};
+
+void Translate(TriangleMesh& mesh, const Vec3& by) {
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) mesh.vertices[i] += float(by[i % 3]);
+}
+void Translate(OrientedPoints& points, const Vec3& by) {
+  for (std::size_t i = 0; i < points.positions.size(); ++i) points.positions[i] += float(by[i % 3]);
+}
+void Translate(HairModel& model, const Vec3& by) {
+  for (std::size_t i = 0; i < model.points.size(); ++i) model.points[i] += float(by[i % 3]);
+}
+
+}  // namespace
+
+HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
+                                            const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
+                                            const HairDeformationOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  const Stopwatch clock;
+  const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
+  if (ranked.empty()) throw ValueError("deformation: retrieval ranked no style");
+  if (hair_hull.num_faces() == 0) throw ValueError("deformation: X_h has no faces to deform towards");
+  const std::size_t count = std::min<std::size_t>(std::size_t(options.styles), ranked.size());
+  const double sigma = options.transfer.sigma * options.head_width / options.transfer.reference_head_width;
+  const OrientedPoints query_points = SampleStrandsByArcLength(query, index.sample_spacing());
+  const ClosestSurfacePoint surface(hair_hull);
+  auto distance = [&](const OrientedPoints& style) {
+    const OrientedPointGrid grid(style, 0.01f);
+    return MeanCompatibleDistance(query_points, grid, float(options.point_cap));
+  };
+
+  std::vector<StyleDeformation> deformed(count);
+  std::atomic<std::size_t> done{0};
+  std::atomic<bool> stop{false};
+  std::mutex progress_mutex;
+  tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
+    if (stop) return;
+    Stopwatch style_clock;
+    const RankedStyle& r = ranked[k];
+    StyleDeformation& d = deformed[k];
+    d.shift = {-double(r.shift[0]), -double(r.shift[1]), -double(r.shift[2])};
+    d.measures.retrieval_rank = k + 1;
+    d.measures.style_id = r.style_id;
+    d.measures.source_path = r.source_path;
+    d.rough = index.ReadRoughMesh(r.index);
+    Translate(d.rough, d.shift);
+    OrientedPoints samples = index.ReadSamples(r.index);
+    Translate(samples, d.shift);
+    d.measures.distance_retrieved = distance(samples);
+
+    // 1. Global deformation.
+    const RegistrationResult registration = RegisterMesh(d.rough, hair_hull, options.registration);
+    d.measures.seconds_registration = style_clock.Lap();
+    d.registered = registration.deformed;
+    d.global = registration.transforms;
+    d.measures.registration_rms_before = registration.rms_before;
+    d.measures.registration_rms_after = registration.rms_after;
+    d.measures.matched_fraction = registration.matched_fraction;
+    const std::vector<Vec3> original = MeshVertices(d.rough), moved = MeshVertices(d.registered);
+    const StrandTransfer global(original, d.global, options.transfer.neighbours, options.transfer.alpha, sigma);
+    d.measures.distance_global = distance(global.Apply(samples));
+    d.measures.seconds_transfer = style_clock.Lap();
+
+    // 2. View correction: the confidence of M_i''s azimuths; the confident vertices go to X_h.
+    std::vector<double> confidence(moved.size());
+    std::vector<Vec3> targets = moved;
+    std::size_t invalid = 0;
+    for (std::size_t i = 0; i < moved.size(); ++i) {
+      confidence[i] = ViewConfidence(confident_ranges, HeadAzimuth(moved[i]));
+      if (confidence[i] < 1) {
+        ++invalid;
+      } else {
+        const ClosestSurfacePoint::Hit hit = surface.Closest(moved[i]);
+        if (hit.distance <= options.registration.match_distance) targets[i] = hit.point;
+      }
+    }
+    d.measures.invalid_fraction = moved.empty() ? 0 : double(invalid) / double(moved.size());
+    const std::vector<Vec3> corrected = CorrectView(d.rough, moved, confidence, targets, options.view);
+    d.corrected = WithVertices(d.rough, corrected);
+    d.corrected_transforms = CorrectedTransforms(d.global, original, corrected, confidence);
+    d.measures.seconds_correction = style_clock.Lap();
+
+    // 3. Strand transfer, measured on the samples.
+    const StrandTransfer transfer(original, d.corrected_transforms, options.transfer.neighbours, options.transfer.alpha, sigma);
+    d.measures.distance_corrected = distance(transfer.Apply(samples));
+    d.measures.seconds_transfer += style_clock.Lap();
+    d.measures.deformed = !options.keep_undeformed || d.measures.distance_corrected <= d.measures.distance_retrieved;
+    d.measures.distance_ranked = d.measures.deformed ? d.measures.distance_corrected : d.measures.distance_retrieved;
+    const std::size_t finished = ++done;
+    if (progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      if (!progress(finished, count)) stop = true;
+    }
+  });
+  if (stop) throw ValueError("deformation: stopped before every style was deformed");
+
+  // 4. Re-ranking by Eq. 1 after the deformation (each style deformed or, with keep_undeformed,
+  // as retrieved when that is closer); ties keep retrieval's order.
+  std::vector<std::size_t> order(count);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return deformed[a].measures.distance_ranked < deformed[b].measures.distance_ranked;
+  });
+  HairDeformationResult out;
+  for (std::size_t k : order) out.styles.push_back(deformed[k].measures);
+
+  auto strands_of = [&](const StyleDeformation& d) {
+    HairModel model = ReadHairModel(database / d.measures.source_path);
+    Translate(model, d.shift);
+    return model;
+  };
+  auto transferred = [&](const StyleDeformation& d, const std::vector<AffineMap>& transforms, const HairModel& model) {
+    return StrandTransfer(MeshVertices(d.rough), transforms, options.transfer.neighbours, options.transfer.alpha, sigma).Apply(model);
+  };
+  const StyleDeformation& first = deformed[0];
+  out.retrieved = strands_of(first);
+  out.retrieved_global = transferred(first, first.global, out.retrieved);
+  out.retrieved_corrected = transferred(first, first.corrected_transforms, out.retrieved);
+  const StyleDeformation& best = deformed[order[0]];
+  if (!best.measures.deformed)
+    out.hair = order[0] == 0 ? out.retrieved : strands_of(best);
+  else
+    out.hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, strands_of(best));
+  out.rough = best.rough;
+  out.registered = best.registered;
+  out.corrected = best.corrected;
+  out.seconds = clock.Seconds();
+  return out;
+}
+
+}  // namespace hair

@@ -1,0 +1,90 @@
+// Deformation of the retrieved styles (the paper, section D, "View Correction and Global
+// Deformation"), after retrieval in stage B of `hairrecon run`. For each of the top K styles H_i
+// (placed in the head frame by its retrieval shift):
+//   1. global deformation: M_i registered to X_h (deformable_registration.h), giving M_i';
+//   2. view correction: M_i' outside the views' confident azimuths given back M_i's shape
+//      (view_correction.h), giving M_i'' and the transforms T_i;
+//   3. strand transfer: H_i's strand samples moved by T_p (strand_transfer.h);
+// then the K deformed styles are ranked again by Eq. 1 against the query strands, and the best
+// one's strands are transferred in full: the output hair. X_h is only as good as the hair masks
+// (on the CI scene their IoU is 0.51 and X_h is narrower than the hair), so a deformation can
+// take a style away from the query strands; with `keep_undeformed` each style also competes
+// undeformed, and the output is deformed only when that brings it closer to the query.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "base/progress.h"
+#include "formats/hair_model.h"
+#include "formats/mesh.h"
+#include "index/hair_index.h"
+#include "recon/d_hair_strands/deformable_registration.h"
+#include "recon/d_hair_strands/strand_transfer.h"
+#include "recon/d_hair_strands/view_correction.h"
+#include "retrieval/video_retrieval.h"
+
+namespace hair {
+
+struct HairDeformationOptions {
+  /// false (`--no-deform`): the retrieved style is the output, as before deformation existed.
+  bool enabled = true;
+  /// How many of the retrieved styles are deformed and ranked again (the paper: 20).
+  int styles = 20;
+  RegistrationOptions registration;
+  ViewCorrectionOptions view;
+  StrandTransferOptions transfer;
+  /// The head's width in the head frame, metres: the generic head's left-right extent, ears
+  /// included (the head frame is aligned to it), which the strand transfer's sigma is scaled by.
+  double head_width = 0.23;
+  /// Eq. 1's most per query point in the re-ranking, metres (as RetrievalOptions::point_cap).
+  double point_cap = 0.05;
+  /// Rank each style undeformed as well as deformed (see above); false: the paper's re-ranking
+  /// of the deformed styles alone.
+  bool keep_undeformed = true;
+
+  void Check() const;
+  nlohmann::json ToJson() const;
+};
+
+struct DeformedStyle {
+  std::size_t retrieval_rank = 0;  // 1 = retrieval's best.
+  std::uint64_t style_id = 0;
+  std::string source_path;
+  /// Mean Eq. 1 distance of the query points (capped), metres: as retrieved, after the global
+  /// deformation alone, and after the view correction (what the re-ranking orders by).
+  double distance_retrieved = 0, distance_global = 0, distance_corrected = 0;
+  double registration_rms_before = 0, registration_rms_after = 0, matched_fraction = 0;
+  double invalid_fraction = 0;  // Vertices of M_i' with confidence below 1.
+  /// Whether the style goes on deformed (false: undeformed was closer, with keep_undeformed).
+  bool deformed = true;
+  /// The distance the re-ranking ordered by: distance_corrected, or distance_retrieved when the
+  /// style goes on undeformed.
+  double distance_ranked = 0;
+  double seconds_registration = 0, seconds_correction = 0, seconds_transfer = 0;
+};
+
+struct HairDeformationResult {
+  std::vector<DeformedStyle> styles;  // Ranked again: best first.
+  /// The best style after re-ranking: M_i, M_i', M_i'' and its strands (undeformed when
+  /// styles[0].deformed is false).
+  TriangleMesh rough, registered, corrected;
+  HairModel hair;
+  /// Retrieval's best style, undeformed, globally deformed, and view-corrected (the steps).
+  HairModel retrieved, retrieved_global, retrieved_corrected;
+  double seconds = 0;
+};
+
+/// Deforms `retrieval`'s top styles of `index` (style files under `database`) towards
+/// `hair_hull` (X_h, with faces) and ranks them again against `query` (the head frame's query
+/// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). Deterministic.
+/// Throws IoError / FormatError (a style file), ValueError (options).
+HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
+                                            const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
+                                            const HairDeformationOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace hair
