@@ -21,6 +21,7 @@ add_library(hair_recon STATIC
   b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
   b_strands_2d/strands_2d.cc b_strands_2d/strands_2d.h
   d_hair_strands/deformable_registration.cc d_hair_strands/deformable_registration.h
+  d_hair_strands/hair_colour.cc d_hair_strands/hair_colour.h
   d_hair_strands/hair_deformation.cc d_hair_strands/hair_deformation.h
   d_hair_strands/hair_hull.cc d_hair_strands/hair_hull.h
   d_hair_strands/hair_strands.cc d_hair_strands/hair_strands.h

@@ -65,7 +65,7 @@ query_ranked=$("$hairrecon" query --index "$out/index" --strands "$out/query.ply
 style_file="$out/db/$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['styles'][5]['file'])" "$out/db/manifest.json")"
 render_line=$("$hairrecon" render "$style_file" --path selfie --frames 36 --width 480 --height 360 -o "$out/scene" 2>/dev/null)
 # Reconstruction from the rendered video: stage A (frames, masks, COLMAP cameras, head frame, hull,
-# depth) and stage B (hair masks, strands, retrieval from the index, the hair files).
+# depth) and stage B (hair masks, strands, retrieval from the index, deformation, the hair files).
 run_report=$("$hairrecon" run "$out/scene/video.mp4" --index "$out/index" -o "$out/run" 2>/dev/null) || { echo "demo: hairrecon run failed (see $out/run/run.json)" >&2; status=1; }
 preview_line=$("$hairrecon" render "$style_file" --preview -o "$out/preview" 2>/dev/null)
 end=$(date +%s.%N)
@@ -94,7 +94,15 @@ rank = [i + 1 for i, r in enumerate(ranked) if r['style_id'] == 5]
 print('  the true style (5): ' + ('rank %d of the %d ranked' % (rank[0], len(ranked)) if rank else 'not among the %d ranked' % len(ranked)))" "$out/run/retrieval.json"
   echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/preview.png (stage A)"
   echo "  run/hair_masks/, run/strands_2d/ (orientation maps, traced strands), run/query_strands.ply, run/hair_hull.ply (X_h),"
-  echo "  run/retrieval.json, run/hair.{hair,data,usda,ply} (the best style), run/run.json (stage B)"
+  [ -f "$out/run/deformation.json" ] && python3 -c "
+import json, sys
+d = json.load(open(sys.argv[1]))
+best = d['ranked'][0]
+print('  after deformation: style %d (retrieval rank %d), %s, %.1f mm from the query strands' % (best['style_id'], best['retrieval_rank'],
+      'deformed' if best['deformed'] else 'undeformed (its deformation moved it away from the query strands)', best['ranked_by_m'] * 1000))" "$out/run/deformation.json"
+  echo "  run/retrieval.json, run/deformation.json, run/retrieved.{hair,data,usda,ply} (retrieval's best, undeformed),"
+  echo "  run/rough_mesh.ply, run/registered_mesh.ply, run/corrected_mesh.ply (M_i, M_i', M_i''),"
+  echo "  run/hair.{hair,data,usda,ply} (the output hair), run/run.json (stage B)"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'

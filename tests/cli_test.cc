@@ -207,6 +207,8 @@ TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
   // face, a seed that is not a number.
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --focal -5 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --feature-margin 2 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-styles 0 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-smoothness 5,-1 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --seed many -o " + Path("x")).exit_code, kExitUsage);
   EXPECT_FALSE(fs::exists(dir_ / "x" / "cameras.json"));
 }

@@ -242,6 +242,10 @@ int RunRun(int argc, char** argv) {
   app.add_option("--deform-smoothness", hair_options.deformation.registration.smoothness, "Registration: smoothness weight per level, coarse to fine")
       ->delimiter(',')->capture_default_str();
   app.add_option("--deform-reverse", hair_options.deformation.registration.reverse_weight, "Registration: weight of X_h's vertices pulling M_i' (0: none)")->capture_default_str();
+  app.add_option("--deform-offset", hair_options.deformation.max_offset,
+                 "Registration: M_i' kept as far out from X_h as M_i lies from its strands, at most this (metres; 0: on X_h, as the paper)")->capture_default_str();
+  bool no_colour = false;
+  app.add_flag("--no-colour", no_colour, "Keep the style's own colours (no hair colour from the frames)");
   bool paper_reranking = false;
   app.add_flag("--deformed-only", paper_reranking, "Re-rank the deformed styles only (the paper), not each also undeformed");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
@@ -253,6 +257,8 @@ int RunRun(int argc, char** argv) {
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
+  hair_options.colour = !no_colour;
+  hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {
     options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
     options.colmap.peak_threshold = 0.0067, options.colmap.init_min_inliers = 100, options.colmap.init_min_tri_angle = 16;

@@ -116,10 +116,12 @@ struct Match {
 
 }  // namespace
 
-RegistrationResult RegisterMesh(const TriangleMesh& source, const TriangleMesh& target, const RegistrationOptions& options) {
+RegistrationResult RegisterMesh(const TriangleMesh& source, const TriangleMesh& target, const RegistrationOptions& options,
+                                const std::vector<double>& offsets) {
   options.Check();
   RegistrationResult result;
   const std::size_t n = source.num_vertices();
+  if (!offsets.empty() && offsets.size() != n) throw ValueError("registration: one offset per source vertex is needed");
   result.transforms.assign(n, AffineMap{});
   result.deformed = source;
   if (n == 0 || target.num_faces() == 0) return result;
@@ -190,8 +192,10 @@ RegistrationResult RegisterMesh(const TriangleMesh& source, const TriangleMesh& 
       const ClosestSurfacePoint::Hit hit = surface.Closest(current[i]);
       if (hit.distance > options.match_distance || Dot(normals[i], hit.face_normal) < options.normal_agreement) continue;
       if (border[hit.face] && hit.distance > 1e-9 && std::abs(Dot(current[i] - hit.point, hit.face_normal)) < kBorderAlongNormal * hit.distance) continue;
-      matches.push_back({i, to_local(hit.point), 1.0});
-      sum += hit.distance * hit.distance;
+      const double offset = offsets.empty() ? 0.0 : offsets[i];
+      matches.push_back({i, to_local(hit.point + hit.face_normal * offset), 1.0});
+      const double residual = Norm(current[i] - (hit.point + hit.face_normal * offset));
+      sum += residual * residual;
       ++count;
     }
     if (rms) *rms = count ? std::sqrt(sum / double(count)) : 0;

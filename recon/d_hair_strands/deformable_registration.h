@@ -67,8 +67,13 @@ struct RegistrationResult {
 };
 
 /// Registers `source` (M_i) to `target` (X_h). Deterministic. A source without vertices or a
-/// target without faces gives identity transforms.
-RegistrationResult RegisterMesh(const TriangleMesh& source, const TriangleMesh& target, const RegistrationOptions& options);
+/// target without faces gives identity transforms. `offsets` (empty, or one per source vertex,
+/// metres): vertex i is matched to its closest point on the target moved this far out along the
+/// face's normal. A rough mesh lies outside its strands (voxels around every strand vertex, then a
+/// closing), while X_h is the hair's own surface: without the offset the registration would pull
+/// the strands in by that much (on the CI scene's styles 6 to 12 mm).
+RegistrationResult RegisterMesh(const TriangleMesh& source, const TriangleMesh& target, const RegistrationOptions& options,
+                                const std::vector<double>& offsets = {});
 
 /// Unit vertex normals, area-weighted from the faces (zero for a vertex in no face).
 std::vector<Vec3> VertexNormals(const std::vector<Vec3>& vertices, const std::vector<std::uint32_t>& faces);

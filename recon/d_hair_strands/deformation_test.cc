@@ -6,6 +6,7 @@
 
 #include "base/errors.h"
 #include "recon/d_hair_strands/deformable_registration.h"
+#include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
 #include "recon/d_hair_strands/strand_transfer.h"
 #include "recon/d_hair_strands/surface_queries.h"
@@ -87,6 +88,21 @@ TEST(DeformableRegistration, RecoversAnAffineMoveOfTheMeshItself) {
   const RegistrationResult by_default = RegisterMesh(source, target, RegistrationOptions());
   EXPECT_LT(by_default.rms_after, 0.001);
   EXPECT_GT(by_default.matched_fraction, 0.95);
+}
+
+TEST(DeformableRegistration, AnOffsetKeepsTheMeshThatFarOutsideTheTarget) {
+  const TriangleMesh source = LumpyMesh();
+  const TriangleMesh target = Moved(source, SmallAffine());
+  RegistrationOptions options;
+  options.reverse_weight = 0;
+  const RegistrationResult r = RegisterMesh(source, target, options, std::vector<double>(source.num_vertices(), 0.005));
+  const ClosestSurfacePoint surface(target);
+  double sum = 0;
+  const std::vector<Vec3> got = MeshVertices(r.deformed);
+  for (const Vec3& p : got) sum += surface.Closest(p).distance;
+  EXPECT_NEAR(sum / double(got.size()), 0.005, 0.001);
+  EXPECT_LT(r.rms_after, 0.001);  // The residual is measured to the offset targets.
+  EXPECT_THROW(RegisterMesh(source, target, options, {0.1, 0.2}), ValueError);
 }
 
 TEST(DeformableRegistration, AnEmptyTargetLeavesTheMeshWhereItIs) {
@@ -197,6 +213,41 @@ TEST(SurfaceQueries, ClosestPointAndNearestVerticesAgreeWithBruteForce) {
     EXPECT_LE(found[0].second, found[1].second);
   }
   EXPECT_THROW(ClosestSurfacePoint(TriangleMesh{}), ValueError);
+}
+
+TEST(HairColour, SeenVerticesTakeTheFramesColourAndTheRestTheMeanOfTheSeen) {
+  // One camera at the origin looking down +z (identity pose), 100 x 100 pixels.
+  CameraRig rig;
+  rig.intrinsics = {100, 100, 100, 100, 50, 50};
+  rig.frames.resize(1);
+  cv::Mat image(100, 100, CV_8UC3, cv::Scalar(0, 0, 255));  // BGR: red.
+  image(cv::Rect(0, 0, 50, 100)).setTo(cv::Scalar(0, 188, 0));  // Left half green (sRGB 188 is linear 0.5).
+  cv::Mat probability(100, 100, CV_32F, cv::Scalar(1.0f));
+  probability(cv::Rect(0, 0, 100, 20)).setTo(0.0f);  // The top rows are not hair.
+  const cv::Mat depth(100, 100, CV_32F, cv::Scalar(1.0f));
+  HairModel hair;
+  hair.points = {0.2f, 0.0f, 1.0f,     // Right half, on the surface: red.
+                 -0.2f, 0.0f, 1.0f,    // Left half: green.
+                 0.2f, 0.1f, 1.1f,     // 10 cm behind the surface: hidden.
+                 0.0f, -0.4f, 1.0f,    // Where the mask says no hair.
+                 3.0f, 0.0f, 1.0f};    // Outside the frame.
+  hair.strand_offsets = {0, 5};
+  const HairColourReport report = ColourHair(hair, rig, {image}, {probability}, {1}, {depth}, HairColourOptions());
+  EXPECT_EQ(report.vertices, 5u);
+  EXPECT_EQ(report.seen, 2u);
+  ASSERT_EQ(hair.colors.size(), 15u);
+  EXPECT_NEAR(hair.colors[0], 1.0, 1e-6);
+  EXPECT_NEAR(hair.colors[1], 0.0, 1e-6);
+  EXPECT_NEAR(hair.colors[4], 0.5, 0.01);
+  for (std::size_t v = 2; v < 5; ++v)
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(hair.colors[3 * v + k], report.mean_linear_rgb[k], 1e-6) << v;
+  EXPECT_NEAR(report.mean_linear_rgb[0], 0.5, 1e-6);
+  // No camera used: nothing is seen and the colours stay empty.
+  HairModel untouched = hair;
+  untouched.colors.clear();
+  EXPECT_EQ(ColourHair(untouched, rig, {image}, {probability}, {0}, {depth}, HairColourOptions()).seen, 0u);
+  EXPECT_TRUE(untouched.colors.empty());
+  EXPECT_THROW(ColourHair(untouched, rig, {}, {probability}, {1}, {depth}, HairColourOptions()), ValueError);
 }
 
 TEST(HairDeformationOptions, TheDefaultHeadWidthIsTheGenericHeads) {

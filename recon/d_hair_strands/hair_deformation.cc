@@ -28,6 +28,7 @@ void HairDeformationOptions::Check() const {
   transfer.Check();
   if (!(head_width > 0.05 && head_width < 1)) throw ValueError("deformation: the head width must be in (0.05, 1) metres");
   if (!(point_cap > 0 && point_cap < 1)) throw ValueError("deformation: the point cap must be in (0, 1) metres");
+  if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
 }
 
 json HairDeformationOptions::ToJson() const {
@@ -40,7 +41,9 @@ json HairDeformationOptions::ToJson() const {
           {"transfer", {{"neighbours", transfer.neighbours}, {"alpha", transfer.alpha}, {"sigma_m", transfer.sigma}, {"reference_head_width_m", transfer.reference_head_width}}},
           {"head_width_m", head_width},
           {"point_cap_m", point_cap},
-          {"keep_undeformed", keep_undeformed}};
+          {"keep_undeformed", keep_undeformed},
+          {"offset_by_strands", offset_by_strands},
+          {"max_offset_m", max_offset}};
 }
 
 namespace {
@@ -101,15 +104,29 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     Translate(samples, d.shift);
     d.measures.distance_retrieved = distance(samples);
 
-    // 1. Global deformation.
-    const RegistrationResult registration = RegisterMesh(d.rough, hair_hull, options.registration);
+    // 1. Global deformation, each vertex of M_i kept as far out from X_h as it lies from its own
+    // strands (RegisterMesh: M_i is a dilated shell around them).
+    const std::vector<Vec3> original = MeshVertices(d.rough);
+    std::vector<double> offsets(original.size(), 0.0);
+    if (options.offset_by_strands && samples.size() > 0) {
+      std::vector<Vec3> sample_positions(samples.size());
+      for (std::size_t i = 0; i < samples.size(); ++i)
+        sample_positions[i] = {samples.positions[3 * i], samples.positions[3 * i + 1], samples.positions[3 * i + 2]};
+      const NearestPoints nearest(sample_positions);
+      std::vector<std::pair<std::size_t, double>> found;
+      for (std::size_t i = 0; i < original.size(); ++i) {
+        nearest.Nearest(original[i], 1, found);
+        offsets[i] = found.empty() ? 0.0 : std::min(std::sqrt(found[0].second), options.max_offset);
+      }
+    }
+    const RegistrationResult registration = RegisterMesh(d.rough, hair_hull, options.registration, offsets);
     d.measures.seconds_registration = style_clock.Lap();
     d.registered = registration.deformed;
     d.global = registration.transforms;
     d.measures.registration_rms_before = registration.rms_before;
     d.measures.registration_rms_after = registration.rms_after;
     d.measures.matched_fraction = registration.matched_fraction;
-    const std::vector<Vec3> original = MeshVertices(d.rough), moved = MeshVertices(d.registered);
+    const std::vector<Vec3> moved = MeshVertices(d.registered);
     const StrandTransfer global(original, d.global, options.transfer.neighbours, options.transfer.alpha, sigma);
     d.measures.distance_global = distance(global.Apply(samples));
     d.measures.seconds_transfer = style_clock.Lap();
@@ -124,7 +141,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
         ++invalid;
       } else {
         const ClosestSurfacePoint::Hit hit = surface.Closest(moved[i]);
-        if (hit.distance <= options.registration.match_distance) targets[i] = hit.point;
+        if (hit.distance <= options.registration.match_distance) targets[i] = hit.point + hit.face_normal * offsets[i];
       }
     }
     d.measures.invalid_fraction = moved.empty() ? 0 : double(invalid) / double(moved.size());

@@ -43,6 +43,10 @@ struct HairDeformationOptions {
   double head_width = 0.23;
   /// Eq. 1's most per query point in the re-ranking, metres (as RetrievalOptions::point_cap).
   double point_cap = 0.05;
+  /// Keep each vertex of M_i' as far out from X_h as M_i's vertex lies from the style's nearest
+  /// strand sample (at most `max_offset` metres); false: M_i' on X_h itself, as the paper.
+  bool offset_by_strands = true;
+  double max_offset = 0.03;
   /// Rank each style undeformed as well as deformed (see above); false: the paper's re-ranking
   /// of the deformed styles alone.
   bool keep_undeformed = true;

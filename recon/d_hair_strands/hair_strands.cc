@@ -26,13 +26,15 @@ void HairStrandsOptions::Check() const {
   query.Check();
   retrieval.Check();
   deformation.Check();
+  colouring.Check();
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
 }
 
 json HairStrandsOptions::ToJson() const {
   return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
           {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}},
-          {"deformation", deformation.ToJson()}};
+          {"deformation", deformation.ToJson()},
+          {"colour", colour ? json{{"visibility_tolerance_m", colouring.visibility_tolerance}, {"min_hair_probability", colouring.min_hair_probability}} : json(false)}};
 }
 
 namespace {
@@ -149,6 +151,17 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     report["deformation"]["seconds_summed_over_styles"] = {{"registration", registration}, {"view_correction", correction}, {"transfer_and_distance", transfer}};
                   }, kAlwaysCompute});
     }
+  }
+
+  // 5. Hair colour: each output vertex from the frames that see it.
+  if (options.colour && !r.best.points.empty()) {
+    runner.Run({"hair colour", {}, {}, [&] {
+                  std::vector<cv::Mat> images(rig.frames.size());
+                  for (std::size_t c = 0; c < images.size(); ++c) images[c] = head.images[head.camera_frame[c]];
+                  const HairColourReport colour = ColourHair(r.best, rig, images, strands_2d.hair, strands_2d.used, head.depths, options.colouring);
+                  report["hair_colour"] = {{"vertices", colour.vertices}, {"seen", colour.seen}, {"mean_linear_rgb", colour.mean_linear_rgb}};
+                  if (colour.seen == 0) runner.Warn("no frame sees the output hair: it keeps the style's own colour");
+                }, kAlwaysCompute});
   }
 
   // The results, last.

@@ -17,6 +17,7 @@
 //   deformation.json                the deformed styles ranked again, with each step's distances
 //   rough_mesh.ply registered_mesh.ply corrected_mesh.ply   the output style's M_i, M_i', M_i''
 //   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
+// The output hair's vertices are coloured from the frames (hair_colour.h; `--no-colour`: not).
 #pragma once
 
 #include <filesystem>
@@ -30,6 +31,7 @@
 #include "formats/mesh.h"
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
 #include "recon/d_hair_strands/query_strands.h"
 #include "retrieval/video_retrieval.h"
@@ -42,6 +44,9 @@ struct HairStrandsOptions {
   QueryStrandOptions query;
   VideoRetrievalOptions retrieval;
   HairDeformationOptions deformation;
+  /// The output hair's colour from the frames (hair_colour.h); false: the style's own, if any.
+  bool colour = true;
+  HairColourOptions colouring;
   /// Also write retrieval's best style after the global deformation and after the view
   /// correction (steps/), for measuring each step.
   bool write_steps = false;
