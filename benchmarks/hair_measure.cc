@@ -60,11 +60,11 @@ int main(int argc, char** argv) {
     for (const hair::PrecisionRecall& p : a.strands)
       std::printf("  strands at %.0f mm / %.0f deg: precision %.3f recall %.3f F1 %.3f\n", p.distance_mm, p.angle_deg, p.precision, p.recall, p.f1);
     if (a.steps.size() > 1) {
-      std::printf("  by step (Table 1 IoU; F1 at 2 / 3 / 4 mm):\n");
+      std::printf("  by step (Table 1 IoU; F1 at 2 / 3 / 4 mm; fraction of vertices inside the head):\n");
       for (const hair::HairAccuracy::StepScore& s : a.steps) {
         std::printf("    %-10s %.3f +- %.3f;", s.step.c_str(), s.table1_iou_mean, s.table1_iou_sd);
         for (const hair::PrecisionRecall& p : s.strands) std::printf(" %.3f", p.f1);
-        std::printf("\n");
+        std::printf("; %.4f\n", s.inside_head_fraction);
       }
     }
   } catch (const std::exception& e) {

@@ -244,6 +244,8 @@ int RunRun(int argc, char** argv) {
   app.add_option("--deform-reverse", hair_options.deformation.registration.reverse_weight, "Registration: weight of X_h's vertices pulling M_i' (0: none)")->capture_default_str();
   app.add_option("--deform-offset", hair_options.deformation.max_offset,
                  "Registration: M_i' kept as far out from X_h as M_i lies from its strands, at most this (metres; 0: on X_h, as the paper)")->capture_default_str();
+  bool no_rerank = false;
+  app.add_flag("--no-rerank", no_rerank, "Keep retrieval's best style (deformed) instead of ranking the deformed styles again by Eq. 1");
   bool no_colour = false;
   app.add_flag("--no-colour", no_colour, "Keep the style's own colours (no hair colour from the frames)");
   bool paper_reranking = false;
@@ -258,6 +260,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.colour = !no_colour;
+  hair_options.deformation.rerank = !no_rerank;
   hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {
     options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;

@@ -21,6 +21,7 @@
 #include "recon/a_head_shape/head_alignment.h"
 #include "recon/b_strands_2d/strands_2d.h"
 #include "recon/d_hair_strands/query_strands.h"
+#include "synth/procedural_head.h"
 
 namespace hair {
 
@@ -216,6 +217,13 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     score.table1_iou_sd = table.empty() ? 0 : std::sqrt(variance / double(table.size()));
     const HairModel aligned = Transformed(output, align);
     for (const auto& [d, angle] : std::vector<std::pair<double, double>>{{0.002, 20}, {0.003, 30}, {0.004, 40}}) score.strands.push_back(OrientedPointScore(aligned, true_strands, d, angle));
+    const std::size_t stride = std::max<std::size_t>(1, aligned.num_points() / 100000);
+    std::size_t inside = 0, tested = 0;
+    for (std::size_t v = 0; v < aligned.num_points(); v += stride, ++tested) {
+      const double p[3] = {aligned.points[3 * v], aligned.points[3 * v + 1], aligned.points[3 * v + 2]};
+      inside += HeadImplicitDistance(HeadShape(), p) < -0.002;
+    }
+    score.inside_head_fraction = tested ? double(inside) / double(tested) : 0;
     if (step == "output") a.table1_iou_mean = score.table1_iou_mean, a.table1_iou_sd = score.table1_iou_sd, a.strands = score.strands;
     a.steps.push_back(std::move(score));
   }

@@ -43,6 +43,9 @@ struct HairAccuracy {
     std::string step;
     double table1_iou_mean = 0, table1_iou_sd = 0;
     std::vector<PrecisionRecall> strands;
+    /// Vertices more than 2 mm inside the scene's head (the default procedural head), after the
+    /// camera-centre similarity into the truth's frame.
+    double inside_head_fraction = 0;
   };
   std::vector<StepScore> steps;
   /// Query strands' points within 5 mm and 30 degrees of a true strand point (direction included):

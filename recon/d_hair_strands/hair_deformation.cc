@@ -41,6 +41,7 @@ json HairDeformationOptions::ToJson() const {
           {"transfer", {{"neighbours", transfer.neighbours}, {"alpha", transfer.alpha}, {"sigma_m", transfer.sigma}, {"reference_head_width_m", transfer.reference_head_width}}},
           {"head_width_m", head_width},
           {"point_cap_m", point_cap},
+          {"rerank", rerank},
           {"keep_undeformed", keep_undeformed},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
@@ -168,9 +169,11 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   // as retrieved when that is closer); ties keep retrieval's order.
   std::vector<std::size_t> order(count);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return deformed[a].measures.distance_ranked < deformed[b].measures.distance_ranked;
-  });
+  if (options.rerank) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return deformed[a].measures.distance_ranked < deformed[b].measures.distance_ranked;
+    });
+  }
   HairDeformationResult out;
   for (std::size_t k : order) out.styles.push_back(deformed[k].measures);
 

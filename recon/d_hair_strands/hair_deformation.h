@@ -47,6 +47,9 @@ struct HairDeformationOptions {
   /// strand sample (at most `max_offset` metres); false: M_i' on X_h itself, as the paper.
   bool offset_by_strands = true;
   double max_offset = 0.03;
+  /// Rank the deformed styles again by Eq. 1 and take the best (the paper); false: retrieval's
+  /// best goes on, deformed (the others are still deformed and measured, for deformation.json).
+  bool rerank = true;
   /// Rank each style undeformed as well as deformed (see above); false: the paper's re-ranking
   /// of the deformed styles alone.
   bool keep_undeformed = true;
