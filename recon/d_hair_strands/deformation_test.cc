@@ -250,6 +250,17 @@ TEST(HairColour, SeenVerticesTakeTheFramesColourAndTheRestTheMeanOfTheSeen) {
   EXPECT_THROW(ColourHair(untouched, rig, {}, {probability}, {1}, {depth}, HairColourOptions()), ValueError);
 }
 
+TEST(HairDeformation, PointsInsideTheHeadArePushedOutAndOthersLeftAlone) {
+  const ProceduralHead head = BuildProceduralHead(ProceduralHeadOptions());
+  std::vector<float> points = {float(kHeadCentre[0]), float(kHeadCentre[1] + 0.05), float(kHeadCentre[2]),  // Inside, near the crown.
+                               0.0f, 2.5f, 0.0f};                                                              // Far above.
+  const std::vector<float> far(points.begin() + 3, points.end());
+  EXPECT_LT(head.distance->Distance(points.data()), 0.0f);
+  EXPECT_EQ(PushOutOfHead(points, *head.distance, 0.001), 1u);
+  EXPECT_NEAR(head.distance->Distance(points.data()), 0.001, 0.002);
+  EXPECT_EQ(std::vector<float>(points.begin() + 3, points.end()), far);
+}
+
 TEST(HairDeformationOptions, TheDefaultHeadWidthIsTheGenericHeads) {
   const ProceduralHead head = BuildProceduralHead(ProceduralHeadOptions());
   const std::array<float, 6> bounds = MeshBounds(head.mesh);

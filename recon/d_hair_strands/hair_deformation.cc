@@ -28,6 +28,7 @@ void HairDeformationOptions::Check() const {
   transfer.Check();
   if (!(head_width > 0.05 && head_width < 1)) throw ValueError("deformation: the head width must be in (0.05, 1) metres");
   if (!(point_cap > 0 && point_cap < 1)) throw ValueError("deformation: the point cap must be in (0, 1) metres");
+  if (!(head_clearance < 0.05)) throw ValueError("deformation: the head clearance must be below 0.05 metres");
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
 }
 
@@ -42,6 +43,7 @@ json HairDeformationOptions::ToJson() const {
           {"head_width_m", head_width},
           {"point_cap_m", point_cap},
           {"rerank", rerank},
+          {"head_clearance_m", head_clearance},
           {"keep_undeformed", keep_undeformed},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
@@ -69,9 +71,33 @@ void Translate(HairModel& model, const Vec3& by) {
 
 }  // namespace
 
+std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, double clearance) {
+  std::atomic<std::size_t> moved{0};
+  tbb::parallel_for(std::size_t(0), points.size() / 3, [&](std::size_t i) {
+    float* p = &points[3 * i];
+    if (head.Distance(p) >= clearance) return;
+    // Beyond the level set's narrow band the distance is clamped to the band's width and the
+    // normal is undefined: step by what it says, along the normal or, where that vanishes,
+    // outward from the head centre, until the point is out.
+    for (int step = 0; step < 32; ++step) {
+      const float d = head.Distance(p);
+      if (d >= clearance) break;
+      float n[3];
+      head.Normal(p, n);
+      if (n[0] * n[0] + n[1] * n[1] + n[2] * n[2] < 0.25f) {
+        const Vec3 out = Normalized(Vec3{p[0] - kHeadCentre[0], p[1] - kHeadCentre[1], p[2] - kHeadCentre[2]});
+        for (std::size_t k = 0; k < 3; ++k) n[k] = float(out[k]);
+      }
+      for (int k = 0; k < 3; ++k) p[k] += float(clearance - d) * n[k];
+    }
+    ++moved;
+  });
+  return moved;
+}
+
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
-                                            const HairDeformationOptions& options, const ProgressCallback& progress) {
+                                            const HairDeformationOptions& options, const HeadDistance* head, const ProgressCallback& progress) {
   options.Check();
   const Stopwatch clock;
   const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
@@ -128,8 +154,13 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     d.measures.registration_rms_after = registration.rms_after;
     d.measures.matched_fraction = registration.matched_fraction;
     const std::vector<Vec3> moved = MeshVertices(d.registered);
+    const bool push = head && options.head_clearance >= 0;
+    auto pushed = [&](OrientedPoints points) {
+      if (push) PushOutOfHead(points.positions, *head, options.head_clearance);
+      return points;
+    };
     const StrandTransfer global(original, d.global, options.transfer.neighbours, options.transfer.alpha, sigma);
-    d.measures.distance_global = distance(global.Apply(samples));
+    d.measures.distance_global = distance(pushed(global.Apply(samples)));
     d.measures.seconds_transfer = style_clock.Lap();
 
     // 2. View correction: the confidence of M_i''s azimuths; the confident vertices go to X_h.
@@ -153,7 +184,10 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
 
     // 3. Strand transfer, measured on the samples.
     const StrandTransfer transfer(original, d.corrected_transforms, options.transfer.neighbours, options.transfer.alpha, sigma);
-    d.measures.distance_corrected = distance(transfer.Apply(samples));
+    OrientedPoints moved_samples = transfer.Apply(samples);
+    if (push && samples.size() > 0)
+      d.measures.pushed_fraction = double(PushOutOfHead(moved_samples.positions, *head, options.head_clearance)) / double(samples.size());
+    d.measures.distance_corrected = distance(moved_samples);
     d.measures.seconds_transfer += style_clock.Lap();
     d.measures.deformed = !options.keep_undeformed || d.measures.distance_corrected <= d.measures.distance_retrieved;
     d.measures.distance_ranked = d.measures.deformed ? d.measures.distance_corrected : d.measures.distance_retrieved;
@@ -183,7 +217,9 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     return model;
   };
   auto transferred = [&](const StyleDeformation& d, const std::vector<AffineMap>& transforms, const HairModel& model) {
-    return StrandTransfer(MeshVertices(d.rough), transforms, options.transfer.neighbours, options.transfer.alpha, sigma).Apply(model);
+    HairModel out = StrandTransfer(MeshVertices(d.rough), transforms, options.transfer.neighbours, options.transfer.alpha, sigma).Apply(model);
+    if (head && options.head_clearance >= 0) PushOutOfHead(out.points, *head, options.head_clearance);
+    return out;
   };
   const StyleDeformation& first = deformed[0];
   out.retrieved = strands_of(first);

@@ -26,6 +26,7 @@
 #include "recon/d_hair_strands/deformable_registration.h"
 #include "recon/d_hair_strands/strand_transfer.h"
 #include "recon/d_hair_strands/view_correction.h"
+#include "synth/procedural_head.h"
 #include "retrieval/video_retrieval.h"
 
 namespace hair {
@@ -47,6 +48,10 @@ struct HairDeformationOptions {
   /// strand sample (at most `max_offset` metres); false: M_i' on X_h itself, as the paper.
   bool offset_by_strands = true;
   double max_offset = 0.03;
+  /// Deformed strand points that end up inside the head (the generic head in the head frame,
+  /// given to DeformRetrievedStyles) are pushed out to this far above its surface, metres; the
+  /// paper regrows the strands from the scalp instead (still to come). Negative: not pushed.
+  double head_clearance = 0.001;
   /// Rank the deformed styles again by Eq. 1 and take the best (the paper); false: retrieval's
   /// best goes on, deformed (the others are still deformed and measured, for deformation.json).
   bool rerank = true;
@@ -73,6 +78,8 @@ struct DeformedStyle {
   /// style goes on undeformed.
   double distance_ranked = 0;
   double seconds_registration = 0, seconds_correction = 0, seconds_transfer = 0;
+  /// Of the style's strand samples after the strand transfer, the fraction pushed out of the head.
+  double pushed_fraction = 0;
 };
 
 struct HairDeformationResult {
@@ -88,10 +95,16 @@ struct HairDeformationResult {
 
 /// Deforms `retrieval`'s top styles of `index` (style files under `database`) towards
 /// `hair_hull` (X_h, with faces) and ranks them again against `query` (the head frame's query
-/// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). Deterministic.
+/// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). `head` (may be
+/// null): the head the deformed strands must stay out of. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
-                                            const HairDeformationOptions& options, const ProgressCallback& progress = {});
+                                            const HairDeformationOptions& options, const HeadDistance* head = nullptr,
+                                            const ProgressCallback& progress = {});
+
+/// Moves every point of `points` (x y z interleaved) that lies less than `clearance` above `head`
+/// (negative distance: inside) out along the head's normal to `clearance`; returns how many moved.
+std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, double clearance);
 
 }  // namespace hair

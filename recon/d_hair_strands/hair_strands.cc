@@ -56,7 +56,7 @@ json DeformationJson(const HairDeformationResult& d) {
     styles.push_back({{"retrieval_rank", s.retrieval_rank}, {"style_id", s.style_id}, {"source", s.source_path},
                       {"mean_distance_m", {{"retrieved", s.distance_retrieved}, {"global", s.distance_global}, {"corrected", s.distance_corrected}}},
                       {"registration_rms_m", {{"before", s.registration_rms_before}, {"after", s.registration_rms_after}}},
-                      {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction}, {"deformed", s.deformed},
+                      {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction}, {"pushed_out_of_head", s.pushed_fraction}, {"deformed", s.deformed},
                       {"ranked_by_m", s.distance_ranked}});
   }
   // Its timing is in run.json: this file depends on the inputs only.
@@ -137,8 +137,10 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       runner.Warn("X_h is empty: the retrieved style is written undeformed");
     } else {
       runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
+                    // The head frame is the generic head's: the deformed strands stay out of it.
+                    static const ProceduralHead generic_head = BuildProceduralHead(ProceduralHeadOptions());
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query,
-                                                          options.deformation, runner.callbacks().progress);
+                                                          options.deformation, generic_head.distance.get(), runner.callbacks().progress);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     WriteJsonFile(output / "deformation.json", DeformationJson(d), 1);
