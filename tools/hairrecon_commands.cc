@@ -244,12 +244,14 @@ int RunRun(int argc, char** argv) {
   app.add_option("--deform-reverse", hair_options.deformation.registration.reverse_weight, "Registration: weight of X_h's vertices pulling M_i' (0: none)")->capture_default_str();
   app.add_option("--deform-offset", hair_options.deformation.max_offset,
                  "Registration: M_i' kept as far out from X_h as M_i lies from its strands, at most this (metres; 0: on X_h, as the paper)")->capture_default_str();
-  bool no_rerank = false;
-  app.add_flag("--no-rerank", no_rerank, "Keep retrieval's best style (deformed) instead of ranking the deformed styles again by Eq. 1");
+  app.add_option("--head-clearance", hair_options.deformation.head_clearance,
+                 "Push deformed strand points out of the generic head to this far above it (metres; negative: not)")->capture_default_str();
+  bool rerank = false;
+  app.add_flag("--rerank", rerank, "Rank the deformed styles again by Eq. 1 and take the best (the paper); default: retrieval's best, deformed");
   bool no_colour = false;
   app.add_flag("--no-colour", no_colour, "Keep the style's own colours (no hair colour from the frames)");
   bool paper_reranking = false;
-  app.add_flag("--deformed-only", paper_reranking, "Re-rank the deformed styles only (the paper), not each also undeformed");
+  app.add_flag("--deformed-only", paper_reranking, "Styles go on deformed even where undeformed was closer to the query strands (the paper)");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
@@ -260,7 +262,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.colour = !no_colour;
-  hair_options.deformation.rerank = !no_rerank;
+  hair_options.deformation.rerank = rerank;
   hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {
     options.colmap.max_features = 8192, options.colmap.sequential_overlap = 10, options.colmap.max_image_size = 3200;
@@ -310,7 +312,7 @@ int RunRun(int argc, char** argv) {
                 retrieval.ranked[0].source_path.c_str(), retrieval.styles, retrieval.ranked[0].mean_distance * 1000);
     if (hair.deformation) {
       const DeformedStyle& best = hair.deformation->styles[0];
-      std::printf("; after deformation the best is style %llu (retrieval's %zu.), %s, mean distance %.1f mm", static_cast<unsigned long long>(best.style_id),
+      std::printf("; output style %llu (retrieval's %zu.), %s, mean distance %.1f mm", static_cast<unsigned long long>(best.style_id),
                   best.retrieval_rank, best.deformed ? "deformed" : "undeformed (deforming it took it away from the query strands)", best.distance_ranked * 1000);
     }
   } else {

@@ -5,8 +5,9 @@
 //   2. view correction: M_i' outside the views' confident azimuths given back M_i's shape
 //      (view_correction.h), giving M_i'' and the transforms T_i;
 //   3. strand transfer: H_i's strand samples moved by T_p (strand_transfer.h);
-// then the K deformed styles are ranked again by Eq. 1 against the query strands, and the best
-// one's strands are transferred in full: the output hair. X_h is only as good as the hair masks
+// then, with `rerank` (the paper), the K deformed styles are ranked again by Eq. 1 against the
+// query strands and the best one goes on; by default retrieval's best does. Its strands are
+// transferred in full: the output hair. X_h is only as good as the hair masks
 // (on the CI scene their IoU is 0.51 and X_h is narrower than the hair), so a deformation can
 // take a style away from the query strands; with `keep_undeformed` each style also competes
 // undeformed, and the output is deformed only when that brings it closer to the query.
@@ -50,11 +51,19 @@ struct HairDeformationOptions {
   double max_offset = 0.03;
   /// Deformed strand points that end up inside the head (the generic head in the head frame,
   /// given to DeformRetrievedStyles) are pushed out to this far above its surface, metres; the
-  /// paper regrows the strands from the scalp instead (still to come). Negative: not pushed.
-  double head_clearance = 0.001;
-  /// Rank the deformed styles again by Eq. 1 and take the best (the paper); false: retrieval's
-  /// best goes on, deformed (the others are still deformed and measured, for deformation.json).
-  bool rerank = true;
+  /// paper regrows the strands from the scalp instead (still to come). Negative: not pushed, the
+  /// default: the person's head is not the generic head where the head frame's scale is off, and
+  /// on the first benchmark scenes pushing out of it cost more than it gave (bench-0's F1 at 3 mm
+  /// after the global step 0.300 -> 0.123, bench-1's 0.545 -> 0.429, while bench-2 still had 15%
+  /// of its vertices inside the true head; benchmarks/RESULTS.md, "Deformation").
+  double head_clearance = -1;
+  /// Rank the deformed styles again by Eq. 1 and take the best (the paper); false, the default:
+  /// retrieval's best goes on, deformed (the others are still deformed and measured, for
+  /// deformation.json). The deformation brings nearly every style to within a few millimetres of
+  /// the query strands, whose own error is larger, so the re-ranking mostly trades the retrieved
+  /// style for another: on the 12 benchmark scenes it cost F1 at (3 mm, 30 deg) 0.372 -> 0.328
+  /// mean (worse on 6, better on 2) and Table 1 IoU 0.540 -> 0.537 (benchmarks/RESULTS.md).
+  bool rerank = false;
   /// Rank each style undeformed as well as deformed (see above); false: the paper's re-ranking
   /// of the deformed styles alone.
   bool keep_undeformed = true;

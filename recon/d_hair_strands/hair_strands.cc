@@ -137,10 +137,11 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       runner.Warn("X_h is empty: the retrieved style is written undeformed");
     } else {
       runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
-                    // The head frame is the generic head's: the deformed strands stay out of it.
-                    static const ProceduralHead generic_head = BuildProceduralHead(ProceduralHeadOptions());
-                    r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query,
-                                                          options.deformation, generic_head.distance.get(), runner.callbacks().progress);
+                    // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
+                    std::optional<ProceduralHead> generic_head;
+                    if (options.deformation.head_clearance >= 0) generic_head = BuildProceduralHead(ProceduralHeadOptions());
+                    r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, options.deformation,
+                                                          generic_head ? generic_head->distance.get() : nullptr, runner.callbacks().progress);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     WriteJsonFile(output / "deformation.json", DeformationJson(d), 1);

@@ -5,8 +5,8 @@
 //   strands 3d  the 2D strands lifted with the depth maps, oriented, merged to about 100
 //               (query_strands.h);
 //   retrieval   with an index: the top K by Eq. 1 (retrieval/video_retrieval.h);
-//   deformation the top K deformed towards X_h, view-corrected, ranked again; the best one's
-//               strands transferred (hair_deformation.h). Without it (`--no-deform`) the
+//   deformation the top K deformed towards X_h and view-corrected; retrieval's best one's
+//               strands transferred (hair_deformation.h; `--rerank`: the best by Eq. 1). Without it (`--no-deform`) the
 //               retrieved style is the output.
 // Output folder, beside parts A and B (written last):
 //   hair_hull.ply                   X_h
@@ -14,7 +14,7 @@
 //   retrieval.json                  the ranked styles and distances
 //   hair.hair hair.data hair.usda hair.ply   the output hair, in the head frame
 //   retrieved.hair .data .usda .ply retrieval's best style, undeformed (with the deformation)
-//   deformation.json                the deformed styles ranked again, with each step's distances
+//   deformation.json                the deformed styles (output first), with each step's distances
 //   rough_mesh.ply registered_mesh.ply corrected_mesh.ply   the output style's M_i, M_i', M_i''
 //   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
 // The output hair's vertices are coloured from the frames (hair_colour.h; `--no-colour`: not).
