@@ -15,6 +15,7 @@
 #include "recon/a_head_shape/head_alignment.h"
 #include "recon/d_hair_strands/surface_queries.h"
 #include "retrieval/oriented_point_grid.h"
+#include "retrieval/strand_distance.h"
 
 namespace hair {
 
@@ -62,9 +63,6 @@ struct StyleDeformation {
 void Translate(TriangleMesh& mesh, const Vec3& by) {
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) mesh.vertices[i] += float(by[i % 3]);
 }
-void Translate(OrientedPoints& points, const Vec3& by) {
-  for (std::size_t i = 0; i < points.positions.size(); ++i) points.positions[i] += float(by[i % 3]);
-}
 void Translate(HairModel& model, const Vec3& by) {
   for (std::size_t i = 0; i < model.points.size(); ++i) model.points[i] += float(by[i % 3]);
 }
@@ -97,7 +95,8 @@ std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, 
 
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
-                                            const HairDeformationOptions& options, const HeadDistance* head, const ProgressCallback& progress) {
+                                            const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head,
+                                            const ProgressCallback& progress) {
   options.Check();
   const Stopwatch clock;
   const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
@@ -127,8 +126,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     d.measures.source_path = r.source_path;
     d.rough = index.ReadRoughMesh(r.index);
     Translate(d.rough, d.shift);
-    OrientedPoints samples = index.ReadSamples(r.index);
-    Translate(samples, d.shift);
+    const OrientedPoints samples = Translated(index.ReadSamples(r.index), {-r.shift[0], -r.shift[1], -r.shift[2]});
     d.measures.distance_retrieved = distance(samples);
 
     // 1. Global deformation, each vertex of M_i kept as far out from X_h as it lies from its own
@@ -222,7 +220,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     return out;
   };
   const StyleDeformation& first = deformed[0];
-  out.retrieved = strands_of(first);
+  out.retrieved = retrieved;
   out.retrieved_global = transferred(first, first.global, out.retrieved);
   out.retrieved_corrected = transferred(first, first.corrected_transforms, out.retrieved);
   const StyleDeformation& best = deformed[order[0]];

@@ -104,12 +104,13 @@ struct HairDeformationResult {
 
 /// Deforms `retrieval`'s top styles of `index` (style files under `database`) towards
 /// `hair_hull` (X_h, with faces) and ranks them again against `query` (the head frame's query
-/// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). `head` (may be
+/// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). `retrieved`:
+/// retrieval's best style, already placed in the head frame (its file is not read again). `head` (may be
 /// null): the head the deformed strands must stay out of. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
-                                            const HairDeformationOptions& options, const HeadDistance* head = nullptr,
+                                            const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head = nullptr,
                                             const ProgressCallback& progress = {});
 
 /// Moves every point of `points` (x y z interleaved) that lies less than `clearance` above `head`

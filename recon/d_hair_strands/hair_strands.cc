@@ -140,7 +140,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     std::optional<ProceduralHead> generic_head;
                     if (options.deformation.head_clearance >= 0) generic_head = BuildProceduralHead(ProceduralHeadOptions());
-                    r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, options.deformation,
+                    r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
                                                           generic_head ? generic_head->distance.get() : nullptr, runner.callbacks().progress);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
