@@ -2,7 +2,8 @@
 # stage by stage by the stage runner (stage_runner.h; the whole sequence in pipeline.h):
 #   a_head_shape/    part A: frames, faces and landmarks, person masks, COLMAP, head frame, visual hull, depth
 #   b_strands_2d/    part B: hair segmentation, orientation maps, 2D strands
-#   d_hair_strands/  part D: X_h, 3D query strands, retrieval, deformation of the top styles
+#   d_hair_strands/  part D: X_h, 3D query strands, retrieval, deformation of the top styles,
+#                    the local orientation field and the strands regrown from the scalp
 add_library(hair_recon STATIC
   pipeline.cc pipeline.h
   stage_runner.cc stage_runner.h
@@ -25,7 +26,9 @@ add_library(hair_recon STATIC
   d_hair_strands/hair_deformation.cc d_hair_strands/hair_deformation.h
   d_hair_strands/hair_hull.cc d_hair_strands/hair_hull.h
   d_hair_strands/hair_strands.cc d_hair_strands/hair_strands.h
+  d_hair_strands/orientation_field.cc d_hair_strands/orientation_field.h
   d_hair_strands/query_strands.cc d_hair_strands/query_strands.h
+  d_hair_strands/regrowth.cc d_hair_strands/regrowth.h
   d_hair_strands/strand_transfer.cc d_hair_strands/strand_transfer.h
   d_hair_strands/surface_queries.cc d_hair_strands/surface_queries.h
   d_hair_strands/view_correction.cc d_hair_strands/view_correction.h)
@@ -37,8 +40,8 @@ set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.
 if(HAIR_BUILD_TESTS)
   add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
-                 d_hair_strands/deformation_test.cc)
-  target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
+                 d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc)
+  target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

@@ -173,11 +173,29 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_LT(after[10], 0.01);
   EXPECT_GE(closer, 14);
   for (const char* name : {"retrieved.hair", "retrieved.ply", "rough_mesh.ply", "registered_mesh.ply", "corrected_mesh.ply"}) EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
-  ASSERT_EQ(h.steps.size(), 4u);
+  ASSERT_EQ(h.steps.size(), 6u);
   EXPECT_EQ(h.steps[0].step, "retrieved");
   EXPECT_EQ(h.steps[1].step, "global");
+  EXPECT_EQ(h.steps[4].step, "local");
+  EXPECT_EQ(h.steps[5].step, "output");
   EXPECT_GT(h.steps[1].table1_iou_mean, h.steps[0].table1_iou_mean - 0.03);
-  EXPECT_GT(h.steps[3].table1_iou_mean, h.steps[0].table1_iou_mean - 0.03);
+  // The local deformation and the regrowth from the scalp (issue 18, steps 5 and 6). Measured on
+  // this scene, where the output style is the true one undeformed: the field 67 x 91 x 68 voxels
+  // of 6.4 mm, 94,510 unknowns, solved in about 1 s; 9,372 of the head's 10,000 roots regrown
+  // (the style has 1,500 strands), none inside the head; Table 1 IoU 0.605 -> 0.610 and F1 at
+  // (4 mm, 40 deg) 0.132 -> 0.139 against the deformed strands. The bounds hold the regrown hair
+  // to not losing what the deformation had, and to staying out of the head.
+  EXPECT_GT(h.steps[5].table1_iou_mean, h.steps[3].table1_iou_mean - 0.02);
+  EXPECT_GT(h.steps[5].strands.back().f1, 0.8 * h.steps[3].strands.back().f1);
+  EXPECT_EQ(h.steps[5].inside_head_fraction, 0.0);
+  const json& regrown = run["hair"]["regrowth"]["regrown"];
+  EXPECT_EQ(regrown["vertices_inside_head"].get<int>(), 0);
+  EXPECT_GT(regrown["strands"].get<int>(), 3000);
+  const HairModel output_hair = ReadHairModel(fs::path(out) / "hair.hair");
+  EXPECT_EQ(output_hair.num_strands(), regrown["strands"].get<std::size_t>());
+  EXPECT_EQ(output_hair.strand_offsets[1], 50u);
+  EXPECT_TRUE(fs::exists(fs::path(out) / "orientation_field.vdb"));
+  EXPECT_LT(run["hair"]["regrowth"]["field"]["relative_residual"].get<double>(), 1e-4);
   // The output is never farther from the query strands than retrieval's best: each style competes
   // deformed and undeformed.
   const double first_retrieved = [&] {
@@ -228,7 +246,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(no_index.exit_code, kExitIoError) << no_index.output;
   EXPECT_TRUE(fs::exists(fs::path(out) / "cameras.json"));
   for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply", "deformation.json", "retrieved.hair",
-                           "registered_mesh.ply", "steps/global.hair"}) {
+                           "registered_mesh.ply", "steps/global.hair", "orientation_field.vdb"}) {
     EXPECT_FALSE(fs::exists(fs::path(out) / name)) << name;
   }
   run = ReadJson(fs::path(out) / "run.json");

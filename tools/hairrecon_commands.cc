@@ -253,6 +253,16 @@ int RunRun(int argc, char** argv) {
   bool paper_reranking = false;
   app.add_flag("--deformed-only", paper_reranking, "Styles go on deformed even where undeformed was closer to the query strands (the paper)");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
+  bool no_regrow = false;
+  app.add_flag("--no-regrow", no_regrow, "No local deformation: the deformed strands are the output (not regrown from the scalp)");
+  app.add_option("--field-resolution", hair_options.field.resolution, "Local deformation: voxels of the orientation field along the hair's longest side")
+      ->capture_default_str();
+  app.add_option("--field-dilation", hair_options.field.volume_dilation, "Local deformation: the hair volume, the strands' voxels dilated by this many voxels")
+      ->capture_default_str();
+  app.add_option("--query-weight", hair_options.field.query_weight, "Local deformation: weight w2 of the query strands in the orientation field")->capture_default_str();
+  app.add_option("--guide-pull", hair_options.regrowth.guide_pull, "Regrowth: each step's pull back to the deformed strand regrown (0: the field alone, as the paper)")
+      ->capture_default_str();
+  app.add_option("--strand-vertices", hair_options.regrowth.vertices, "Regrowth: vertices per regrown strand")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   int code = 0;
@@ -262,6 +272,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.colour = !no_colour;
+  hair_options.regrow = !no_regrow;
   hair_options.deformation.rerank = rerank;
   hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {

@@ -200,7 +200,8 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   const Similarity align = FitSimilarity(from, to);
   const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
   for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
-           {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"}, {"output", "hair.hair"}}) {
+           {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
+           {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"output", "hair.hair"}}) {
     if (!fs::exists(run / file)) continue;
     const HairModel output = ReadHairModel(run / file);
     HairAccuracy::StepScore score;

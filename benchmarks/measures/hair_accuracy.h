@@ -38,7 +38,9 @@ struct HairAccuracy {
   std::vector<PrecisionRecall> strands;
   /// The same two measures (Table 1 IoU and the oriented-point scores) for each hair the run
   /// wrote, in the order the deformation makes them: "retrieved" (retrieved.hair), "global" and
-  /// "corrected" (steps/, with --deform-steps), "output" (hair.hair). Absent files are left out.
+  /// "corrected" (steps/, with --deform-steps), "deformed" (the output style deformed) and "local"
+  /// (its strands traced through the local orientation field; both steps/), "output" (hair.hair,
+  /// regrown from the scalp by default). Absent files are left out.
   struct StepScore {
     std::string step;
     double table1_iou_mean = 0, table1_iou_sd = 0;

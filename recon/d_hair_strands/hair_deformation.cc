@@ -224,10 +224,12 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   out.retrieved_global = transferred(first, first.global, out.retrieved);
   out.retrieved_corrected = transferred(first, first.corrected_transforms, out.retrieved);
   const StyleDeformation& best = deformed[order[0]];
+  out.hair_undeformed = order[0] == 0 ? out.retrieved : strands_of(best);
+  out.hair_shift = best.shift;
   if (!best.measures.deformed)
-    out.hair = order[0] == 0 ? out.retrieved : strands_of(best);
+    out.hair = out.hair_undeformed;
   else
-    out.hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, strands_of(best));
+    out.hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, out.hair_undeformed);
   out.rough = best.rough;
   out.registered = best.registered;
   out.corrected = best.corrected;

@@ -97,6 +97,10 @@ struct HairDeformationResult {
   /// styles[0].deformed is false).
   TriangleMesh rough, registered, corrected;
   HairModel hair;
+  /// The same style undeformed, placed in the head frame (strand for strand with `hair`), and the
+  /// shift that placed it (style frame to head frame: the generic head it grew on is there).
+  HairModel hair_undeformed;
+  Vec3 hair_shift{};
   /// Retrieval's best style, undeformed, globally deformed, and view-corrected (the steps).
   HairModel retrieved, retrieved_global, retrieved_corrected;
   double seconds = 0;

@@ -20,13 +20,15 @@ using json = nlohmann::json;
 const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_strands.ply",   "retrieval.json",        "hair.hair",          "hair.data",
                                                    "hair.usda",         "hair.ply",            "retrieved.hair",        "retrieved.data",     "retrieved.usda",
                                                    "retrieved.ply",     "deformation.json",    "rough_mesh.ply",        "registered_mesh.ply", "corrected_mesh.ply",
-                                                   "steps/global.hair", "steps/corrected.hair"};
+                                                   "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "orientation_field.vdb"};
 
 void HairStrandsOptions::Check() const {
   query.Check();
   retrieval.Check();
   deformation.Check();
   colouring.Check();
+  field.Check();
+  regrowth.Check();
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
 }
 
@@ -34,6 +36,7 @@ json HairStrandsOptions::ToJson() const {
   return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
           {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}},
           {"deformation", deformation.ToJson()},
+          {"regrowth", regrow ? json{{"field", field.ToJson()}, {"strands", regrowth.ToJson()}} : json(false)},
           {"colour", colour ? json{{"visibility_tolerance_m", colouring.visibility_tolerance}, {"min_hair_probability", colouring.min_hair_probability}} : json(false)}};
 }
 
@@ -156,7 +159,62 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     }
   }
 
-  // 5. Hair colour: each output vertex from the frames that see it.
+  // 5. Local deformation (the paper, section D): the orientation field from the deformed strands
+  // and the query strands, and the output strands grown through it from the generic head's scalp
+  // roots, where the deformed style has hair, each as long as the style's strand rooted there.
+  // The generic head is where the style grew: the head frame's, moved by the style's shift.
+  if (r.deformation && options.regrow) {
+    runner.Run({"regrowth", options.ToJson()["regrowth"], {}, [&] {
+                  const HairDeformationResult& d = *r.deformation;
+                  r.field.emplace(d.hair, r.query, options.field);
+                  const OrientationFieldReport& f = r.field->report();
+                  const ProceduralHead generic = BuildProceduralHead(ProceduralHeadOptions());
+                  const Vec3 shift = d.hair_shift;
+                  const HeadDistance& distance = *generic.distance;
+                  HeadSurface head_surface;
+                  head_surface.distance = [&](const Vec3& p) {
+                    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
+                    return double(distance.Distance(q));
+                  };
+                  head_surface.normal = [&](const Vec3& p) {
+                    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
+                    float n[3];
+                    distance.Normal(q, n);
+                    const Vec3 normal{n[0], n[1], n[2]};
+                    // Beyond the level set's band the gradient vanishes: outward from the head's centre.
+                    return Norm(normal) > 0.5 ? Normalized(normal) : Normalized(p - shift - Vec3{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]});
+                  };
+                  json regrowth_report = {{"field", {{"dims", r.field->dims()}, {"voxel_m", r.field->voxel_size()}, {"strand_voxels", f.strand_voxels},
+                                                     {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
+                                                     {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};
+                  auto strands_json = [&](const RegrowthReport& g, const HairModel& grown) {
+                    std::size_t inside = 0;
+                    for (std::size_t v = 0; v < grown.num_points(); ++v)
+                      inside += head_surface.distance({grown.points[3 * v], grown.points[3 * v + 1], grown.points[3 * v + 2]}) < 0;
+                    return json{{"roots", g.roots}, {"strands", g.grown}, {"vertices", grown.num_points()}, {"mean_length_m", g.mean_length},
+                                {"stopped_by", {{"length", g.stopped_by_length}, {"volume", g.stopped_by_volume}, {"turn", g.stopped_by_turn}}},
+                                {"steps_moved_out_of_head", g.steps_moved_out_of_head}, {"vertices_inside_head", inside}, {"seconds", g.seconds}};
+                  };
+                  if (options.write_steps) {
+                    RegrowthReport local;
+                    r.local = GrowStrands(*r.field, RootsOfStrands(d.hair), d.hair, head_surface, options.regrowth, &local);
+                    regrowth_report["local"] = strands_json(local, r.local);
+                  }
+                  std::vector<float> roots = generic.roots;
+                  for (std::size_t i = 0; i < roots.size(); ++i) roots[i] += float(shift[i % 3]);
+                  const std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic.root_normals, d.hair_undeformed, d.hair, options.regrowth);
+                  RegrowthReport regrown;
+                  HairModel grown = GrowStrands(*r.field, scalp, d.hair, head_surface, options.regrowth, &regrown);
+                  regrowth_report["regrown"] = strands_json(regrown, grown);
+                  report["regrowth"] = regrowth_report;
+                  if (grown.num_strands() == 0)
+                    runner.Warn("no strand could be regrown from the scalp (the deformed style is far from it): the deformed strands are the output");
+                  else
+                    r.best = std::move(grown);
+                }, kAlwaysCompute});
+  }
+
+  // 6. Hair colour: each output vertex from the frames that see it.
   if (options.colour && !r.best.points.empty()) {
     runner.Run({"hair colour", {}, {}, [&] {
                   std::vector<cv::Mat> images(rig.frames.size());
@@ -180,8 +238,11 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       fs::create_directories(output / "steps");
       WriteHairModel(d.retrieved_global, output / "steps" / "global.hair", StrandFormat::kCemYukselHair);
       WriteHairModel(d.retrieved_corrected, output / "steps" / "corrected.hair", StrandFormat::kCemYukselHair);
+      WriteHairModel(d.hair, output / "steps" / "deformed.hair", StrandFormat::kCemYukselHair);
+      if (r.local.num_strands() > 0) WriteHairModel(r.local, output / "steps" / "local.hair", StrandFormat::kCemYukselHair);
     }
   }
+  if (r.field) r.field->WriteVdb(output / "orientation_field.vdb");
   if (!r.best.points.empty()) WriteHairFiles(r.best, output, "hair");
   return r;
 }

@@ -8,6 +8,10 @@
 //   deformation the top K deformed towards X_h and view-corrected; retrieval's best one's
 //               strands transferred (hair_deformation.h; `--rerank`: the best by Eq. 1). Without it (`--no-deform`) the
 //               retrieved style is the output.
+//   regrowth    the local deformation: an orientation field from the deformed strands and the
+//               query strands (orientation_field.h), and the output strands grown through it
+//               from the generic head's scalp roots (regrowth.h; `--no-regrow`: the deformed
+//               strands are the output).
 // Output folder, beside parts A and B (written last):
 //   hair_hull.ply                   X_h
 //   query_strands.ply               the 3D query strands (root to tip)
@@ -16,7 +20,10 @@
 //   retrieved.hair .data .usda .ply retrieval's best style, undeformed (with the deformation)
 //   deformation.json                the deformed styles (output first), with each step's distances
 //   rough_mesh.ply registered_mesh.ply corrected_mesh.ply   the output style's M_i, M_i', M_i''
+//   orientation_field.vdb           the local deformation's field (OpenVDB Vec3s grid "orientation")
 //   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
+//   steps/deformed.hair steps/local.hair     the output style deformed, and its strands traced
+//                                   through the field from their own roots (--deform-steps)
 // The output hair's vertices are coloured from the frames (hair_colour.h; `--no-colour`: not).
 #pragma once
 
@@ -33,7 +40,9 @@
 #include "recon/b_strands_2d/images_to_strands_2d.h"
 #include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
+#include "recon/d_hair_strands/orientation_field.h"
 #include "recon/d_hair_strands/query_strands.h"
+#include "recon/d_hair_strands/regrowth.h"
 #include "retrieval/video_retrieval.h"
 
 namespace hair {
@@ -44,6 +53,11 @@ struct HairStrandsOptions {
   QueryStrandOptions query;
   VideoRetrievalOptions retrieval;
   HairDeformationOptions deformation;
+  /// The local deformation and the regrowth from the scalp, after the deformation; false
+  /// (`--no-regrow`): the deformed strands are the output.
+  bool regrow = true;
+  OrientationFieldOptions field;
+  RegrowthOptions regrowth;
   /// The output hair's colour from the frames (hair_colour.h); false: the style's own, if any.
   bool colour = true;
   HairColourOptions colouring;
@@ -67,6 +81,8 @@ struct HairStrandsResult {
   std::size_t flipped = 0;               // Strands the direction estimate reversed.
   std::optional<VideoRetrievalResult> retrieval;
   std::optional<HairDeformationResult> deformation;
+  std::optional<OrientationField> field;  // With the regrowth.
+  HairModel local;                       // The deformed strands traced through the field (write_steps).
   HairModel best;                        // The output hair (empty without an index).
 };
 
