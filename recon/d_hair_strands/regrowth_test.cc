@@ -156,6 +156,38 @@ TEST(Regrowth, FollowsTheFieldForTheStrandsLengthWithTheVerticesAsked) {
   }
 }
 
+TEST(Regrowth, AGuideKeepsTheStrandOnTheDeformedStrandItRegrows) {
+  // V from strands along +y; the guide runs along +y too, 1 cm beside the root: the grown strand
+  // merges into it over guide_merge_length and then stays on it.
+  HairModel strands;
+  for (int i = 0; i <= 4; ++i) AddStrand(strands, Line({0.01 * i, 0.0, 0.0}, {0.01 * i, 0.3, 0.0}, 31));
+  const OrientationField field(strands, HairModel(), OrientationFieldOptions());
+  HairModel guides;
+  AddStrand(guides, Line({0.03, 0.0, 0.0}, {0.03, 0.3, 0.0}, 31));
+  // A guide against V (along -y): where V opposes it, the strand takes the guide's direction.
+  AddStrand(guides, Line({0.01, 0.3, 0.0}, {0.01, 0.05, 0.0}, 26));
+  StrandRoot beside{{0.02, 0.0, 0.0}, {0, 1, 0}, 0.25, 0};
+  StrandRoot against{{0.01, 0.3, 0.0}, {0, -1, 0}, 0.2, 1};
+  RegrowthOptions options;
+  const HairModel grown = GrowStrands(field, {beside, against}, guides, HeadSurface(), options);
+  ASSERT_EQ(grown.num_strands(), 2u);
+  const std::size_t tip = grown.strand_offsets[1] - 1;
+  EXPECT_NEAR(grown.points[3 * tip], 0.03, 1e-3);
+  EXPECT_NEAR(grown.points[3 * tip + 1], 0.25, 5e-3);
+  EXPECT_NEAR(StrandLength(grown, 1), 0.2, 0.01);
+  EXPECT_LT(grown.points[3 * (grown.num_points() - 1) + 1], 0.11);  // Went down, as its guide.
+  // Without a pull V alone decides: the strand beside keeps its x, the one against V turns back.
+  options.guide_pull = 0;
+  RegrowthReport report;
+  const HairModel free = GrowStrands(field, {beside, against}, guides, HeadSurface(), options, &report);
+  ASSERT_GE(free.num_strands(), 1u);
+  EXPECT_NEAR(free.points[3 * (free.strand_offsets[1] - 1)], 0.02, 1e-3);
+  EXPECT_EQ(report.stopped_by_turn + (report.roots - report.grown), 1u);
+  StrandRoot wrong = beside;
+  wrong.guide = 7;
+  EXPECT_THROW(GrowStrands(field, {wrong}, guides, HeadSurface(), RegrowthOptions()), ValueError);
+}
+
 TEST(Regrowth, RegrownStrandsNeverEnterTheHead) {
   const ProceduralHead& head = testing::TestHead();
   // A field that points straight down through the head: strands from the scalp must slide round it.
