@@ -262,6 +262,8 @@ int RunRun(int argc, char** argv) {
   app.add_option("--query-weight", hair_options.field.query_weight, "Local deformation: weight w2 of the query strands in the orientation field")->capture_default_str();
   app.add_option("--guide-pull", hair_options.regrowth.guide_pull, "Regrowth: each step's pull back to the deformed strand regrown (0: the field alone, as the paper)")
       ->capture_default_str();
+  app.add_option("--guide-merge", hair_options.regrowth.guide_merge_length, "Regrowth: a scalp root's gap to its guide closes over this arc length (metres)")
+      ->capture_default_str();
   app.add_option("--strand-vertices", hair_options.regrowth.vertices, "Regrowth: vertices per regrown strand")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");

@@ -102,7 +102,9 @@ Grown Trace(const OrientationField& field, const StrandRoot& root, const HairMod
   KeepOutOfHead(head, options.clearance, p);
   g.points.push_back(p);
   Vec3 previous = Normalized(root.normal);
-  double length = 0, outside = 0;
+  // `along`: how far along its guide the strand's target is, advanced by the nominal step, so
+  // that a strand held back by the head (its guide runs inside it) still moves along.
+  double length = 0, outside = 0, along = 0;
   // Steps shorten where the guide pulls back: at most four times as many as the length needs.
   const std::size_t max_steps = 4 * std::size_t(std::ceil(root.length / h)) + 4;
   for (std::size_t s = 0; s < max_steps && length < root.length; ++s) {
@@ -112,7 +114,8 @@ Grown Trace(const OrientationField& field, const StrandRoot& root, const HairMod
     const double remaining = root.length - length;
     const double advance = std::min(h, remaining);
     Vec3 guide_tangent{0, 0, 0}, target{0, 0, 0};
-    if (guide) target = guide->At(length + advance, &guide_tangent) + gap * std::exp(-(length + advance) / options.guide_merge_length);
+    along += advance;
+    if (guide) target = guide->At(along, &guide_tangent) + gap * std::exp(-along / options.guide_merge_length);
     auto direction_at = [&](const Vec3& at, const Vec3& fallback) {
       Vec3 d = field.Direction(at);
       if (Norm(d) == 0) d = fallback;
