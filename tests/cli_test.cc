@@ -210,6 +210,9 @@ TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-styles 0 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-smoothness 5,-1 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --head-clearance 0.1 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --field-resolution 2 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --guide-pull 1.5 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --strand-vertices 1 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --seed many -o " + Path("x")).exit_code, kExitUsage);
   EXPECT_FALSE(fs::exists(dir_ / "x" / "cameras.json"));
 }
