@@ -193,7 +193,9 @@ TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
     EXPECT_TRUE(fs::exists(dir_ / "scene" / f)) << f;
   }
   // Following the cameras of a scene reproduces its path.
-  const Result again = Hairrecon("render " + Path("m.hair") + " --path " + Path("scene/cameras.json") + " --samples 1 --no-blur -o " + Path("again"));
+  // (with the hair's colours given as three numbers each, as --help says).
+  const Result again = Hairrecon("render " + Path("m.hair") + " --path " + Path("scene/cameras.json") +
+                                 " --samples 1 --no-blur --root-colour 0.1 0.05 0.02 --tip-colour 0.2 0.1 0.05 --light 0 1 1 -o " + Path("again"));
   ASSERT_EQ(again.exit_code, kExitOk) << again.output;
   EXPECT_EQ(ReadCamerasJson(dir_ / "again" / "cameras.json").frames.size(), 3u);
   EXPECT_EQ(Hairrecon("render " + Path("m.hair") + " --path orbit -o " + Path("x")).exit_code, kExitValueError);

@@ -138,9 +138,9 @@ int RunRender(int argc, char** argv) {
   app.add_option("--azimuth-max", options.path.azimuth_max, "Degrees")->capture_default_str();
   app.add_option("--distance", options.path.distance, "Camera distance from the head centre, metres")->capture_default_str();
   app.add_option("--hair-radius", options.render.hair_radius, "Strand radius, metres")->capture_default_str();
-  app.add_option("--root-colour", options.render.root_colour, "Hair albedo at the root (linear RGB)")->expected(3);
-  app.add_option("--tip-colour", options.render.tip_colour, "Hair albedo at the tip (linear RGB)")->expected(3);
-  app.add_option("--light", options.render.light_direction, "Direction towards the light (x y z)")->expected(3);
+  app.add_option("--root-colour", options.render.root_colour, "Hair albedo at the root (linear RGB)");
+  app.add_option("--tip-colour", options.render.tip_colour, "Hair albedo at the tip (linear RGB)");
+  app.add_option("--light", options.render.light_direction, "Direction towards the light (x y z)");
   app.add_option("--samples", options.render.samples_per_side, "Antialiasing: n x n samples per pixel")->capture_default_str();
   app.add_option("--noise", options.noise, "Sensor noise, 8-bit levels")->capture_default_str();
   app.add_option("--exposure-jitter", options.exposure_jitter, "Frame-to-frame exposure change, fraction")->capture_default_str();
