@@ -184,7 +184,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // of 6.4 mm, 94,510 unknowns, solved in about 1 s; 9,372 of the head's 10,000 roots regrown
   // (the style has 1,500 strands), none inside the head; Table 1 IoU 0.605 -> 0.609 and F1 at
   // (4 mm, 40 deg) 0.132 -> 0.135 against the deformed strands (the field alone, without the
-  // guide's pull: 0.574 and 0.051). The bounds hold the regrown hair
+  // guide's pull: 0.579 and 0.069). The bounds hold the regrown hair
   // to not losing what the deformation had, and to staying out of the head.
   EXPECT_GT(h.steps[5].table1_iou_mean, h.steps[3].table1_iou_mean - 0.02);
   EXPECT_GT(h.steps[5].strands.back().f1, 0.8 * h.steps[3].strands.back().f1);

@@ -7,8 +7,8 @@
 //     deformed style has hair, and each takes the length of the style's strand rooted nearest);
 //   * the local deformation alone (measured as a step): the deformed strands' own roots.
 // Traced through V alone, a strand drifts from the style over its length (V is an average over
-// voxels of 3 to 6 mm): on the CI scene the traced strands lost Table 1 IoU 0.605 -> 0.574 and
-// F1 at 4 mm 0.132 -> 0.051 against the deformed strands they came from. Each step is therefore
+// voxels of 3 to 6 mm): on the CI scene the strands traced from the deformed strands' own roots
+// lost Table 1 IoU 0.605 -> 0.574 and F1 at 4 mm 0.132 -> 0.051 against them. Each step is therefore
 // pulled part of the way back to the deformed strand the new one regrows (its guide), which
 // keeps V's local bends and the style's overall shape (benchmarks/RESULTS.md, "Local deformation").
 #pragma once
