@@ -102,7 +102,13 @@ print('  after deformation: style %d (retrieval rank %d), %s, %.1f mm from the q
       'deformed' if best['deformed'] else 'undeformed (its deformation moved it away from the query strands)', best['ranked_by_m'] * 1000))" "$out/run/deformation.json"
   echo "  run/retrieval.json, run/deformation.json, run/retrieved.{hair,data,usda,ply} (retrieval's best, undeformed),"
   echo "  run/rough_mesh.ply, run/registered_mesh.ply, run/corrected_mesh.ply (M_i, M_i', M_i''),"
-  echo "  run/hair.{hair,data,usda,ply} (the output hair), run/run.json (stage B)"
+  [ -f "$out/run/run.json" ] && python3 -c "
+import json, sys
+g = json.load(open(sys.argv[1]))['hair'].get('regrowth', {}).get('regrown')
+if g: print('  regrown from the scalp through the orientation field: %d strands of %d roots, %.1f cm mean, %d vertices inside the head' % (
+    g['strands'], g['roots'], g['mean_length_m'] * 100, g['vertices_inside_head']))" "$out/run/run.json"
+  echo "  run/orientation_field.vdb (the local deformation's field, OpenVDB),"
+  echo "  run/hair.{hair,data,usda,ply} (the output hair, regrown and coloured), run/run.json (stage B)"
   echo
   echo "statistics of model.hair:"
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
