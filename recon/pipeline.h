@@ -6,7 +6,7 @@
 //   part B, images to 2D strands (recon/b_strands_2d/images_to_strands_2d.h), run.json's "hair":
 //     hair masks -> strands 2d
 //   part D, 3D hair strands (recon/d_hair_strands/hair_strands.h), run.json's "hair":
-//     hair hull -> strands 3d -> retrieval
+//     hair hull -> strands 3d -> retrieval -> deformation -> regrowth -> hair colour
 //
 // (Part C, the face model, is not built yet.) A rerun loads the stages whose inputs did not
 // change; a failure leaves the earlier stages' outputs and a run.json that names it.
