@@ -327,6 +327,7 @@ int RunRun(int argc, char** argv) {
       const DeformedStyle& best = hair.deformation->styles[0];
       std::printf("; output style %llu (retrieval's %zu.), %s, mean distance %.1f mm", static_cast<unsigned long long>(best.style_id),
                   best.retrieval_rank, best.deformed ? "deformed" : "undeformed (deforming it took it away from the query strands)", best.distance_ranked * 1000);
+      if (hair.field) std::printf("; %zu strands regrown from the scalp", hair.best.num_strands());
     }
   } else {
     std::printf(" (no --index: no retrieval)");
