@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "formats/vec3.h"
+
 namespace hair {
 
 struct HairModel {
@@ -73,6 +75,9 @@ BoundingBox ComputeBoundingBox(const HairModel& model);
 
 /// Polyline length of strand s, in the model's unit.
 double StrandLength(const HairModel& model, std::size_t s);
+
+/// The position of vertex v (not of a strand's v-th).
+inline Vec3 VertexPosition(const HairModel& model, std::size_t v) { return {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]}; }
 
 /// Summary statistics for `hairindex stats`.
 struct HairStats {

@@ -35,16 +35,12 @@ json OrientationFieldOptions::ToJson() const {
 
 namespace {
 
-Vec3 PointOf(const HairModel& model, std::size_t v) {
-  return {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]};
-}
-
 // Calls visit(point, unit tangent) at samples `step` apart along every segment of `model`.
 template <typename Visit>
 void SampleSegments(const HairModel& model, double step, Visit&& visit) {
   for (std::size_t s = 0; s < model.num_strands(); ++s) {
     for (std::size_t v = model.strand_offsets[s]; v + 1 < model.strand_offsets[s + 1]; ++v) {
-      const Vec3 a = PointOf(model, v), b = PointOf(model, v + 1);
+      const Vec3 a = VertexPosition(model, v), b = VertexPosition(model, v + 1);
       const double length = Norm(b - a);
       if (!(length > 0)) continue;
       const Vec3 tangent = Scale(b - a, 1.0 / length);
@@ -68,7 +64,7 @@ OrientationField::OrientationField(const HairModel& strands, const HairModel& qu
   Vec3 hi = Scale(lo, -1);
   for (const HairModel* model : {&strands, &query}) {
     for (std::size_t v = 0; v < model->num_points(); ++v) {
-      const Vec3 p = PointOf(*model, v);
+      const Vec3 p = VertexPosition(*model, v);
       for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
     }
   }

@@ -35,10 +35,6 @@ json RegrowthOptions::ToJson() const {
 
 namespace {
 
-Vec3 PointOf(const HairModel& model, std::size_t v) {
-  return {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]};
-}
-
 enum class Stop { kLength, kVolume, kTurn };
 
 struct Grown {
@@ -65,11 +61,11 @@ bool KeepOutOfHead(const HeadSurface& head, double clearance, Vec3& p) {
 class GuideWalker {
  public:
   GuideWalker(const HairModel& model, std::size_t strand) : model_(model), first_(model.strand_offsets[strand]), end_(model.strand_offsets[strand + 1]) {}
-  Vec3 Root() const { return PointOf(model_, first_); }
+  Vec3 Root() const { return VertexPosition(model_, first_); }
   /// `s` only grows from call to call. `tangent`: the unit direction of the segment there.
   Vec3 At(double s, Vec3* tangent = nullptr) {
     while (first_ + segment_ + 1 < end_) {
-      const Vec3 a = PointOf(model_, first_ + segment_), b = PointOf(model_, first_ + segment_ + 1);
+      const Vec3 a = VertexPosition(model_, first_ + segment_), b = VertexPosition(model_, first_ + segment_ + 1);
       const double span = Norm(b - a);
       if (start_ + span >= s || first_ + segment_ + 2 == end_) {
         if (tangent) *tangent = Normalized(b - a);
@@ -79,7 +75,7 @@ class GuideWalker {
       ++segment_;
     }
     if (tangent) *tangent = {0, 0, 0};
-    return PointOf(model_, end_ - 1);
+    return VertexPosition(model_, end_ - 1);
   }
 
  private:
@@ -212,8 +208,8 @@ std::vector<StrandRoot> RootsOfStrands(const HairModel& strands) {
     const std::size_t first = strands.strand_offsets[s], end = strands.strand_offsets[s + 1];
     if (end <= first) continue;
     StrandRoot root;
-    root.position = PointOf(strands, first);
-    if (end > first + 1) root.normal = Normalized(PointOf(strands, first + 1) - root.position);
+    root.position = VertexPosition(strands, first);
+    if (end > first + 1) root.normal = Normalized(VertexPosition(strands, first + 1) - root.position);
     root.length = StrandLength(strands, s);
     root.guide = s;
     roots.push_back(root);
@@ -230,7 +226,7 @@ std::vector<StrandRoot> ScalpRootsWithHair(const std::vector<float>& scalp_roots
   std::vector<std::size_t> strand_of;
   for (std::size_t s = 0; s < style.num_strands(); ++s) {
     if (style.strand_offsets[s + 1] <= style.strand_offsets[s]) continue;
-    style_roots.push_back(PointOf(style, style.strand_offsets[s]));
+    style_roots.push_back(VertexPosition(style, style.strand_offsets[s]));
     strand_of.push_back(s);
   }
   std::vector<StrandRoot> roots;
