@@ -170,20 +170,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   const OrientationFieldReport& f = r.field->report();
                   const ProceduralHead generic = BuildProceduralHead(ProceduralHeadOptions());
                   const Vec3 shift = d.hair_shift;
-                  const HeadDistance& distance = *generic.distance;
-                  HeadSurface head_surface;
-                  head_surface.distance = [&](const Vec3& p) {
-                    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
-                    return double(distance.Distance(q));
-                  };
-                  head_surface.normal = [&](const Vec3& p) {
-                    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
-                    float n[3];
-                    distance.Normal(q, n);
-                    const Vec3 normal{n[0], n[1], n[2]};
-                    // Beyond the level set's band the gradient vanishes: outward from the head's centre.
-                    return Norm(normal) > 0.5 ? Normalized(normal) : Normalized(p - shift - Vec3{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]});
-                  };
+                  const HeadSurface head_surface = HeadSurfaceOf(*generic.distance, shift);
                   json regrowth_report = {{"field", {{"dims", r.field->dims()}, {"voxel_m", r.field->voxel_size()}, {"strand_voxels", f.strand_voxels},
                                                      {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
                                                      {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};

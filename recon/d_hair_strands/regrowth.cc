@@ -11,6 +11,7 @@
 #include "base/errors.h"
 #include "base/timer.h"
 #include "recon/d_hair_strands/surface_queries.h"
+#include "synth/procedural_head.h"
 
 namespace hair {
 
@@ -200,6 +201,22 @@ HairModel GrowStrands(const OrientationField& field, const std::vector<StrandRoo
   local.seconds = clock.Seconds();
   if (report) *report = local;
   return out;
+}
+
+HeadSurface HeadSurfaceOf(const HeadDistance& head, const Vec3& shift) {
+  HeadSurface surface;
+  surface.distance = [&head, shift](const Vec3& p) {
+    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
+    return double(head.Distance(q));
+  };
+  surface.normal = [&head, shift](const Vec3& p) {
+    const float q[3] = {float(p[0] - shift[0]), float(p[1] - shift[1]), float(p[2] - shift[2])};
+    float n[3];
+    head.Normal(q, n);
+    const Vec3 normal{n[0], n[1], n[2]};
+    return Norm(normal) > 0.5 ? Normalized(normal) : Normalized(p - shift - Vec3{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]});
+  };
+  return surface;
 }
 
 std::vector<StrandRoot> RootsOfStrands(const HairModel& strands) {

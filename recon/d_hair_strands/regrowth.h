@@ -71,6 +71,12 @@ struct HeadSurface {
   explicit operator bool() const { return bool(distance); }
 };
 
+class HeadDistance;
+/// `head` (a level set in the canonical frame) moved by `shift`; beyond the level set's band,
+/// where its gradient vanishes, the normal points outward from the head's centre. `head` must
+/// outlive the result.
+HeadSurface HeadSurfaceOf(const HeadDistance& head, const Vec3& shift = {0, 0, 0});
+
 struct RegrowthReport {
   std::size_t roots = 0, grown = 0;
   std::size_t stopped_by_volume = 0, stopped_by_length = 0, stopped_by_turn = 0;

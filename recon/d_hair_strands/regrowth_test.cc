@@ -121,21 +121,6 @@ TEST(OrientationField, IsWrittenAsAnOpenVdbVectorGrid) {
   EXPECT_THROW(OrientationField(strands, HairModel(), options), ValueError);
 }
 
-HeadSurface SurfaceOf(const ProceduralHead& head) {
-  HeadSurface surface;
-  surface.distance = [&head](const Vec3& p) {
-    const float q[3] = {float(p[0]), float(p[1]), float(p[2])};
-    return double(head.distance->Distance(q));
-  };
-  surface.normal = [&head](const Vec3& p) {
-    const float q[3] = {float(p[0]), float(p[1]), float(p[2])};
-    float n[3];
-    head.distance->Normal(q, n);
-    return Normalized(Vec3{n[0], n[1], n[2]});
-  };
-  return surface;
-}
-
 TEST(Regrowth, FollowsTheFieldForTheStrandsLengthWithTheVerticesAsked) {
   HairModel strands;
   for (int i = 0; i <= 4; ++i) AddStrand(strands, Line({0.01 * i, 0.0, 0.0}, {0.01 * i, 0.3, 0.0}, 31));
@@ -201,7 +186,7 @@ TEST(Regrowth, RegrownStrandsNeverEnterTheHead) {
                      {head.root_normals[3 * r], head.root_normals[3 * r + 1], head.root_normals[3 * r + 2]}, 0.25});
   RegrowthOptions options;
   RegrowthReport report;
-  const HairModel grown = GrowStrands(field, roots, HairModel(), SurfaceOf(head), options, &report);
+  const HairModel grown = GrowStrands(field, roots, HairModel(), HeadSurfaceOf(*head.distance), options, &report);
   EXPECT_GT(grown.num_strands(), roots.size() / 2);
   EXPECT_GT(report.steps_moved_out_of_head, 0u);
   std::size_t inside = 0;
