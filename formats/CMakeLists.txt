@@ -36,7 +36,7 @@ if(HAIR_BUILD_TESTS)
     real_data_test.cc
     round_trip_test.cc
     test_support.h)
-  target_link_libraries(hair_formats_tests PRIVATE hair_formats GTest::gtest_main)
+  target_link_libraries(hair_formats_tests PRIVATE hair_formats GTest::gtest_main opencv_imgcodecs)
   target_compile_definitions(hair_formats_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_formats_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

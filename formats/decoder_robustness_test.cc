@@ -2,6 +2,7 @@
 // file is rejected with a FormatError, negative and huge counts are rejected before anything is
 // allocated, and NaN is rejected.
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -9,6 +10,7 @@
 
 #include "base/errors.h"
 #include "formats/byte_reader.h"
+#include "formats/image_files.h"
 #include "formats/strand_formats.h"
 #include "formats/test_support.h"
 
@@ -278,6 +280,29 @@ TEST(DecoderRobustness, ReadNumpyStrandsRejectsBadHeadersAndHugeShapes) {
   EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999, 99999, 3), }\n", 24)), "h.npy"), FormatError);
   EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<i4', 'fortran_order': False, 'shape': (1, 2, 3), }\n", 24)), "i.npy"), FormatError);
   EXPECT_THROW(ReadNumpyStrands(AsBytes(make("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 4), }\n", 32)), "s.npy"), FormatError);
+}
+
+// Photos: OpenCV decodes a cut JPEG or PNG as far as it goes and greys the rest, so every
+// prefix of a whole photo is rejected before decoding; a foreign file is rejected by signature.
+TEST(DecoderRobustness, DecodePhotoRejectsEveryTruncationAndForeignFiles) {
+  cv::Mat image(24, 32, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));
+  for (const char* ext : {".png", ".jpg"}) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_TRUE(cv::imencode(ext, image, bytes));
+    const cv::Mat decoded = DecodePhotoBytes(bytes, "whole");
+    EXPECT_EQ(decoded.size(), image.size());
+    EXPECT_EQ(decoded.type(), CV_8UC3);
+    for (std::size_t length = 0; length < bytes.size(); ++length) {
+      const std::vector<std::uint8_t> prefix(bytes.begin(), bytes.begin() + std::ptrdiff_t(length));
+      EXPECT_THROW(DecodePhotoBytes(prefix, "cut"), FormatError) << ext << " cut to " << length << " of " << bytes.size();
+    }
+  }
+  const std::string text = "P6 not really";
+  EXPECT_THROW(DecodePhotoBytes(std::vector<std::uint8_t>(text.begin(), text.end()), "text"), FormatError);
+  // A valid signature with garbage after it.
+  std::vector<std::uint8_t> garbage{0xFF, 0xD8, 0xFF, 0x00, 0x01, 0x02, 0xFF, 0xD9};
+  EXPECT_THROW(DecodePhotoBytes(garbage, "garbage"), FormatError);
 }
 
 }  // namespace

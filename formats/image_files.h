@@ -4,7 +4,9 @@
 #include <opencv2/core.hpp>
 
 #include <filesystem>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace hair {
 
@@ -16,6 +18,16 @@ void WritePngAtomically(const cv::Mat& image, const std::filesystem::path& path)
 
 /// cv::imread with `flags`; throws IoError naming `path` when it cannot be read.
 cv::Mat ReadImageFile(const std::filesystem::path& path, int flags);
+
+/// A photo from an untrusted file, 8-bit BGR. OpenCV decodes a truncated JPEG or PNG as far as
+/// it goes and fills the rest with grey, so the file is checked first: JPEG must end with its
+/// end-of-image marker, PNG must hold its IEND chunk. Throws IoError when the file cannot be
+/// read, FormatError (naming the file and what was expected) when it is not a whole JPEG, PNG,
+/// BMP, TIFF or WebP image.
+cv::Mat DecodePhoto(const std::filesystem::path& path);
+
+/// The same on bytes already read; `name` is what errors call them.
+cv::Mat DecodePhotoBytes(const std::vector<std::uint8_t>& bytes, const std::string& name);
 
 
 /// Depth maps as the renderer's truth stores them: CV_32F metres <-> CV_16U in 0.1 mm (0: none).

@@ -20,6 +20,7 @@ add_library(hair_recon STATIC
   b_strands_2d/hair_segmentation.cc b_strands_2d/hair_segmentation.h
   b_strands_2d/images_to_strands_2d.cc b_strands_2d/images_to_strands_2d.h
   b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
+  b_strands_2d/segment_images.cc b_strands_2d/segment_images.h
   b_strands_2d/strands_2d.cc b_strands_2d/strands_2d.h
   d_hair_strands/deformable_registration.cc d_hair_strands/deformable_registration.h
   d_hair_strands/hair_colour.cc d_hair_strands/hair_colour.h
@@ -35,6 +36,8 @@ add_library(hair_recon STATIC
 # The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
 target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
   PRIVATE nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
+# The project's trained hair segmentation network (b_strands_2d/hair_network/MODEL_CARD.md).
+target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/b_strands_2d/hair_network/hair_unet.onnx")
 set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)

@@ -14,6 +14,13 @@ trap 'rm -rf "$work"' EXIT
 
 # Seeds the toolkit writes: a small example in every writable format.
 mkdir -p "$work/generated"
+# Small photos for the photo decoder, and a cap on the pixels OpenCV allocates for a header's
+# claimed size, so a fuzzed header asking for gigapixels fails instead of exhausting memory.
+export CV_IO_MAX_IMAGE_PIXELS=16777216
+if command -v ffmpeg >/dev/null; then
+  ffmpeg -loglevel error -f lavfi -i testsrc=size=16x12 -frames:v 1 "$work/generated/photo.png" || true
+  ffmpeg -loglevel error -f lavfi -i testsrc=size=16x12 -frames:v 1 "$work/generated/photo.jpg" || true
+fi
 if [ -n "$hairindex" ] && [ -x "$hairindex" ]; then
   for ext in data hair ply obj usda; do
     "$hairindex" example "$work/generated/example.$ext" --strands 12 --vertices 6 >/dev/null
@@ -33,6 +40,7 @@ seed_files() {  # seed_files TARGET -> paths of seeds for it
     numpy_strands) pattern='*.npy' ;;
     detect_and_read) pattern='*' ;;
     cameras_json) pattern='*.json' ;;
+    photo) pattern='photo.*' ;;
   esac
   # Keep seeds small so that each run explores more inputs per second.
   find "$work/generated" "$shared/strands" -type f -name "$pattern" -size -200k ! -name '*.txt' ! -name '*.md' 2>/dev/null | head -n 40

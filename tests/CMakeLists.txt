@@ -15,3 +15,9 @@ target_compile_definitions(hair_frontend_tests PRIVATE
   HAIRRECON_BINARY="$<TARGET_FILE:hairrecon>")
 add_dependencies(hair_frontend_tests hairindex hairrecon)
 gtest_discover_tests(hair_frontend_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# The hair network's training program (scripts/train-hair-network.py) on a few drawn photos.
+add_executable(hair_training_tests train_hair_network_test.cc)
+target_link_libraries(hair_training_tests PRIVATE hair_recon nlohmann_json::nlohmann_json GTest::gtest_main opencv_imgcodecs opencv_imgproc opencv_dnn)
+target_compile_definitions(hair_training_tests PRIVATE HAIR_TRAIN_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/train-hair-network.py")
+gtest_discover_tests(hair_training_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

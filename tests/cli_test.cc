@@ -11,6 +11,7 @@
 #include <string>
 
 #include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/cameras.h"
 #include "formats/strand_formats.h"
 #include "tests/run_shell.h"
@@ -180,6 +181,49 @@ TEST_F(Cli, HairreconChecksCamerasJson) {
     broken << R"({"width": 640})";
   }
   EXPECT_EQ(Hairrecon("cameras " + Path("broken.json")).exit_code, kExitFormatError);
+}
+
+TEST_F(Cli, SegmentWritesMasksForAPhotoAFolderAndAVideoAndNothingForBadInput) {
+  ASSERT_EQ(Hairindex("example " + Path("m.hair") + " --strands 300 --vertices 12").exit_code, kExitOk);
+  ASSERT_EQ(Hairrecon("render " + Path("m.hair") + " --path selfie --frames 3 --width 160 --height 120 --samples 1 -o " + Path("scene")).exit_code, kExitOk);
+  const Result photo = Hairrecon("segment " + Path("scene/frames/frame-00001.png") + " -o " + Path("photo"));
+  ASSERT_EQ(photo.exit_code, kExitOk) << photo.output;
+  for (const char* f : {"frame-00001-hair.png", "frame-00001-mask.png", "frame-00001-overlay.jpg", "segment.json"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "photo" / f)) << f;
+  }
+  const Result folder = Hairrecon("segment " + Path("scene/frames") + " --json --no-overlay -o " + Path("folder"));
+  ASSERT_EQ(folder.exit_code, kExitOk) << folder.output;
+  const auto report = nlohmann::json::parse(folder.output.substr(folder.output.find('{')));
+  ASSERT_EQ(report["images"].size(), 3u);
+  EXPECT_EQ(report["images"][2]["name"], "frame-00002");
+  EXPECT_EQ(report["images"][2]["width"], 160);
+  EXPECT_FALSE(fs::exists(dir_ / "folder" / "frame-00000-overlay.jpg"));
+  const Result video = Hairrecon("segment " + Path("scene/video.mp4") + " --fps 100 -o " + Path("video"));
+  ASSERT_EQ(video.exit_code, kExitOk) << video.output;
+  EXPECT_TRUE(fs::exists(dir_ / "video" / "frame-00000-mask.png"));
+  const Result cut = Hairrecon("segment " + Path("scene/frames/frame-00000.png") + " --graph-cut -o " + Path("cut"));
+  ASSERT_EQ(cut.exit_code, kExitOk) << cut.output;
+  EXPECT_NE(cut.output.find("graph cut"), std::string::npos);
+
+  // Bad input: a clear error, its exit code, and no output folder at all.
+  { std::ofstream(Path("text.png")) << "not a picture"; }
+  const std::vector<std::uint8_t> png = ReadFileBytes(dir_ / "scene" / "frames" / "frame-00000.png");
+  { std::ofstream(Path("truncated.png"), std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size() / 2)); }
+  fs::create_directories(dir_ / "mixed");
+  fs::copy_file(dir_ / "scene" / "frames" / "frame-00000.png", dir_ / "mixed" / "a.png");
+  fs::copy_file(Path("truncated.png"), dir_ / "mixed" / "b.png");
+  const Result text = Hairrecon("segment " + Path("text.png") + " -o " + Path("x"));
+  EXPECT_EQ(text.exit_code, kExitFormatError);
+  EXPECT_NE(text.output.find("text.png"), std::string::npos) << text.output;
+  const Result truncated = Hairrecon("segment " + Path("truncated.png") + " -o " + Path("x"));
+  EXPECT_EQ(truncated.exit_code, kExitFormatError);
+  EXPECT_NE(truncated.output.find("truncated PNG"), std::string::npos) << truncated.output;
+  EXPECT_EQ(Hairrecon("segment " + Path("mixed") + " -o " + Path("x")).exit_code, kExitFormatError);
+  EXPECT_EQ(Hairrecon("segment " + Path("absent.jpg") + " -o " + Path("x")).exit_code, kExitIoError);
+  EXPECT_EQ(Hairrecon("segment " + Path("scene/frames/frame-00000.png") + " --hair-network " + Path("absent.onnx") + " -o " + Path("x")).exit_code,
+            kExitIoError);
+  EXPECT_EQ(Hairrecon("segment " + Path("scene/frames/frame-00000.png") + " --head-crop -2 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
 }
 
 TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {

@@ -17,6 +17,7 @@
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
+#include "recon/b_strands_2d/segment_images.h"
 #include "recon/pipeline.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
@@ -230,7 +231,10 @@ int RunRun(int argc, char** argv) {
   Strands2dStageOptions& images_options = run_options.strands_2d;
   HairStrandsOptions& hair_options = run_options.hair_strands;
   app.add_option("--database", hair_options.database, "Database folder of the index's style files (default: the one the index records)");
-  app.add_option("--hair-network", images_options.segmentation.network, "A hair segmentation network (ONNX or Caffe) instead of the graph cut");
+  app.add_option("--hair-network", images_options.segmentation.network, "Hair segmentation network (ONNX or Caffe; default: the project's, hair_network/)")
+      ->capture_default_str();
+  bool graph_cut = false;
+  app.add_flag("--graph-cut", graph_cut, "Hair masks by the seeded graph cut instead of a network");
   app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
@@ -270,6 +274,7 @@ int RunRun(int argc, char** argv) {
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   options.depth_maps = !no_depth;
+  if (graph_cut) images_options.segmentation.network.clear();
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
@@ -336,6 +341,46 @@ int RunRun(int argc, char** argv) {
   return kExitOk;
 }
 
+int RunSegment(int argc, char** argv) {
+  CLI::App app("Hair masks for photos or a video's frames on their own: probability, mask and overlay per image, and segment.json.", argv[0]);
+  std::string input, output;
+  SegmentImagesOptions options;
+  bool graph_cut = false, json = false, no_overlay = false;
+  app.add_option("input", input, "A photo (jpg, png, bmp, tif, webp), a folder of photos, or a video (mp4, avi, mkv, mov, webm)")->required();
+  app.add_option("-o,--output", output, "Output folder")->required();
+  app.add_option("--hair-network", options.segmentation.network, "Hair segmentation network (ONNX or Caffe)")->capture_default_str();
+  app.add_option("--hair-class", options.segmentation.hair_class, "The network's hair channel (networks with several)")->capture_default_str();
+  app.add_option("--network-input", options.segmentation.network_input, "The network's input, pixels (square)")->capture_default_str();
+  app.add_option("--head-crop", options.segmentation.head_crop, "Crop around a small head: half side in head radii (0: the whole image)")->capture_default_str();
+  app.add_flag("--graph-cut", graph_cut, "The seeded graph cut instead of a network");
+  app.add_option("--fps", options.frames.fps, "A video's frames per second segmented")->capture_default_str();
+  app.add_option("--max-frames", options.frames.max_frames, "At most this many of a video's frames (0: all)")->capture_default_str();
+  app.add_flag("--no-overlay", no_overlay, "No overlay pictures");
+  app.add_flag("--json", json, "Print segment.json's numbers instead of a summary");
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  if (graph_cut) options.segmentation.network.clear();
+  options.overlay = !no_overlay;
+  ProgressBar bar("segment");
+  const SegmentImagesResult result = SegmentImages(input, output, options, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  if (json) {
+    const std::vector<std::uint8_t> bytes = ReadFileBytes(std::filesystem::path(output) / "segment.json");
+    std::fwrite(bytes.data(), 1, bytes.size(), stdout);
+    return kExitOk;
+  }
+  double hair = 0, seconds = 0;
+  std::size_t faces = 0;
+  for (const SegmentedImage& s : result.images) hair += s.hair_fraction, seconds += s.seconds, faces += s.face;
+  std::printf("%s: %zu images segmented (%s), a face in %zu, hair %.1f%% of the pixels on average, %.3f s per image; %.1f s in all\n", output.c_str(),
+              result.images.size(), result.method.c_str(), faces, 100 * hair / double(result.images.size()), seconds / double(result.images.size()),
+              result.seconds);
+  return kExitOk;
+}
+
 std::span<const Command> HairreconCommands() {
   static const Command commands[] = {
       {"cameras", "Check a cameras.json; print intrinsics, azimuth span and distances", &RunCameras},
@@ -343,6 +388,7 @@ std::span<const Command> HairreconCommands() {
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
       {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
+      {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
       {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;

@@ -5,12 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 
 #include "base/errors.h"
 
 namespace hair {
 
 cv::dnn::Net ReadSegmentationNetwork(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) throw IoError(path + ": no such network file (expected an ONNX or Caffe model)");
   cv::dnn::Net net;
   try {
     net = cv::dnn::readNet(path);

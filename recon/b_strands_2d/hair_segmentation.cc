@@ -4,11 +4,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "base/errors.h"
 #include "recon/a_head_shape/segmentation_network.h"
 
 namespace hair {
+
+std::string DefaultHairNetwork() {
+  if (const char* path = std::getenv("HAIR_NETWORK"); path && *path) return path;
+  return HAIR_DEFAULT_HAIR_NETWORK;
+}
 
 void HairSegmentationOptions::Check() const {
   if (work_width < 64 || work_width > 4096) throw ValueError("hair masks: the work width must be in [64, 4096] pixels");
@@ -17,6 +23,9 @@ void HairSegmentationOptions::Check() const {
   if (!(face_shrink >= 0 && face_shrink < 0.9)) throw ValueError("hair masks: the face shrink must be in [0, 0.9)");
   if (!(edge_softness >= 0 && edge_softness < 50)) throw ValueError("hair masks: the edge softness must be in [0, 50) pixels");
   if (network_input < 16 || network_input > 4096) throw ValueError("hair masks: the network input must be in [16, 4096] pixels");
+  if (!(head_crop >= 0 && head_crop <= 20)) throw ValueError("hair masks: the head crop must be in [0, 20] head radii (0: the whole image)");
+  if (!(std::abs(head_crop_below) <= 10)) throw ValueError("hair masks: the head crop's shift must be in [-10, 10] head radii");
+  if (!(crop_at_most > 0 && crop_at_most <= 10)) throw ValueError("hair masks: crop_at_most must be in (0, 10]");
   orientation.Check();
 }
 
@@ -177,6 +186,51 @@ bool HeadSeeds(const cv::Mat& work, const HairCues& cues, double scale, const Ha
 
 }  // namespace
 
+namespace {
+
+// The generic head's cranium radius over its jaw width (landmarks 0 and 16): 0.095 m / 0.14 m.
+constexpr double kCraniumRadiusPerJawWidth = 0.68;
+
+// The network on `crop` of `image` (padded by reflection where the crop leaves the image), its
+// probability put back in place; zero outside the crop.
+cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, const HairSegmentationOptions& options) {
+  const cv::Rect square(int(std::floor(crop.x)), int(std::floor(crop.y)), std::max(1, int(std::lround(crop.width))),
+                        std::max(1, int(std::lround(crop.height))));
+  const int left = std::max(0, -square.x), top = std::max(0, -square.y);
+  const int right = std::max(0, square.br().x - image.cols), bottom = std::max(0, square.br().y - image.rows);
+  // Reflection needs a pad smaller than the image; past that the border is repeated.
+  const bool reflect = left < image.cols && right < image.cols && top < image.rows && bottom < image.rows;
+  cv::Mat padded;
+  cv::copyMakeBorder(image, padded, top, bottom, left, right, reflect ? cv::BORDER_REFLECT_101 : cv::BORDER_REPLICATE);
+  const cv::Rect inside(square.x + left, square.y + top, square.width, square.height);
+  const cv::Mat view = padded(inside);
+  cv::Mat small;
+  cv::resize(view, small, cv::Size(options.network_input, options.network_input), 0, 0, cv::INTER_AREA);
+  const cv::Mat p = NetworkClassProbability(net, small, options.network_input, options.hair_class, options.network);
+  cv::Mat full(padded.size(), CV_32F, cv::Scalar(0));
+  cv::resize(p, full(inside), inside.size(), 0, 0, cv::INTER_LINEAR);
+  return full(cv::Rect(left, top, image.cols, image.rows)).clone();
+}
+
+}  // namespace
+
+cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegmentationOptions& options) {
+  if (options.head_crop <= 0) return {};
+  cv::Point2d centre;
+  double radius = 0;
+  if (cues.head_centre && cues.head_radius > 0) {
+    centre = *cues.head_centre, radius = cues.head_radius;
+  } else if (cues.face.size() == 68) {
+    radius = kCraniumRadiusPerJawWidth * cv::norm(cues.face[16] - cues.face[0]);
+    for (int i = 17; i <= 26; ++i) centre += cv::Point2d(cues.face[i]) / 10.0;  // The brows: near the cranium's centre.
+  }
+  if (!(radius > 0)) return {};
+  const double half = options.head_crop * radius;
+  if (2 * half >= options.crop_at_most * std::min(image.width, image.height)) return {};
+  centre.y += options.head_crop_below * radius;
+  return {centre.x - half, centre.y - half, 2 * half, 2 * half};
+}
+
 cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options) {
   options.Check();
   if (image.empty() || image.type() != CV_8UC3) throw ValueError("hair masks: expected an 8-bit BGR image");
@@ -184,7 +238,9 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
     static thread_local std::string loaded;
     static thread_local cv::dnn::Net net;
     if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
-    return NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
+    const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
+    if (crop.empty()) return NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
+    return NetworkOnCrop(net, image, crop, options);
   }
   const double scale = std::min(1.0, double(options.work_width) / image.cols);
   cv::Mat work;

@@ -1,11 +1,17 @@
-// Hair segmentation (the paper, section B and appendix, trains a network on 13,900 labelled
-// images; no such set is available here): a graph cut (GrabCut's colour models) per image, seeded
+// Hair segmentation (the paper, section B and appendix A: a network trained on labelled photos).
+// By default the project's own network (hair_network/: a U-Net trained on 1,415 photos of
+// Figaro-1k and CelebAMask-HQ by scripts/train-hair-network.py; MODEL_CARD.md there) through
+// OpenCV's dnn module. In a video frame it sees a square crop around the head (the head's
+// projected position from the cameras, or the face's landmarks), framed as its training photos
+// are; a photo whose head fills it is seen whole. A user's own network (ONNX or Caffe) can
+// replace it.
+//
+// The alternative without a network: a graph cut (GrabCut's colour models) per image, seeded
 // from what the reconstruction already knows. The face (landmarks) is skin; outside the person
 // mask is background; the top of the head, above the hairline a face implies, is hair; the rest
 // of the head is left to the cut. A frame without a face (back views) takes the head's projected
 // position from the cameras instead. A photo with neither face nor person mask is seeded by
 // texture: hair is where oriented filters respond coherently (the orientation confidence).
-// A user-supplied network (ONNX or Caffe, through OpenCV's dnn) can replace the cut.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -18,6 +24,10 @@
 #include "recon/b_strands_2d/orientation_map.h"
 
 namespace hair {
+
+/// The project's trained hair network (hair_network/hair_unet.onnx in the source tree, or
+/// $HAIR_NETWORK when set).
+std::string DefaultHairNetwork();
 
 struct HairSegmentationOptions {
   /// The cut runs at this width, pixels (the probability is scaled back up).
@@ -34,9 +44,19 @@ struct HairSegmentationOptions {
   double edge_softness = 1.5;
   /// ONNX or Caffe hair (or face-parsing) network; empty: the graph cut. The channel `hair_class`
   /// of its output (softmax over channels), or its only channel, is the hair probability.
-  std::string network;
+  std::string network = DefaultHairNetwork();
   int hair_class = 13;   // CelebAMask-HQ's face-parsing classes put hair at 13 (BiSeNet's order).
-  int network_input = 512;
+  /// The network's input, pixels (square; the image or crop is stretched to it). The project's
+  /// network was trained at 128.
+  int network_input = 128;
+  /// The crop around the head: its half side, in head radii (the cranium's projected radius),
+  /// and how far its centre lies below the head's centre (the hair falls down), head radii.
+  /// 0: the whole image.
+  double head_crop = 3.0;
+  double head_crop_below = 1.0;
+  /// A crop is used only when it is smaller than this fraction of the image's shorter side; a
+  /// head that fills the image is seen whole, as the training photos were.
+  double crop_at_most = 0.8;
   OrientationOptions orientation;  // For the texture seeds.
 
   void Check() const;
@@ -60,6 +80,10 @@ struct HairCues {
   bool person_is_sure = true;              // Outside `person` is surely not hair.
   std::optional<SkinColour> skin;          // The person's skin, for frames without a face.
 };
+
+/// The square the network sees around the head (pixels, may extend past the image), or an empty
+/// rectangle when the image is seen whole: no head known, head_crop 0, or a head that fills it.
+cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegmentationOptions& options);
 
 /// A hair probability per pixel, CV_32F in [0, 1], of the image's size. Throws IoError when the
 /// network cannot be read.

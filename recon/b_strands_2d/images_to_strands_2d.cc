@@ -29,7 +29,9 @@ void Strands2dStageOptions::Check() const {
 
 json Strands2dStageOptions::ToJson() const {
   return {{"min_hair_area", min_hair_area}, {"strand_frame_step_degrees", strand_frame_step},
-          {"segmentation", {{"work_width", segmentation.work_width}, {"network", segmentation.network}}},
+          {"segmentation",
+           {{"work_width", segmentation.work_width}, {"network", segmentation.network}, {"network_input", segmentation.network_input},
+            {"head_crop", segmentation.head_crop}, {"head_crop_below", segmentation.head_crop_below}}},
           {"orientation", {{"filters", orientation.orientations}, {"sigma", orientation.sigma}, {"wavelength", orientation.wavelength}}}};
 }
 

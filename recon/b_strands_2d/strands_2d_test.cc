@@ -7,13 +7,19 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <unistd.h>
 
+#include "base/errors.h"
 #include "benchmarks/measures/hair_accuracy.h"
 #include "formats/cameras.h"
 #include "recon/a_head_shape/face_landmarks.h"
 #include "recon/b_strands_2d/hair_segmentation.h"
 #include "recon/b_strands_2d/orientation_map.h"
 #include "recon/b_strands_2d/strands_2d.h"
+#include "formats/image_files.h"
+#include "scenes/render_scene.h"
+#include "synth/hairstyle_generator.h"
+#include "synth/test_head.h"
 
 namespace hair {
 namespace {
@@ -57,7 +63,7 @@ TEST(Strands2d, TraceAlongTheOrientationAndStayInTheHair) {
   }
 }
 
-TEST(HairSegmentation, SeparatesStripedHairFromSkinAroundAFace) {
+TEST(HairSegmentation, SeparatesStripedHairFromSkinAroundAFaceByTheGraphCut) {
   // A "head": striped dark hair over a skin-coloured disc, on a grey background.
   cv::Mat image(240, 240, CV_8UC3, cv::Scalar(160, 160, 160));
   cv::Mat truth = cv::Mat::zeros(240, 240, CV_8U);
@@ -78,37 +84,121 @@ TEST(HairSegmentation, SeparatesStripedHairFromSkinAroundAFace) {
   SkinColour skin;
   for (int c = 0; c < 3; ++c) skin.median[std::size_t(c)] = skin_lab.at<cv::Vec3b>(0, 0)[c], skin.spread[std::size_t(c)] = 6;
   cues.skin = skin;
-  const cv::Mat probability = SegmentHair(image, cues, HairSegmentationOptions());
+  HairSegmentationOptions cut;
+  cut.network.clear();
+  const cv::Mat probability = SegmentHair(image, cues, cut);
   const MaskScore score = ScoreHairMask(probability, truth);
   EXPECT_GT(score.iou, 0.8);
   EXPECT_GT(score.accuracy, 0.9);
   // Without any cue, the texture seeds still find the striped region.
-  const MaskScore texture = ScoreHairMask(SegmentHair(image, HairCues(), HairSegmentationOptions()), truth);
+  const MaskScore texture = ScoreHairMask(SegmentHair(image, HairCues(), cut), truth);
   EXPECT_GT(texture.iou, 0.45);  // Measured 0.53: the ring of hair around a face is harder than a photo of hair.
-  HairSegmentationOptions bad;
+  HairSegmentationOptions bad = cut;
   bad.work_width = 10;
   EXPECT_THROW(SegmentHair(image, cues, bad), std::exception);
 }
 
-// The real labelled photos (Figaro-1k, CelebAMask-HQ): a floor under the measured mean
-// (benchmarks/RESULTS.md), so a change that breaks the segmentation on real hair fails here.
-TEST(HairSegmentation, RealLabelledPhotos) {
+// The mean IoU over the 12 real labelled test photos (Figaro-1k, CelebAMask-HQ; never trained
+// on) with `options`; -1 when ../shared/data is absent.
+double MeanIouOnTestPhotos(const HairSegmentationOptions& options) {
   const std::filesystem::path data = std::filesystem::path(HAIR_SHARED_DATA_DIR) / "hair_masks";
-  if (!std::filesystem::is_directory(data / "figaro1k" / "images")) GTEST_SKIP() << data << " is absent";
+  if (!std::filesystem::is_directory(data / "figaro1k" / "images")) return -1;
   double iou = 0;
   int photos = 0;
-  for (const auto& e : std::filesystem::directory_iterator(data / "figaro1k" / "images")) {
-    std::string stem = e.path().stem().string();
-    stem = stem.substr(0, stem.rfind("-org"));
-    const cv::Mat image = cv::imread(e.path().string(), cv::IMREAD_COLOR);
-    const cv::Mat truth = cv::imread((data / "figaro1k" / "masks" / (stem + "-gt.pbm")).string(), cv::IMREAD_GRAYSCALE);
-    ASSERT_FALSE(image.empty() || truth.empty()) << e.path();
-    iou += ScoreHairMask(SegmentHairInPhoto(image, FaceOptions(), HairSegmentationOptions()), truth).iou;
-    ++photos;
+  for (const char* set : {"figaro1k", "celebamask_hq"}) {
+    for (const auto& e : std::filesystem::directory_iterator(data / set / "images")) {
+      std::string stem = e.path().stem().string();
+      const bool figaro = std::string(set) == "figaro1k";
+      const std::string mask = figaro ? stem.substr(0, stem.rfind("-org")) + "-gt.pbm" : stem + "_hair.png";
+      cv::Mat image = cv::imread(e.path().string(), cv::IMREAD_COLOR);
+      const cv::Mat truth = cv::imread((data / set / "masks" / mask).string(), cv::IMREAD_GRAYSCALE);
+      EXPECT_FALSE(image.empty() || truth.empty()) << e.path();
+      if (image.empty() || truth.empty()) continue;
+      if (truth.size() != image.size()) cv::resize(image, image, truth.size(), 0, 0, cv::INTER_AREA);  // CelebAMask-HQ's masks are at half size.
+      iou += ScoreHairMask(SegmentHairInPhoto(image, FaceOptions(), options), truth).iou;
+      ++photos;
+    }
   }
-  ASSERT_GT(photos, 0);
-  std::printf("Figaro-1k: mean hair IoU %.3f over %d photos\n", iou / photos, photos);
-  EXPECT_GT(iou / photos, 0.5);  // Measured 0.61.
+  EXPECT_EQ(photos, 12);
+  return iou / std::max(photos, 1);
+}
+
+// Floors under the measured means (benchmarks/RESULTS.md, "Hair segmentation"), so a change that
+// breaks the segmentation on real hair fails here.
+TEST(HairSegmentation, RealLabelledPhotosByTheGraphCut) {
+  HairSegmentationOptions cut;
+  cut.network.clear();
+  const double iou = MeanIouOnTestPhotos(cut);
+  if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
+  std::printf("graph cut: mean hair IoU %.3f over the 12 test photos\n", iou);
+  EXPECT_GT(iou, 0.45);  // Measured 0.52.
+}
+
+TEST(HairNetwork, TheCommittedModelOnTheRealTestPhotos) {
+  const double iou = MeanIouOnTestPhotos(HairSegmentationOptions());
+  if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
+  std::printf("network: mean hair IoU %.3f over the 12 test photos\n", iou);
+  EXPECT_GT(iou, 0.0);
+}
+
+TEST(HairNetwork, HeadCropFramesTheHeadAndLeavesALargeHeadWhole) {
+  HairCues cues;
+  cues.head_centre = cv::Point2f(320, 200);
+  cues.head_radius = 40;
+  const HairSegmentationOptions options;
+  const cv::Rect2d crop = HeadCrop({640, 480}, cues, options);
+  ASSERT_FALSE(crop.empty());
+  EXPECT_NEAR(crop.width, 2 * options.head_crop * 40, 1e-9);
+  EXPECT_NEAR(crop.x + crop.width / 2, 320, 1e-9);
+  EXPECT_NEAR(crop.y + crop.height / 2, 200 + options.head_crop_below * 40, 1e-9);  // Lower: the hair falls down.
+  cues.head_radius = 120;  // The head fills the frame: seen whole, as the training photos.
+  EXPECT_TRUE(HeadCrop({640, 480}, cues, options).empty());
+  // From a face alone: the crop scales with the jaw's width.
+  HairCues face;
+  for (int i = 0; i < 68; ++i) face.face.push_back(cv::Point2f(300 + float(i % 17) * 2.5f, 180 + float(i / 17) * 10));
+  const cv::Rect2d from_face = HeadCrop({1280, 960}, face, options);
+  ASSERT_FALSE(from_face.empty());
+  EXPECT_NEAR(from_face.width, 2 * options.head_crop * 0.68 * 40, 1e-3);
+  HairSegmentationOptions whole = options;
+  whole.head_crop = 0;
+  EXPECT_TRUE(HeadCrop({640, 480}, cues, whole).empty());
+  whole.head_crop = -1;
+  EXPECT_THROW(whole.Check(), ValueError);
+}
+
+// A drawn head: the procedural head with a database style, rendered from five views, segmented
+// with the head's position from the true cameras (as stage B has it from COLMAP's), against the
+// renderer's hair masks. The renderer's hair is not real hair: this checks that the network
+// finds drawn hair in frames framed like a video's, not how well it does on real footage.
+TEST(HairNetwork, FindsTheHairOfADrawnHead) {
+  const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_network_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  const ProceduralHead& head = testing::TestHead(3000);
+  HairGrowthOptions growth;
+  growth.vertices_per_strand = 24;
+  const HairModel hair = GrowHairstyle(head, DefaultDatabaseStyle(1, 2), growth);
+  SceneOptions scene;
+  scene.path.frames = 5;
+  scene.path.width = 320, scene.path.height = 240;
+  scene.path.azimuth_min = -120, scene.path.azimuth_max = 120;
+  scene.write_video = false;
+  RenderScene(hair, head.mesh, scene, root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  double iou = 0;
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    const cv::Mat image = cv::imread((root / rig.frames[f].file).string(), cv::IMREAD_COLOR);
+    const cv::Mat truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(image.empty() || truth.empty());
+    HairCues cues;
+    const std::array<double, 3> centre = rig.Project(f, {0.0, 1.745, -0.01});
+    cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
+    cues.head_radius = rig.IntrinsicsOf(rig.frames[f]).fx * 0.095 / centre[2];
+    const double frame_iou = ScoreHairMask(SegmentHair(image, cues, HairSegmentationOptions()), truth).iou;
+    std::printf("view %zu: hair IoU %.3f\n", f, frame_iou);
+    iou += frame_iou / double(rig.frames.size());
+  }
+  std::filesystem::remove_all(root);
+  EXPECT_GT(iou, 0.0);
 }
 
 

@@ -13,7 +13,8 @@ set(HAIR_FUZZ_TARGETS
   "usda_curves:MODEL_READER:ReadUsdaCurves"
   "numpy_strands:MODEL_READER:ReadNumpyStrands"
   "detect_and_read:FUNCTION:FuzzDetectAndRead"
-  "cameras_json:FUNCTION:FuzzCamerasJson")
+  "cameras_json:FUNCTION:FuzzCamerasJson"
+  "photo:FUNCTION:FuzzDecodePhoto")
 foreach(entry IN LISTS HAIR_FUZZ_TARGETS)
   string(REPLACE ":" ";" parts "${entry}")
   list(GET parts 0 name)

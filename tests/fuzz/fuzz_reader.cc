@@ -6,9 +6,11 @@
 #include <cstdlib>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "base/errors.h"
 #include "formats/cameras.h"
+#include "formats/image_files.h"
 #include "formats/strand_formats.h"
 
 namespace {
@@ -28,6 +30,10 @@ namespace {
 
 [[maybe_unused]] void FuzzCamerasJson(std::span<const std::uint8_t> bytes) {
   hair::ParseCamerasJson(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), "fuzz");
+}
+
+[[maybe_unused]] void FuzzDecodePhoto(std::span<const std::uint8_t> bytes) {
+  hair::DecodePhotoBytes(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), "fuzz");
 }
 
 }  // namespace

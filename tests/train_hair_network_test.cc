@@ -1,0 +1,101 @@
+// scripts/train-hair-network.py as a user runs it: one short epoch on a few drawn photos laid out
+// as ../shared/data/hair_seg_train is, a model OpenCV's dnn loads, a run that resumes from its
+// checkpoint, and clear errors for a missing data folder. Skipped where Debian's python3-torch is
+// not installed (scripts/install-deps.sh --training installs it; scripts/test.sh does).
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "recon/a_head_shape/segmentation_network.h"
+#include "tests/run_shell.h"
+
+namespace hair {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A drawn photo: a skin-coloured face under a striped dark cap of hair, at a random place.
+void DrawPhoto(int seed, cv::Mat& image, cv::Mat& mask) {
+  cv::RNG rng(std::uint64_t(seed) + 1);
+  image = cv::Mat(96, 96, CV_8UC3, cv::Scalar(rng.uniform(100, 220), rng.uniform(100, 220), rng.uniform(100, 220)));
+  mask = cv::Mat::zeros(96, 96, CV_8U);
+  const cv::Point centre(rng.uniform(38, 58), rng.uniform(40, 56));
+  cv::circle(mask, centre, 30, cv::Scalar(255), cv::FILLED);
+  cv::Mat face = cv::Mat::zeros(96, 96, CV_8U);
+  cv::ellipse(face, centre + cv::Point(0, 10), {18, 24}, 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  mask.setTo(0, face);
+  for (int y = 0; y < 96; ++y) {
+    for (int x = 0; x < 96; ++x) {
+      if (mask.at<std::uint8_t>(y, x)) image.at<cv::Vec3b>(y, x) = cv::Vec3b::all(std::uint8_t(40 + 30 * ((x / 2) % 2)));
+    }
+  }
+  image.setTo(cv::Scalar(120, 150, 200), face);
+}
+
+void WriteSplit(const fs::path& folder, const std::string& kind, int first, int count) {
+  fs::create_directories(folder / "images");
+  fs::create_directories(folder / "masks");
+  for (int i = first; i < first + count; ++i) {
+    cv::Mat image, mask;
+    DrawPhoto(i, image, mask);
+    const std::string n = std::to_string(10000 + i);
+    const bool figaro = kind == "figaro";
+    cv::imwrite((folder / "images" / (figaro ? "Frame" + n + "-org.jpg" : n + ".jpg")).string(), image);
+    cv::imwrite((folder / "masks" / (figaro ? "Frame" + n + "-gt.png" : n + "_hair.png")).string(), mask);
+  }
+}
+
+TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
+  if (RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0) {
+    GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
+  }
+  const fs::path root = fs::temp_directory_path() / ("hair_train_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
+  WriteSplit(root / "data" / "celebamask_hq" / "train", "celeba", 10, 4);
+  WriteSplit(root / "data" / "celebamask_hq" / "val", "celeba", 20, 2);
+  const std::string train = std::string(HAIR_TRAIN_SCRIPT) + " --data " + (root / "data").string() + " --size 32 --batch 4 --width 4 --threads 1 -o " +
+                            (root / "out").string();
+  const ShellResult first = RunShell(train + " --epochs 1");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  // Figaro's every 10th photo validates: 9 + 4 train, 1 + 2 validate.
+  EXPECT_NE(first.output.find("13 training photos, validation figaro-val 1, celeba-val 2"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find("epoch 1: loss"), std::string::npos) << first.output;
+  for (const char* f : {"hair_unet.onnx", "checkpoint.pt", "training.json"}) EXPECT_TRUE(fs::exists(root / "out" / f)) << f;
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(root / "out" / "training.json"));
+  EXPECT_EQ(report["epochs"].size(), 1u);
+  EXPECT_EQ(report["input"], 32);
+
+  cv::dnn::Net net = ReadSegmentationNetwork((root / "out" / "hair_unet.onnx").string());
+  cv::Mat image, mask;
+  DrawPhoto(99, image, mask);
+  const cv::Mat p = NetworkClassProbability(net, image, 32, 0, "trained");
+  EXPECT_EQ(p.size(), image.size());
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(p, &lo, &hi);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+
+  // Two epochs from the one-epoch checkpoint: the options differ (the schedule's length), so it
+  // refuses; with the same options it resumes after the last finished epoch.
+  const ShellResult other = RunShell(train + " --epochs 2");
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(other.output.find("made with other options"), std::string::npos) << other.output;
+  const ShellResult again = RunShell(train + " --epochs 1");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("resuming after epoch 1 of 1"), std::string::npos) << again.output;
+
+  const ShellResult missing = RunShell(std::string(HAIR_TRAIN_SCRIPT) + " --data " + (root / "absent").string() + " -o " + (root / "x").string());
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("missing"), std::string::npos) << missing.output;
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace hair
