@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Installs every build and runtime dependency from Debian 12's archive.
 # Idempotent: when everything is present it prints nothing and exits 0.
-# Usage: scripts/install-deps.sh   (needs root or sudo)
+# Usage: scripts/install-deps.sh [--training]   (needs root or sudo)
+#   --training  also Debian's PyTorch, NumPy and OpenCV for Python, which only
+#               scripts/train-hair-network.py needs (the toolkit itself runs without them);
+#               scripts/test.sh asks for them, to test the training program.
 set -euo pipefail
 
 packages=(
@@ -12,6 +15,12 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev colmap libsqlite3-dev libdlib-dev libdlib-data ffmpeg
   clang-14 libclang-rt-14-dev python3
 )
+if [ "${1:-}" = "--training" ]; then
+  packages+=(python3-torch python3-numpy python3-opencv)
+elif [ -n "${1:-}" ]; then
+  echo "install-deps: unknown option $1 (usage: scripts/install-deps.sh [--training])" >&2
+  exit 2
+fi
 
 missing=()
 for p in "${packages[@]}"; do

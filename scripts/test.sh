@@ -26,6 +26,9 @@ ctest_counts() {
   skipped=$((skipped + skip))
 }
 
+echo "== dependencies (with the training program's) =="
+"$root/scripts/install-deps.sh" --training || { echo "tests: 0 passed, 1 failed"; exit 1; }
+
 echo "== build (Release) =="
 "$root/scripts/build.sh" || { echo "tests: 0 passed, 1 failed"; exit 1; }
 

@@ -10,7 +10,9 @@
 #include <numbers>
 #include <numeric>
 
+#include "base/checksum.h"
 #include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/image_files.h"
 #include "recon/stage_runner.h"
 
@@ -27,10 +29,24 @@ void Strands2dStageOptions::Check() const {
   if (!(strand_frame_step >= 1 && strand_frame_step <= 180)) throw ValueError("hair: the strand frame step must be in [1, 180] degrees");
 }
 
+namespace {
+
+// The network file's content hash, so that a rerun after the model changed (the same path, new
+// weights) cuts the masks again instead of reusing them.
+std::string NetworkChecksum(const std::string& path) {
+  std::error_code error;
+  if (path.empty() || !fs::is_regular_file(path, error)) return "";
+  const std::vector<std::uint8_t> bytes = ReadFileBytes(path);
+  return ChecksumHex(Checksum64(bytes));
+}
+
+}  // namespace
+
 json Strands2dStageOptions::ToJson() const {
   return {{"min_hair_area", min_hair_area}, {"strand_frame_step_degrees", strand_frame_step},
           {"segmentation",
-           {{"work_width", segmentation.work_width}, {"network", segmentation.network}, {"network_input", segmentation.network_input},
+           {{"work_width", segmentation.work_width}, {"network", segmentation.network}, {"network_checksum", NetworkChecksum(segmentation.network)},
+            {"network_input", segmentation.network_input},
             {"head_crop", segmentation.head_crop}, {"head_crop_below", segmentation.head_crop_below}}},
           {"orientation", {{"filters", orientation.orientations}, {"sigma", orientation.sigma}, {"wavelength", orientation.wavelength}}}};
 }

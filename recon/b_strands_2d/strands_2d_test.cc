@@ -131,14 +131,16 @@ TEST(HairSegmentation, RealLabelledPhotosByTheGraphCut) {
   const double iou = MeanIouOnTestPhotos(cut);
   if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
   std::printf("graph cut: mean hair IoU %.3f over the 12 test photos\n", iou);
-  EXPECT_GT(iou, 0.45);  // Measured 0.52.
+  EXPECT_GT(iou, 0.45);  // Measured 0.49 here (0.52 by hair_segmentation_measure, which sorts the photos).
 }
 
 TEST(HairNetwork, TheCommittedModelOnTheRealTestPhotos) {
   const double iou = MeanIouOnTestPhotos(HairSegmentationOptions());
   if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
   std::printf("network: mean hair IoU %.3f over the 12 test photos\n", iou);
-  EXPECT_GT(iou, 0.0);
+  // Measured 0.822 (MODEL_CARD.md); the graph cut gives 0.49. The floor leaves room for another
+  // machine's floating point, and fails on a model that is broken or was replaced by a worse one.
+  EXPECT_GT(iou, 0.75);
 }
 
 TEST(HairNetwork, HeadCropFramesTheHeadAndLeavesALargeHeadWhole) {
@@ -198,7 +200,7 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
     iou += frame_iou / double(rig.frames.size());
   }
   std::filesystem::remove_all(root);
-  EXPECT_GT(iou, 0.0);
+  EXPECT_GT(iou, 0.6);  // Measured 0.753 (views 0.47 to 0.93; the frontal view is the worst).
 }
 
 

@@ -42,7 +42,7 @@ json HairStrandsOptions::ToJson() const {
 
 namespace {
 
-json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path) {
+json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path, bool hull_cut_below) {
   json ranked = json::array();
   for (const RankedStyle& s : v.retrieval.ranked) {
     ranked.push_back({{"index", s.index}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_m", s.distance}, {"mean_distance_m", s.mean_distance}, {"shift_m", s.shift}});
@@ -50,7 +50,7 @@ json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path) {
   // Its timing is in run.json: this file depends on the inputs only.
   return {{"index", index_path.string()}, {"styles", v.retrieval.styles}, {"candidates", v.retrieval.candidates}, {"exact", v.retrieval.exact},
           {"query_points", v.retrieval.query_points}, {"pruned_by", v.pruned_by_hull ? "X_h" : "query strands"}, {"pruning_widened", v.widened},
-          {"ranked", ranked}};
+          {"pruning_kept", v.kept}, {"hull_cut_below", hull_cut_below}, {"ranked", ranked}};
 }
 
 json DeformationJson(const HairDeformationResult& d) {
@@ -127,7 +127,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   r.best = ReadHairModel(database / style.source_path);
                   for (std::size_t p = 0; p < r.best.num_points(); ++p)
                     for (std::size_t k = 0; k < 3; ++k) r.best.points[3 * p + k] -= best.shift[k];
-                  WriteJsonFile(output / "retrieval.json", RetrievalJson(*r.retrieval, index_path), 1);
+                  WriteJsonFile(output / "retrieval.json", RetrievalJson(*r.retrieval, index_path, r.hull_cut_below), 1);
                   report["retrieval"] = {{"styles", r.retrieval->retrieval.styles}, {"candidates", r.retrieval->retrieval.candidates}, {"best_style_id", style.style_id},
                                          {"best_source", style.source_path}, {"best_mean_distance_m", best.mean_distance},
                                          {"seconds", r.retrieval->retrieval.seconds_total}};
