@@ -68,6 +68,8 @@ render_line=$("$hairrecon" render "$style_file" --path selfie --frames 36 --widt
 # depth) and stage B (hair masks, strands, retrieval from the index, deformation, the hair files).
 run_report=$("$hairrecon" run "$out/scene/video.mp4" --index "$out/index" -o "$out/run" 2>/dev/null) || { echo "demo: hairrecon run failed (see $out/run/run.json)" >&2; status=1; }
 preview_line=$("$hairrecon" render "$style_file" --preview -o "$out/preview" 2>/dev/null)
+# Hair masks alone, for a photo: the project's trained network on one rendered frame.
+segment_line=$("$hairrecon" segment "$out/scene/frames/frame-00018.png" -o "$out/segment" 2>/dev/null) || { echo "demo: hairrecon segment failed" >&2; status=1; }
 end=$(date +%s.%N)
 {
   echo
@@ -84,6 +86,8 @@ end=$(date +%s.%N)
   echo "rendered scene: $render_line"
   echo "  frames/, video.mp4 (H.264), cameras.json, truth/ (hair and person masks, depth, 2D orientation)"
   echo "turntable preview: $preview_line; preview/preview.png"
+  echo "hair masks alone: $segment_line"
+  echo "  segment/frame-00018-{hair,mask}.png, segment/frame-00018-overlay.jpg, segment/segment.json"
   echo
   echo "reconstruction from scene/video.mp4 (the true style is style 5 of the index):"
   echo "$run_report" | sed 's/^/  /'
@@ -93,6 +97,10 @@ ranked = json.load(open(sys.argv[1]))['ranked']
 rank = [i + 1 for i, r in enumerate(ranked) if r['style_id'] == 5]
 print('  the true style (5): ' + ('rank %d of the %d ranked' % (rank[0], len(ranked)) if rank else 'not among the %d ranked' % len(ranked)))" "$out/run/retrieval.json"
   echo "  run/cameras.json (head frame), run/hull.ply, run/masks/, run/depth/, run/preview.png (stage A)"
+  [ -f "$out/run/run.json" ] && python3 -c "
+import json, sys
+p = json.load(open(sys.argv[1]))['hair']['parameters']['segmentation']
+print('  hair masks by ' + ('the network ' + p['network'].split('/')[-1] if p['network'] else 'the graph cut'))" "$out/run/run.json"
   echo "  run/hair_masks/, run/strands_2d/ (orientation maps, traced strands), run/query_strands.ply, run/hair_hull.ply (X_h),"
   [ -f "$out/run/deformation.json" ] && python3 -c "
 import json, sys

@@ -140,10 +140,13 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   std::printf("hair mask IoU %.3f; orientation %.1f deg; query precision %.3f; true style rank %d; Table 1 IoU %.3f; F1 at 4 mm %.3f\n", h.mask_iou_mean,
               h.orientation_mean_deg, h.query_precision, h.true_style_rank, h.table1_iou_mean, h.strands.empty() ? 0.0 : h.strands.back().f1);
   // Bounds under what this small, sparse scene (1,500 strands, 480 x 360) measures over the 10
-  // seeds (hair mask IoU 0.495 to 0.521, Table 1 IoU 0.602 to 0.606, orientation error 30.6 to
-  // 30.8 degrees, the true style first of 40 in all 10): a broken stage B, hair masks that miss
-  // the hair or strands drawn elsewhere, falls below them.
-  EXPECT_GT(h.mask_iou_mean, 0.4);
+  // seeds (with the graph cut: hair mask IoU 0.495 to 0.521, Table 1 IoU 0.602 to 0.606,
+  // orientation error 30.6 to 30.8 degrees, the true style first of 40 in all 10; with the
+  // network, seed 1: hair mask IoU 0.731, Table 1 IoU 0.607, orientation 31.0, first): a broken
+  // stage B, hair masks that miss the hair or strands drawn elsewhere, falls below them. The
+  // network sees these frames whole (the head fills them), so its masks depend on the frames
+  // alone, not on the seed's cameras; only the frames registered could change them.
+  EXPECT_GT(h.mask_iou_mean, 0.6);
   EXPECT_GT(h.table1_iou_mean, 0.45);
   EXPECT_LT(h.orientation_mean_deg, 40.0);
   EXPECT_GE(h.true_style_rank, 1);  // In the top 20 (first in all 10 runs).
