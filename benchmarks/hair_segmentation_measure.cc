@@ -3,7 +3,7 @@
 // hand-labelled masks; or one split folder (images/ and masks/, e.g. the validation splits of
 // hair_seg_train) with --split; and the time per 640 x 480 frame with --timing.
 //   hair_segmentation_measure [DATA_DIR] [--split DIR [--every N]] [--graph-cut] [--network M]
-//                             [--head-crop R] [--pictures OUT] [--timing]
+//                             [--head-crop R] [--no-mirror] [--no-refine] [--pictures OUT] [--timing]
 //                             [--scene SCENE ... [--every N]]
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -103,6 +103,8 @@ int main(int argc, char** argv) {
     else if (a == "--network" && i + 1 < argc) options.network = argv[++i];
     else if (a == "--graph-cut") options.network.clear();
     else if (a == "--head-crop" && i + 1 < argc) options.head_crop = std::atof(argv[++i]);
+    else if (a == "--no-mirror") options.mirror_average = false;
+    else if (a == "--no-refine") options.refine_by_cut = false;
     else if (a == "--timing") timing = true;
     else if (a == "--scene" && i + 1 < argc) scenes.push_back(argv[++i]);
     else data = a;
@@ -143,7 +145,7 @@ int main(int argc, char** argv) {
       items.push_back({e.path(), data / "figaro1k" / "masks" / (stem + "-gt.pbm")});
     }
   }
-  if (fs::is_directory(data / "celebamask_hq" / "images")) {
+  if (split.empty() && fs::is_directory(data / "celebamask_hq" / "images")) {
     for (const auto& e : fs::directory_iterator(data / "celebamask_hq" / "images")) {
       items.push_back({e.path(), data / "celebamask_hq" / "masks" / (e.path().stem().string() + "_hair.png")});
     }

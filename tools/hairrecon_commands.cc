@@ -235,6 +235,8 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   bool graph_cut = false;
   app.add_flag("--graph-cut", graph_cut, "Hair masks by the seeded graph cut instead of a network");
+  bool no_refine = false;
+  app.add_flag("--no-refine", no_refine, "The network's probability as it is (no GrabCut redrawing its edge)");
   app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
@@ -275,6 +277,7 @@ int RunRun(int argc, char** argv) {
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   options.depth_maps = !no_depth;
   if (graph_cut) images_options.segmentation.network.clear();
+  if (no_refine) images_options.segmentation.refine_by_cut = false;
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
@@ -353,6 +356,8 @@ int RunSegment(int argc, char** argv) {
   app.add_option("--network-input", options.segmentation.network_input, "The network's input, pixels (square)")->capture_default_str();
   app.add_option("--head-crop", options.segmentation.head_crop, "Crop around a small head: half side in head radii (0: the whole image)")->capture_default_str();
   app.add_flag("--graph-cut", graph_cut, "The seeded graph cut instead of a network");
+  bool no_refine = false;
+  app.add_flag("--no-refine", no_refine, "The network's probability as it is (no GrabCut redrawing its edge)");
   app.add_option("--fps", options.frames.fps, "A video's frames per second segmented")->capture_default_str();
   app.add_option("--max-frames", options.frames.max_frames, "At most this many of a video's frames (0: all)")->capture_default_str();
   app.add_flag("--no-overlay", no_overlay, "No overlay pictures");
@@ -360,6 +365,7 @@ int RunSegment(int argc, char** argv) {
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   if (graph_cut) options.segmentation.network.clear();
+  if (no_refine) options.segmentation.refine_by_cut = false;
   options.overlay = !no_overlay;
   ProgressBar bar("segment");
   const SegmentImagesResult result = SegmentImages(input, output, options, [&](std::size_t done, std::size_t total) {

@@ -191,6 +191,42 @@ namespace {
 // The generic head's cranium radius over its jaw width (landmarks 0 and 16): 0.095 m / 0.14 m.
 constexpr double kCraniumRadiusPerJawWidth = 0.68;
 
+// The network's probability for `image` at its size, averaged with its mirror image's.
+cv::Mat NetworkProbability(cv::dnn::Net& net, const cv::Mat& image, const HairSegmentationOptions& options) {
+  cv::Mat p = NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
+  if (options.mirror_average) {
+    cv::Mat mirrored, q;
+    cv::flip(image, mirrored, 1);
+    cv::flip(NetworkClassProbability(net, mirrored, options.network_input, options.hair_class, options.network), q, 1);
+    p = 0.5 * (p + q);
+  }
+  return p;
+}
+
+// GrabCut's colour models seeded by the network: above `sure` hair, below 1 - `sure` not, the
+// rest probable by the 0.5 threshold.
+cv::Mat RefineByCut(const cv::Mat& image, const cv::Mat& probability, const HairSegmentationOptions& options) {
+  constexpr float kSure = 0.95f;
+  const double scale = std::min(1.0, double(options.work_width) / image.cols);
+  cv::Mat work, p;
+  cv::resize(image, work, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::resize(probability, p, work.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat seeds(work.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
+  seeds.setTo(cv::GC_PR_FGD, p > 0.5f);
+  seeds.setTo(cv::GC_FGD, p > kSure);
+  seeds.setTo(cv::GC_BGD, p < 1 - kSure);
+  if (cv::countNonZero((seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD)) == 0 ||
+      cv::countNonZero((seeds == cv::GC_BGD) | (seeds == cv::GC_PR_BGD)) == 0) {
+    return probability;
+  }
+  ReproducibleGrabCut(work, seeds, options.iterations);
+  cv::Mat hair = (seeds == cv::GC_FGD) | (seeds == cv::GC_PR_FGD), refined;
+  hair.convertTo(refined, CV_32F, 1.0 / 255);
+  cv::resize(refined, refined, image.size(), 0, 0, cv::INTER_LINEAR);
+  if (options.edge_softness > 0) cv::GaussianBlur(refined, refined, cv::Size(), options.edge_softness);
+  return refined;
+}
+
 // The network on `crop` of `image` (padded by reflection where the crop leaves the image), its
 // probability put back in place; zero outside the crop.
 cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, const HairSegmentationOptions& options) {
@@ -206,7 +242,7 @@ cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d&
   const cv::Mat view = padded(inside);
   cv::Mat small;
   cv::resize(view, small, cv::Size(options.network_input, options.network_input), 0, 0, cv::INTER_AREA);
-  const cv::Mat p = NetworkClassProbability(net, small, options.network_input, options.hair_class, options.network);
+  const cv::Mat p = NetworkProbability(net, small, options);
   cv::Mat full(padded.size(), CV_32F, cv::Scalar(0));
   cv::resize(p, full(inside), inside.size(), 0, 0, cv::INTER_LINEAR);
   return full(cv::Rect(left, top, image.cols, image.rows)).clone();
@@ -239,8 +275,8 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
     static thread_local cv::dnn::Net net;
     if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
     const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
-    if (crop.empty()) return NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
-    return NetworkOnCrop(net, image, crop, options);
+    const cv::Mat p = crop.empty() ? NetworkProbability(net, image, options) : NetworkOnCrop(net, image, crop, options);
+    return options.refine_by_cut ? RefineByCut(image, p, options) : p;
   }
   const double scale = std::min(1.0, double(options.work_width) / image.cols);
   cv::Mat work;

@@ -57,6 +57,14 @@ struct HairSegmentationOptions {
   /// A crop is used only when it is smaller than this fraction of the image's shorter side; a
   /// head that fills the image is seen whole, as the training photos were.
   double crop_at_most = 0.8;
+  /// The network also sees the image mirrored and the two probabilities are averaged (its
+  /// training mirrored photos as well).
+  bool mirror_average = true;
+  /// GrabCut, seeded by the network's probability (sure where it is sure, probable elsewhere),
+  /// redraws the edge at work_width: on the validation photos 0.872 -> 0.892 (Figaro-1k) and
+  /// 0.824 -> 0.821 (CelebAMask-HQ), on the renderer's benchmark frames 0.707 -> 0.761, for
+  /// about 0.1 s a 640 x 480 frame.
+  bool refine_by_cut = true;
   OrientationOptions orientation;  // For the texture seeds.
 
   void Check() const;

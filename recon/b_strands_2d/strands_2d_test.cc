@@ -138,7 +138,8 @@ TEST(HairNetwork, TheCommittedModelOnTheRealTestPhotos) {
   const double iou = MeanIouOnTestPhotos(HairSegmentationOptions());
   if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
   std::printf("network: mean hair IoU %.3f over the 12 test photos\n", iou);
-  // Measured 0.822 (MODEL_CARD.md); the graph cut gives 0.49. The floor leaves room for another
+  // Measured 0.825 (0.822 without the mirror and the cut's refinement; MODEL_CARD.md); the graph
+  // cut gives 0.49. The floor leaves room for another
   // machine's floating point, and fails on a model that is broken or was replaced by a worse one.
   EXPECT_GT(iou, 0.75);
 }
@@ -200,7 +201,7 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
     iou += frame_iou / double(rig.frames.size());
   }
   std::filesystem::remove_all(root);
-  EXPECT_GT(iou, 0.6);  // Measured 0.753 (views 0.47 to 0.93; the frontal view is the worst).
+  EXPECT_GT(iou, 0.65);  // Measured 0.808 (views 0.56 to 0.94; the frontal view is the worst).
 }
 
 
