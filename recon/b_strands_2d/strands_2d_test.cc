@@ -131,7 +131,7 @@ TEST(HairSegmentation, RealLabelledPhotosByTheGraphCut) {
   const double iou = MeanIouOnTestPhotos(cut);
   if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
   std::printf("graph cut: mean hair IoU %.3f over the 12 test photos\n", iou);
-  EXPECT_GT(iou, 0.45);  // Measured 0.49 here (0.52 by hair_segmentation_measure, which sorts the photos).
+  EXPECT_GT(iou, 0.45);  // Measured 0.494 here; hair_segmentation_measure gives 0.520 on the same photos (not explained yet).
 }
 
 TEST(HairNetwork, TheCommittedModelOnTheRealTestPhotos) {
