@@ -74,11 +74,7 @@ int MeasureScene(const fs::path& scene, const hair::HairSegmentationOptions& opt
       return 3;
     }
     hair::HairCues cues;
-    const std::array<double, 3> centre = rig.Project(f, {0.0, 1.745, -0.01});  // The procedural head's cranium.
-    if (centre[2] > 0) {
-      cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
-      cues.head_radius = rig.IntrinsicsOf(rig.frames[f]).fx * 0.095 / centre[2];
-    }
+    hair::ProjectCranium(rig, f, cues);
     const hair::MaskScore score = hair::ScoreHairMask(hair::SegmentHair(image, cues, options), truth);
     iou += score.iou, accuracy += score.accuracy, worst = std::min(worst, score.iou), ++frames;
   }

@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "base/errors.h"
+#include "formats/cameras.h"
 #include "recon/a_head_shape/segmentation_network.h"
 
 namespace hair {
@@ -249,6 +250,15 @@ cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d&
 }
 
 }  // namespace
+
+void ProjectCranium(const CameraRig& rig, std::size_t camera, HairCues& cues) {
+  constexpr std::array<double, 3> kCraniumCentre{0.0, 1.745, -0.01};
+  constexpr double kCraniumRadius = 0.095;  // Metres: the procedural head's half width above the ears.
+  const std::array<double, 3> centre = rig.Project(camera, kCraniumCentre);
+  if (centre[2] <= 0) return;
+  cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
+  cues.head_radius = rig.IntrinsicsOf(rig.frames[camera]).fx * kCraniumRadius / centre[2];
+}
 
 cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegmentationOptions& options) {
   if (options.head_crop <= 0) return {};

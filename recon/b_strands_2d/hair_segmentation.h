@@ -25,6 +25,8 @@
 
 namespace hair {
 
+struct CameraRig;
+
 /// The project's trained hair network (hair_network/hair_unet.onnx in the source tree, or
 /// $HAIR_NETWORK when set).
 std::string DefaultHairNetwork();
@@ -88,6 +90,11 @@ struct HairCues {
   bool person_is_sure = true;              // Outside `person` is surely not hair.
   std::optional<SkinColour> skin;          // The person's skin, for frames without a face.
 };
+
+/// The generic head's cranium (its centre and its radius above the ears, in the head frame)
+/// projected by camera `camera` of `rig` into `cues` (head_centre, head_radius); left unset when
+/// it lies behind the camera. Stage B, the benchmarks and the tests place the head this way.
+void ProjectCranium(const CameraRig& rig, std::size_t camera, HairCues& cues);
 
 /// The square the network sees around the head (pixels, may extend past the image), or an empty
 /// rectangle when the image is seen whole: no head known, head_crop 0, or a head that fills it.

@@ -54,10 +54,6 @@ json Strands2dStageOptions::ToJson() const {
 
 namespace {
 
-// The generic head's parts that seed the hair cut in a frame without a detected face.
-constexpr std::array<double, 3> kCraniumCentre{0.0, 1.745, -0.01};
-constexpr double kCraniumRadius = 0.095;  // Metres: the procedural head's half width above the ears.
-
 HairCues CuesFor(const HeadShapeResult& head, std::size_t camera, const std::optional<SkinColour>& skin) {
   const CameraRig& rig = head.alignment.cameras;
   const std::size_t frame = head.camera_frame[camera];
@@ -65,11 +61,7 @@ HairCues CuesFor(const HeadShapeResult& head, std::size_t camera, const std::opt
   cues.person = head.masks[frame];
   cues.skin = skin;
   const double azimuth = std::abs(head.alignment.azimuths[camera]) * 180 / std::numbers::pi;
-  const std::array<double, 3> centre = rig.Project(camera, kCraniumCentre);
-  if (centre[2] > 0) {
-    cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
-    cues.head_radius = rig.IntrinsicsOf(rig.frames[camera]).fx * kCraniumRadius / centre[2];
-  }
+  ProjectCranium(rig, camera, cues);  // The head's place seeds the cut in a frame without a face.
   if (head.faces[frame]) {
     cues.face.assign(head.faces[frame]->landmarks.begin(), head.faces[frame]->landmarks.end());
   }

@@ -193,9 +193,8 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
     const cv::Mat truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(image.empty() || truth.empty());
     HairCues cues;
-    const std::array<double, 3> centre = rig.Project(f, {0.0, 1.745, -0.01});
-    cues.head_centre = cv::Point2f(float(centre[0]), float(centre[1]));
-    cues.head_radius = rig.IntrinsicsOf(rig.frames[f]).fx * 0.095 / centre[2];
+    ProjectCranium(rig, f, cues);
+    ASSERT_TRUE(cues.head_centre.has_value());
     const double frame_iou = ScoreHairMask(SegmentHair(image, cues, HairSegmentationOptions()), truth).iou;
     std::printf("view %zu: hair IoU %.3f\n", f, frame_iou);
     iou += frame_iou / double(rig.frames.size());
