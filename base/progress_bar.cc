@@ -13,9 +13,10 @@ void ProgressBar::Update(std::size_t done, std::size_t total) {
   const auto now = std::chrono::steady_clock::now();
   const double fraction = total > 0 ? double(done) / double(total) : 1.0;
   const int decile = static_cast<int>(fraction * 10);
+  // A terminal redraws one line; a log (a file, CI) gets a line at most every 5 s and the last.
   if (terminal_) {
     if (done < total && now - last_draw_ < std::chrono::milliseconds(100)) return;
-  } else if (decile == last_decile_ && done < total) {
+  } else if (done < total && (decile == last_decile_ || now - last_draw_ < std::chrono::seconds(5))) {
     return;
   }
   last_draw_ = now;

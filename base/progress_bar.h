@@ -11,7 +11,8 @@ class ProgressBar {
  public:
   /// @param label  shown before the bar, e.g. "synth".
   explicit ProgressBar(std::string label);
-  /// Redraws at most ten times a second (or on every 10% when stderr is not a terminal).
+  /// Redraws at most ten times a second on a terminal; when stderr is not one (a log file, CI),
+  /// writes a line at most every 5 seconds (and only on a new 10%), and the last one.
   void Update(std::size_t done, std::size_t total);
   /// Ends the line.
   void Finish();

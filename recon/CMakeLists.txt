@@ -4,6 +4,7 @@
 #   b_strands_2d/    part B: hair segmentation, orientation maps, 2D strands
 #   d_hair_strands/  part D: X_h, 3D query strands, retrieval, deformation of the top styles,
 #                    the local orientation field and the strands regrown from the scalp
+#   report/          report.html: a run's files as one page with a 3D viewer
 add_library(hair_recon STATIC
   pipeline.cc pipeline.h
   stage_runner.cc stage_runner.h
@@ -32,12 +33,19 @@ add_library(hair_recon STATIC
   d_hair_strands/regrowth.cc d_hair_strands/regrowth.h
   d_hair_strands/strand_transfer.cc d_hair_strands/strand_transfer.h
   d_hair_strands/surface_queries.cc d_hair_strands/surface_queries.h
-  d_hair_strands/view_correction.cc d_hair_strands/view_correction.h)
+  d_hair_strands/view_correction.cc d_hair_strands/view_correction.h
+  report/run_report.cc report/run_report.h)
+# The report's viewer (report/report_viewer.js) compiled in as a string.
+file(READ report/report_viewer.js HAIR_REPORT_VIEWER_JS)
+configure_file(report/report_viewer_js.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/recon/report/report_viewer_js.h @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS report/report_viewer.js)
+target_include_directories(hair_recon PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
 target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
   PRIVATE nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
 # The project's trained hair segmentation network (b_strands_2d/hair_network/MODEL_CARD.md).
-target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/b_strands_2d/hair_network/hair_unet.onnx")
+target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/b_strands_2d/hair_network/hair_unet.onnx"
+  HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)

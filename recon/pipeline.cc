@@ -8,6 +8,7 @@ void ReconstructionOptions::Check() const {
   head_shape.Check();
   strands_2d.Check();
   hair_strands.Check();
+  report_options.Check();
 }
 
 ReconstructionResult RunReconstruction(const std::filesystem::path& video, const std::filesystem::path& output, const ReconstructionOptions& options,
@@ -31,12 +32,21 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());
+      // The report shows stage A and the error; a failure of its own must not hide the run's.
+      if (options.report) try {
+          WriteRunReport(output, options.report_options);
+        } catch (const std::exception&) {
+        }
       throw;
     }
     result.hair_stages = runner.records();
     result.hair_warnings = runner.warnings();
   }
   runner.Finish();
+  if (options.report) {
+    if (callbacks.stage) callbacks.stage("report");
+    result.report = WriteRunReport(output, options.report_options, callbacks.progress);
+  }
   return result;
 }
 

@@ -8,6 +8,7 @@
 //   part D, 3D hair strands (recon/d_hair_strands/hair_strands.h), run.json's "hair":
 //     hair hull -> strands 3d -> retrieval -> deformation -> regrowth -> hair colour
 //
+// and last report.html (recon/report/run_report.h), the run's files as one page.
 // (Part C, the face model, is not built yet.) A rerun loads the stages whose inputs did not
 // change; a failure leaves the earlier stages' outputs and a run.json that names it.
 #pragma once
@@ -18,6 +19,7 @@
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
 #include "recon/d_hair_strands/hair_strands.h"
+#include "recon/report/run_report.h"
 #include "recon/stage_runner.h"
 
 namespace hair {
@@ -28,6 +30,9 @@ struct ReconstructionOptions {
   HairStrandsOptions hair_strands;      // Part D.
   /// The hairstyle index to retrieve from (empty: parts B and D without retrieval).
   std::filesystem::path index;
+  /// report.html, written last (also after a failure in stage B); false: not.
+  bool report = true;
+  RunReportOptions report_options;
 
   void Check() const;
 };
@@ -40,6 +45,7 @@ struct ReconstructionResult {
   std::optional<HairStrandsResult> hair_strands;
   std::vector<StageRecord> hair_stages;           // Parts B and D (part A's are in head_shape).
   std::vector<std::string> hair_warnings;
+  std::optional<RunReportResult> report;
 };
 
 /// Runs the reconstruction of `video` into `output`. Throws as RunRoughHeadShape and

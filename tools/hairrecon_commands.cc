@@ -312,8 +312,14 @@ int RunRun(int argc, char** argv) {
   }
   std::printf("%s: %zu of %zu frames registered, views span %.0f degrees, hull %zu vertices, %.1f s\n", output.c_str(), result.alignment.cameras.frames.size(),
               result.images.size(), result.coverage_degrees, result.hull.mesh.num_vertices(), total);
+  auto print_report = [&] {
+    if (run.report)
+      std::printf("%s: open %s in a browser (%s%.1f MB, %.1f s)\n", output.c_str(), run.report->html.c_str(), run.report->viewer ? "with a 3D view, " : "",
+                  double(run.report->bytes) / 1e6, run.report->seconds);
+  };
   if (!run.hair_strands) {
     std::printf("(stage B, the hair, needs the depth maps: run without --no-depth)\n");
+    print_report();
     return kExitOk;
   }
   const Strands2dResult& images = *run.strands_2d;
@@ -341,6 +347,34 @@ int RunRun(int argc, char** argv) {
     std::printf(" (no --index: no retrieval)");
   }
   std::printf("; %.1f s in all\n", total);
+  print_report();
+  return kExitOk;
+}
+
+int RunReport(int argc, char** argv) {
+  CLI::App app("Write RUN/report.html again from a run folder's files: the frames beside the output drawn from the same cameras, masks, "
+               "strands, the top styles, a 3D viewer, times and parameters.", argv[0]);
+  std::string run;
+  RunReportOptions options;
+  std::string three_js = options.three_js.string();
+  app.add_option("run", run, "The output folder of hairrecon run")->required();
+  app.add_option("--frames", options.frames, "Registered frames shown beside the output")->capture_default_str();
+  app.add_option("--frame-width", options.frame_width, "Width of the frames on the page, pixels")->capture_default_str();
+  app.add_option("--styles", options.styles, "Top styles shown with thumbnails")->capture_default_str();
+  app.add_option("--viewer-strands", options.viewer_strands, "At most this many output strands in the 3D viewer")->capture_default_str();
+  app.add_option("--three-js", three_js, "three.js's three.min.js (UMD build)")->capture_default_str();
+  int code = 0;
+  if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  options.three_js = three_js;
+  ProgressBar bar("report");
+  const RunReportResult result = WriteRunReport(run, options, [&](std::size_t done, std::size_t total) {
+    bar.Update(done, total);
+    return true;
+  });
+  bar.Finish();
+  for (const std::string& note : result.notes) std::printf("note: %s\n", note.c_str());
+  std::printf("%s: %zu frames, %zu styles, %s; %.1f MB, %.1f s\n", result.html.c_str(), result.frames, result.styles,
+              result.viewer ? "a 3D view" : "no 3D view", double(result.bytes) / 1e6, result.seconds);
   return kExitOk;
 }
 
@@ -394,6 +428,7 @@ std::span<const Command> HairreconCommands() {
       {"make-query", "Make a video-like query (and X_h) from a style of an index, for tests and benchmarks", &RunMakeQuery},
       {"render", "Render a hair model along a camera path, with the truth (masks, depth, orientation, cameras); --preview for a turntable", &RunRender},
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
+      {"report", "Write a run folder's report.html again (frames beside the output, masks, strands, styles, a 3D viewer)", &RunReport},
       {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
       {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };

@@ -13,6 +13,7 @@ int RunMakeQuery(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunRenderSet(int argc, char** argv);
 int RunRun(int argc, char** argv);
+int RunReport(int argc, char** argv);
 int RunSegment(int argc, char** argv);
 
 /// The table `hairrecon` dispatches on.

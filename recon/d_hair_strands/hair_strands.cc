@@ -20,7 +20,8 @@ using json = nlohmann::json;
 const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_strands.ply",   "retrieval.json",        "hair.hair",          "hair.data",
                                                    "hair.usda",         "hair.ply",            "retrieved.hair",        "retrieved.data",     "retrieved.usda",
                                                    "retrieved.ply",     "deformation.json",    "rough_mesh.ply",        "registered_mesh.ply", "corrected_mesh.ply",
-                                                   "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "orientation_field.vdb"};
+                                                   "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "orientation_field.vdb",
+                                                   "head.obj",          "head.ply"};
 
 void HairStrandsOptions::Check() const {
   query.Check();
@@ -127,6 +128,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   r.best = ReadHairModel(database / style.source_path);
                   for (std::size_t p = 0; p < r.best.num_points(); ++p)
                     for (std::size_t k = 0; k < 3; ++k) r.best.points[3 * p + k] -= best.shift[k];
+                  r.head_shift = {-best.shift[0], -best.shift[1], -best.shift[2]};
                   WriteJsonFile(output / "retrieval.json", RetrievalJson(*r.retrieval, index_path, r.hull_cut_below), 1);
                   report["retrieval"] = {{"styles", r.retrieval->retrieval.styles}, {"candidates", r.retrieval->retrieval.candidates}, {"best_style_id", style.style_id},
                                          {"best_source", style.source_path}, {"best_mean_distance_m", best.mean_distance},
@@ -147,6 +149,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                                                           generic_head ? generic_head->distance.get() : nullptr, runner.callbacks().progress);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
+                    r.head_shift = d.hair_shift;
                     WriteJsonFile(output / "deformation.json", DeformationJson(d), 1);
                     const DeformedStyle& best = d.styles[0];
                     report["deformation"] = {{"styles", d.styles.size()}, {"best_style_id", best.style_id}, {"best_retrieval_rank", best.retrieval_rank},
@@ -230,7 +233,17 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     }
   }
   if (r.field) r.field->WriteVdb(output / "orientation_field.vdb");
-  if (!r.best.points.empty()) WriteHairFiles(r.best, output, "hair");
+  if (!r.best.points.empty()) {
+    // The generic head the output hair grew on, where it sits: not the person's head (part C, the
+    // fitted head, is an open issue), but what the hair is drawn on in the report and in Blender.
+    TriangleMesh generic_head = BuildProceduralHead(ProceduralHeadOptions()).mesh;
+    for (std::size_t v = 0; v < generic_head.num_vertices(); ++v)
+      for (std::size_t k = 0; k < 3; ++k) generic_head.vertices[3 * v + k] += float(r.head_shift[k]);
+    WriteTriangleMesh(generic_head, output / "head.obj");
+    WriteTriangleMesh(generic_head, output / "head.ply");
+    report["head"] = {{"kind", "generic"}, {"shift_m", r.head_shift}, {"vertices", generic_head.num_vertices()}};
+    WriteHairFiles(r.best, output, "hair");
+  }
   return r;
 }
 

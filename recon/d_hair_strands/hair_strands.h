@@ -24,6 +24,8 @@
 //   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
 //   steps/deformed.hair steps/local.hair     the output style deformed, and its strands traced
 //                                   through the field from their own roots (--deform-steps)
+//   head.obj head.ply               the generic head the output hair grew on, placed under it (not
+//                                   yet the person's: the fitted head is part C's)
 // The output hair's vertices are coloured from the frames (hair_colour.h; `--no-colour`: not).
 #pragma once
 
@@ -84,6 +86,8 @@ struct HairStrandsResult {
   std::optional<OrientationField> field;  // With the regrowth.
   HairModel local;                       // The deformed strands traced through the field (write_steps).
   HairModel best;                        // The output hair (empty without an index).
+  /// Where the generic head the output hair grew on sits in the head frame (the style's shift).
+  Vec3 head_shift{};
 };
 
 /// The results of part D that are written last; removed at the start of stage B.
