@@ -9,6 +9,7 @@ void ReconstructionOptions::Check() const {
   strands_2d.Check();
   hair_strands.Check();
   report_options.Check();
+  if (index.empty() && default_index) default_index_options.Check();
 }
 
 ReconstructionResult RunReconstruction(const std::filesystem::path& video, const std::filesystem::path& output, const ReconstructionOptions& options,
@@ -19,6 +20,13 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
   result.head_shape = RunRoughHeadShape(video, options.head_shape, runner);
   result.head_shape_stages = runner.records();
   result.head_shape_warnings = runner.warnings();
+  result.index = options.index;
+  if (options.head_shape.depth_maps && result.index.empty() && options.default_index) {
+    // Only now, once part A has found a head: a bad video does not wait for the index.
+    const DefaultIndex made = EnsureDefaultIndex(options.default_index_options, callbacks.stage, callbacks.progress);
+    result.index = made.index;
+    result.default_index_made = made.made;
+  }
   if (options.head_shape.depth_maps) {
     const HeadShapeResult& head = result.head_shape;
     runner.Withdraw(kHairStrandsResults);
@@ -28,7 +36,7 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
     try {
       if (head.depths.size() != head.alignment.cameras.frames.size()) throw ValueError("hair: stage B needs stage A's depth maps (run without --no-depth)");
       result.strands_2d = RunImagesToStrands2d(head, options.strands_2d, runner);
-      result.hair_strands = RunHairStrands(head, *result.strands_2d, options.index, options.hair_strands, runner);
+      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, options.hair_strands, runner);
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());

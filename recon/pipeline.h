@@ -18,6 +18,7 @@
 
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/default_index.h"
 #include "recon/d_hair_strands/hair_strands.h"
 #include "recon/report/run_report.h"
 #include "recon/stage_runner.h"
@@ -28,8 +29,12 @@ struct ReconstructionOptions {
   HeadShapeOptions head_shape;          // Part A.
   Strands2dStageOptions strands_2d;     // Part B.
   HairStrandsOptions hair_strands;      // Part D.
-  /// The hairstyle index to retrieve from (empty: parts B and D without retrieval).
+  /// The hairstyle index to retrieve from. Empty: the default procedural index when
+  /// `default_index` is set (made once in the cache folder after part A succeeds), else parts B
+  /// and D without retrieval.
   std::filesystem::path index;
+  bool default_index = true;
+  DefaultIndexOptions default_index_options;
   /// report.html, written last (also after a failure in stage B); false: not.
   bool report = true;
   RunReportOptions report_options;
@@ -46,6 +51,8 @@ struct ReconstructionResult {
   std::vector<StageRecord> hair_stages;           // Parts B and D (part A's are in head_shape).
   std::vector<std::string> hair_warnings;
   std::optional<RunReportResult> report;
+  std::filesystem::path index;  // The index retrieval used (empty: none).
+  bool default_index_made = false;
 };
 
 /// Runs the reconstruction of `video` into `output`. Throws as RunRoughHeadShape and

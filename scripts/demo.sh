@@ -122,8 +122,10 @@ if g: print('  regrown from the scalp through the orientation field: %d strands 
   "$hairindex" stats "$out/model.hair" | sed 's/^/  /'
   echo
   python3 -c "print('total time: %.2f s' % ($end - $start))"
-  echo "open run/hair.ply or model.ply in Blender (File > Import > Stanford (.ply): the strands as edges);"
-  echo "model.usda in usdview or a Blender built with USD (Debian's Blender 3.4 is not; README, \"Opening the outputs\")."
+  echo "look at the run: open $out/run/report.html in a browser (frames beside the result, masks, strands, styles, a 3D view);"
+  echo "in Blender: blender --python tools/blender/import_run.py -- $out/run (the hair as a Curves object on its head;"
+  echo "  scripts/build-blender-addon.sh makes the add-on's zip); model.usda in usdview or a Blender built with USD"
+  echo "  (Debian's Blender 3.4 is not; README, \"Opening the outputs\")."
 } >>"$tmp_report"
 mv "$tmp_report" "$report"
 trap - EXIT

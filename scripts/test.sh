@@ -26,8 +26,8 @@ ctest_counts() {
   skipped=$((skipped + skip))
 }
 
-echo "== dependencies (with the training program's) =="
-"$root/scripts/install-deps.sh" --training || { echo "tests: 0 passed, 1 failed"; exit 1; }
+echo "== dependencies (with the tests' own: training, Blender, Chromium) =="
+"$root/scripts/install-deps.sh" --tests || { echo "tests: 0 passed, 1 failed"; exit 1; }
 
 echo "== build (Release) =="
 "$root/scripts/build.sh" || { echo "tests: 0 passed, 1 failed"; exit 1; }

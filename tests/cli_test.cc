@@ -183,6 +183,24 @@ TEST_F(Cli, HairreconChecksCamerasJson) {
   EXPECT_EQ(Hairrecon("cameras " + Path("broken.json")).exit_code, kExitFormatError);
 }
 
+TEST_F(Cli, ReportRefusesAFolderThatIsNotARunWithItsExitCode) {
+  const Result absent = Hairrecon("report " + Path("no-run"));
+  EXPECT_EQ(absent.exit_code, kExitIoError) << absent.output;
+  EXPECT_NE(absent.output.find("no such run folder"), std::string::npos) << absent.output;
+  std::filesystem::create_directories(Path("empty-run"));
+  const Result empty = Hairrecon("report " + Path("empty-run"));
+  EXPECT_EQ(empty.exit_code, kExitIoError) << empty.output;
+  EXPECT_NE(empty.output.find("run.json"), std::string::npos) << empty.output;
+  {
+    std::ofstream broken(Path("empty-run/run.json"));
+    broken << R"({"video": "v.mp4", "registered": "many"})";
+  }
+  const Result wrong = Hairrecon("report " + Path("empty-run"));
+  EXPECT_EQ(wrong.exit_code, kExitFormatError) << wrong.output;
+  EXPECT_FALSE(std::filesystem::exists(Path("empty-run/report.html")));
+  EXPECT_EQ(Hairrecon("report --frame-width 0 " + Path("empty-run")).exit_code, kExitValueError);
+}
+
 TEST_F(Cli, SegmentWritesMasksForAPhotoAFolderAndAVideoAndNothingForBadInput) {
   ASSERT_EQ(Hairindex("example " + Path("m.hair") + " --strands 300 --vertices 12").exit_code, kExitOk);
   ASSERT_EQ(Hairrecon("render " + Path("m.hair") + " --path selfie --frames 3 --width 160 --height 120 --samples 1 -o " + Path("scene")).exit_code, kExitOk);

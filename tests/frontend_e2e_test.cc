@@ -217,6 +217,29 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
   EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
+  // The generic head under the hair, and report.html with its pictures (the browser test opens it).
+  EXPECT_GT(ReadTriangleMesh(fs::path(out) / "head.obj").num_faces(), 10000u);
+  EXPECT_EQ(run["hair"]["head"]["kind"].get<std::string>(), "generic");
+  ASSERT_TRUE(fs::exists(fs::path(out) / "report.html"));
+  const std::vector<std::uint8_t> page = ReadFileBytes(fs::path(out) / "report.html");
+  const std::string html(page.begin(), page.end());
+  for (const char* part : {"report/frame-0.jpg", "report/frame-0-output.jpg", "report/style-1.jpg", "report/viewer-data.js", "report/report-viewer.js", "3D view"})
+    EXPECT_NE(html.find(part), std::string::npos) << part;
+  for (const json& w : run["hair"]["warnings"]) EXPECT_NE(html.find(w.get<std::string>().substr(0, 20)), std::string::npos) << w;
+  EXPECT_TRUE(fs::exists(fs::path(out) / "report" / "frame-0-output.jpg"));
+  // The run kept for the tests that open it in Blender and Chromium (tests/CMakeLists.txt), without
+  // COLMAP's and the depth maps' folders, which they do not read.
+  {
+    const fs::path keep = HAIR_E2E_RUN_COPY;
+    const fs::path staging = keep.string() + ".tmp-" + std::to_string(::getpid());
+    fs::remove_all(staging);
+    fs::create_directories(staging);
+    for (const auto& entry : fs::directory_iterator(out))
+      if (entry.path().filename() != "colmap" && entry.path().filename() != "depth" && entry.path().filename() != "feature_masks")
+        fs::copy(entry.path(), staging / entry.path().filename(), fs::copy_options::recursive);
+    fs::remove_all(keep);
+    fs::rename(staging, keep);
+  }
 
   // Reproducible: the same video and options, run again into a new folder, give the same
   // cameras, ranking and hair, byte for byte (COLMAP on one thread with a fixed seed, the
@@ -230,9 +253,20 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   }
   EXPECT_TRUE(ReadJson(fs::path(out2) / "run.json")["parameters"]["colmap"]["reproducible"].get<bool>());
 
-  // A rerun: every costly stage is loaded, not redone.
-  const Result again = Hairrecon("run " + scene + "/video.mp4 -o " + out);
+  // A rerun: every costly stage is loaded, not redone. Without --index it retrieves from the
+  // default procedural index, made in the cache folder (24 styles here, for time; 1,000 by default)
+  // by the first run that needs it and reused by the next.
+  const std::string cache = "HAIR_CACHE_DIR=" + (root_ / "cache").string() + " ";
+  const Result again = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 -o " + out);
   ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("default procedural index"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("made by this run"), std::string::npos) << again.output;
+  EXPECT_EQ(ReadJson(fs::path(out) / "retrieval.json")["index"].get<std::string>().rfind((root_ / "cache").string(), 0), 0u);
+  EXPECT_EQ(ReadJson(fs::path(out) / "retrieval.json")["styles"].get<int>(), 24);
+  const Result reused_index = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 --no-report -o " + out);
+  ASSERT_EQ(reused_index.exit_code, 0) << reused_index.output;
+  EXPECT_EQ(reused_index.output.find("made by this run"), std::string::npos) << reused_index.output;
+  EXPECT_EQ(reused_index.output.find("default database"), std::string::npos) << reused_index.output;
   run = ReadJson(fs::path(out) / "run.json");
   for (const json& stage : run["stages"]) {
     const std::string name = stage["name"];
@@ -242,7 +276,7 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   }
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
   // Stage B on the reused stage A (depth loaded from its files) gives the X_h of the run that made
-  // them (the query strands differ: without an index no style votes on their directions).
+  // them (the query strands may differ: another index's styles vote on their directions).
   EXPECT_EQ(ReadFileBytes(fs::path(out) / "hair_hull.ply"), ReadFileBytes(fs::path(out2) / "hair_hull.ply"));
 
   // An index that is not there: stage A's results stay, stage B's are withdrawn and run.json says why.
@@ -250,12 +284,15 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(no_index.exit_code, kExitIoError) << no_index.output;
   EXPECT_TRUE(fs::exists(fs::path(out) / "cameras.json"));
   for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply", "deformation.json", "retrieved.hair",
-                           "registered_mesh.ply", "steps/global.hair", "orientation_field.vdb"}) {
+                           "registered_mesh.ply", "steps/global.hair", "orientation_field.vdb", "head.obj", "head.ply"}) {
     EXPECT_FALSE(fs::exists(fs::path(out) / name)) << name;
   }
   run = ReadJson(fs::path(out) / "run.json");
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_NE(run["hair"].value("error", std::string()).find("no_index"), std::string::npos) << run["hair"].dump();
+  // Its report shows stage A and the error.
+  const std::vector<std::uint8_t> failed_page = ReadFileBytes(fs::path(out) / "report.html");
+  EXPECT_NE(std::string(failed_page.begin(), failed_page.end()).find("error: "), std::string::npos);
 
   // COLMAP missing.
   const Result no_colmap = Hairrecon("run " + scene + "/video.mp4 --colmap /nonexistent/colmap -o " + (root_ / "no_colmap").string());

@@ -273,8 +273,17 @@ int RunRun(int argc, char** argv) {
   app.add_option("--strand-vertices", hair_options.regrowth.vertices, "Regrowth: vertices per regrown strand")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
+  bool no_report = false, no_index = false;
+  app.add_flag("--no-report", no_report, "No report.html (hairrecon report OUT writes it later)");
+  app.add_flag("--no-index", no_index, "Without --index, no retrieval (the hair masks and strands only) instead of the default index");
+  DefaultIndexOptions& default_index = run_options.default_index_options;
+  app.add_option("--default-styles", default_index.styles,
+                 "Styles of the default procedural index, made once in " + default_index.cache.string() + " ($HAIR_CACHE_DIR) when --index is not given")
+      ->capture_default_str();
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
+  run_options.report = !no_report;
+  run_options.default_index = !no_index;
   options.depth_maps = !no_depth;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;
@@ -344,9 +353,12 @@ int RunRun(int argc, char** argv) {
       if (hair.field) std::printf("; %zu strands regrown from the scalp", hair.best.num_strands());
     }
   } else {
-    std::printf(" (no --index: no retrieval)");
+    std::printf(" (--no-index: no retrieval)");
   }
   std::printf("; %.1f s in all\n", total);
+  if (index.empty() && !run.index.empty())
+    std::printf("%s: styles from the default procedural index %s%s (--index for your own)\n", output.c_str(), run.index.c_str(),
+                run.default_index_made ? ", made by this run and kept for the next" : "");
   print_report();
   return kExitOk;
 }

@@ -194,8 +194,23 @@ auto Optional(const fs::path& path, F read) -> std::optional<decltype(read(path)
 
 }  // namespace
 
+namespace {
+RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOptions& options, const ProgressCallback& progress);
+}  // namespace
+
 RunReportResult WriteRunReport(const fs::path& run, const RunReportOptions& options, const ProgressCallback& progress) {
   options.Check();
+  try {
+    return WriteRunReportOrThrow(run, options, progress);
+  } catch (const nlohmann::json::exception& e) {
+    // A value of another type than the run writes (a string where a number belongs).
+    throw FormatError(run.string() + ": a JSON file of the run holds an unexpected value (" + e.what() + ")");
+  }
+}
+
+namespace {
+
+RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOptions& options, const ProgressCallback& progress) {
   const Stopwatch clock;
   if (!fs::is_directory(run)) throw IoError(run.string() + ": no such run folder (expected the output folder of `hairrecon run`)");
   if (!fs::exists(run / "run.json")) throw IoError((run / "run.json").string() + ": missing: not a run folder of `hairrecon run` (it writes run.json first)");
@@ -457,4 +472,5 @@ RunReportResult WriteRunReport(const fs::path& run, const RunReportOptions& opti
   return result;
 }
 
+}  // namespace
 }  // namespace hair

@@ -1,7 +1,8 @@
 """Headless import of a hairrecon run folder with hair-toolkit's add-on, and optionally a small
 Cycles picture of the hair on the head.
 
-  blender -b --factory-startup --python tools/blender/import_run.py -- RUN_DIR
+  blender -b --factory-startup --python tools/blender/import_run.py -- RUN_DIR   (headless; without -b,
+                                                                             Blender opens on the run)
           [--hair hair.hair] [--cameras] [--json OUT.json] [--render OUT.png --size 320 --samples 16]
           [--save OUT.blend]
 
@@ -19,6 +20,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bpy  # noqa: E402
+import numpy as np  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
 import hair_toolkit_import as addon  # noqa: E402
@@ -61,7 +63,12 @@ def render(path, size, samples, report):
     scene.render.filepath = path
     started = time.time()
     bpy.ops.render.render(write_still=True)
-    report["render"] = {"file": path, "size": size, "samples": samples, "seconds": time.time() - started}
+    seconds = time.time() - started
+    # How much of the picture is drawn: pixels that differ from the corner's (the background).
+    image = bpy.data.images.load(path)
+    pixels = np.array(image.pixels[:], dtype=np.float32).reshape(-1, 4)[:, :3]
+    drawn = float(np.mean(np.abs(pixels - pixels[0]).sum(axis=1) > 0.1))
+    report["render"] = {"file": path, "size": size, "samples": samples, "seconds": seconds, "drawn_fraction": drawn}
 
 
 def main():
@@ -79,7 +86,8 @@ def main():
         args = parser.parse_args(argv)
     except SystemExit as e:
         sys.exit(2 if e.code else 0)
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    if bpy.app.background:
+        bpy.ops.wm.read_factory_settings(use_empty=True)  # An empty scene, not the startup cube.
     addon.register()
     try:
         report = addon.import_run(args.run_dir, hair_file=args.hair, cameras=args.cameras)
@@ -101,11 +109,14 @@ def main():
         os.replace(args.json + ".tmp", args.json)
 
 
+# Headless, Blender ignores a script's exit status unless the process itself exits with it; with
+# a window (blender --python import_run.py -- RUN), Blender stays open on the imported run.
 try:
     main()
 except SystemExit as e:
-    # Blender ignores a script's exit status unless the process itself exits with it.
     sys.stdout.flush()
-    os._exit(e.code if isinstance(e.code, int) else 1)
-sys.stdout.flush()
-os._exit(0)
+    if bpy.app.background or e.code:
+        os._exit(e.code if isinstance(e.code, int) else 1)
+if bpy.app.background:
+    sys.stdout.flush()
+    os._exit(0)
