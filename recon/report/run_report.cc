@@ -296,8 +296,8 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
       const std::string stem = "frame-" + std::to_string(c);
       WriteJpeg(picture, assets / (stem + ".jpg"));
       WriteJpeg(drawn, assets / (stem + "-output.jpg"));
-      frames_html << "<tr><td><img src=\"report/" << stem << ".jpg\" alt=\"frame " << c << "\"><br>" << Escape(frame.file) << " (" << Fixed(frame.time, 1)
-                  << " s)</td><td><img src=\"report/" << stem << "-output.jpg\" alt=\"output from frame " << c << "\"></td><td>";
+      frames_html << "<tr><td>" << Escape(frame.file) << " (" << Fixed(frame.time, 1) << " s)<img src=\"report/" << stem << ".jpg\" alt=\"frame " << c
+                  << "\"></td><td><br><img src=\"report/" << stem << "-output.jpg\" alt=\"output from frame " << c << "\"></td><td><br>";
       if (!probability.empty()) {
         cv::Mat coloured;
         cv::applyColorMap(Resized(probability, options.frame_width), coloured, cv::COLORMAP_VIRIDIS);
