@@ -3,7 +3,8 @@
 # below and the end-to-end test use them.
 add_library(hair_measures STATIC
   measures/frontend_accuracy.cc measures/frontend_accuracy.h
-  measures/hair_accuracy.cc measures/hair_accuracy.h)
+  measures/hair_accuracy.cc measures/hair_accuracy.h
+  measures/head_accuracy.cc measures/head_accuracy.h)
 target_link_libraries(hair_measures PUBLIC hair_recon PRIVATE nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 if(HAIR_BUILD_TESTS)
   add_executable(hair_measures_tests measures/measures_test.cc)
@@ -43,6 +44,10 @@ target_link_libraries(frontend_measure PRIVATE hair_measures nlohmann_json::nloh
 # Hair segmentation on the real labelled photos: `hair_segmentation_measure [DATA]` (RESULTS.md).
 add_executable(hair_segmentation_measure hair_segmentation_measure.cc)
 target_link_libraries(hair_segmentation_measure PRIVATE hair_recon opencv_imgproc opencv_imgcodecs)
+
+# Part C's head against a rendered scene's truth: `head_measure SCENE RUN ...` (RESULTS.md).
+add_executable(head_measure head_measure.cc)
+target_link_libraries(head_measure PRIVATE hair_measures)
 
 # Stage B against a rendered scene's truth: `hair_measure SCENE RUN` (RESULTS.md).
 add_executable(hair_measure hair_measure.cc)

@@ -20,6 +20,7 @@ if(NOT HAIR_FORMATS_ONLY)
   find_package(SQLite3 REQUIRED)  # COLMAP's database, read for reproducible matching.
   find_package(flann REQUIRED CONFIG)
   find_package(CGAL REQUIRED CONFIG)  # Header-only: the deformation's closest-point and k-nearest queries.
+  find_package(Ceres REQUIRED CONFIG)  # Ceres::ceres: the head fit (recon/c_face).
   # FLANN's serialisation (flann/util/serialization.h) calls LZ4, but flann::flann_cpp does not link it.
   find_library(HAIR_LZ4_LIBRARY lz4 REQUIRED)
   set(HDF5_PREFER_PARALLEL OFF)  # libflann-dev pulls in parallel HDF5: CMake's module picks the serial one.

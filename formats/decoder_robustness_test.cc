@@ -305,5 +305,47 @@ TEST(DecoderRobustness, DecodePhotoRejectsEveryTruncationAndForeignFiles) {
   EXPECT_THROW(DecodePhotoBytes(garbage, "garbage"), FormatError);
 }
 
+// A header that claims a gigantic image is refused before anything is allocated: the photo
+// fuzzer's find, a 138-byte JPEG whose frame header says 20,558 x 35,209 pixels (OpenCV would
+// allocate 2.2 GB for it), and a PNG and a BMP header saying 40,000 x 40,000.
+TEST(DecoderRobustness, DecodePhotoRefusesAHeaderThatClaimsMoreThan100Megapixels) {
+  const std::string jpeg_base64 =
+      "/9j/4AAQSkZJRgABAgABADcuMTAwAP/bAEMACAQEBAQEBQUFBQUFBggIBwcHBgYHBwgICAgJCQkIckMlR4W4JEe/zColmQzaTrjkfFVx4u+f9+baERIhBwBCExRB/8AAEQiJiVBOAwESAAISAAMSAP/"
+      "aAAwDAQACEQMRAD8ARq3Hy2lEhEhZXf/Z";
+  std::vector<std::uint8_t> jpeg;
+  {
+    static const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    unsigned value = 0;
+    int bits = 0;
+    for (char c : jpeg_base64) {
+      value = (value << 6) | unsigned(alphabet.find(c));
+      bits += 6;
+      if (bits >= 8) bits -= 8, jpeg.push_back(std::uint8_t((value >> bits) & 0xFF));
+    }
+  }
+  ASSERT_EQ(jpeg.size(), 138u);
+  try {
+    DecodePhotoBytes(jpeg, "huge.jpg");
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("20558 x 35209"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("huge.jpg"), std::string::npos) << e.what();
+  }
+  cv::Mat small(8, 8, CV_8UC3, cv::Scalar(1, 2, 3));
+  for (const char* ext : {".png", ".bmp"}) {
+    std::vector<std::uint8_t> bytes;
+    ASSERT_TRUE(cv::imencode(ext, small, bytes));
+    EXPECT_EQ(DecodePhotoBytes(bytes, "small").size(), small.size());
+    const std::uint32_t side = 40000;
+    if (std::string(ext) == ".png") {
+      for (int k = 0; k < 4; ++k) bytes[std::size_t(16 + k)] = bytes[std::size_t(20 + k)] = std::uint8_t(side >> (24 - 8 * k));
+    } else {
+      std::memcpy(&bytes[18], &side, 4);
+      std::memcpy(&bytes[22], &side, 4);
+    }
+    EXPECT_THROW(DecodePhotoBytes(bytes, "huge"), FormatError) << ext;
+  }
+}
+
 }  // namespace
 }  // namespace hair

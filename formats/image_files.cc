@@ -1,5 +1,8 @@
 #include "formats/image_files.h"
 
+#include <cstring>
+#include <cstdlib>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -31,6 +34,49 @@ cv::Mat ReadImageFile(const std::filesystem::path& path, int flags) {
   return image;
 }
 
+namespace {
+
+// The width and height a JPEG's frame header (SOF0 to SOF15, not DHT, JPG or DAC) or a PNG's
+// IHDR or a BMP's header declares; {0, 0} when none is found before the image data.
+std::pair<std::uint64_t, std::uint64_t> DeclaredSize(const std::vector<std::uint8_t>& b, bool jpeg, bool png, bool bmp) {
+  const auto be16 = [&](std::size_t i) { return std::uint64_t(b[i]) << 8 | b[i + 1]; };
+  const auto be32 = [&](std::size_t i) { return be16(i) << 16 | be16(i + 2); };
+  if (png && b.size() >= 24) return {be32(16), be32(20)};
+  if (bmp && b.size() >= 26) {
+    std::int32_t w = 0, h = 0;
+    std::memcpy(&w, &b[18], 4);
+    std::memcpy(&h, &b[22], 4);
+    return {std::uint64_t(std::abs(std::int64_t(w))), std::uint64_t(std::abs(std::int64_t(h)))};
+  }
+  if (jpeg) {
+    std::size_t i = 2;
+    while (i + 4 <= b.size()) {
+      if (b[i] != 0xFF) {  // Bytes between segments: libjpeg skips to the next marker, and so does this.
+        ++i;
+        continue;
+      }
+      const std::uint8_t marker = b[i + 1];
+      if (marker == 0xFF) {  // Fill byte.
+        ++i;
+        continue;
+      }
+      if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {  // No length.
+        i += 2;
+        continue;
+      }
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        if (i + 9 > b.size()) return {0, 0};
+        return {be16(i + 7), be16(i + 5)};
+      }
+      if (marker == 0xDA || marker == 0xD9) return {0, 0};  // Image data before any frame header.
+      i += 2 + std::size_t(be16(i + 2));
+    }
+  }
+  return {0, 0};
+}
+
+}  // namespace
+
 cv::Mat DecodePhotoBytes(const std::vector<std::uint8_t>& bytes, const std::string& name) {
   const auto starts = [&](std::initializer_list<std::uint8_t> magic) {
     return bytes.size() >= magic.size() && std::equal(magic.begin(), magic.end(), bytes.begin());
@@ -54,6 +100,12 @@ cv::Mat DecodePhotoBytes(const std::vector<std::uint8_t>& bytes, const std::stri
     if (std::search(bytes.begin(), bytes.end(), kEnd, kEnd + 4) == bytes.end()) {
       ThrowFormatErrorAt(name, bytes.size(), "truncated PNG: expected its IEND chunk");
     }
+  }
+  // A header may claim any size: refuse what a photo is not before the decoder allocates it.
+  const auto [width, height] = DeclaredSize(bytes, jpeg, png, bmp);
+  if (width * height > kMaxPhotoPixels) {
+    ThrowFormatErrorAt(name, 0, "the header declares " + std::to_string(width) + " x " + std::to_string(height) + " pixels; expected at most " +
+                                    std::to_string(kMaxPhotoPixels / 1'000'000) + " megapixels");
   }
   cv::Mat image;
   try {

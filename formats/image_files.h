@@ -26,6 +26,11 @@ cv::Mat ReadImageFile(const std::filesystem::path& path, int flags);
 /// BMP, TIFF or WebP image.
 cv::Mat DecodePhoto(const std::filesystem::path& path);
 
+/// The largest photo DecodePhoto takes, pixels (a 100-megapixel camera's; 300 MB decoded). A JPEG,
+/// PNG or BMP whose header declares more is refused before it is decoded; TIFF and WebP rely on
+/// OpenCV's own limit (OPENCV_IO_MAX_IMAGE_PIXELS, 2^30 by default).
+inline constexpr std::uint64_t kMaxPhotoPixels = 100'000'000;
+
 /// The same on bytes already read; `name` is what errors call them.
 cv::Mat DecodePhotoBytes(const std::vector<std::uint8_t>& bytes, const std::string& name);
 

@@ -2,6 +2,7 @@
 # stage by stage by the stage runner (stage_runner.h; the whole sequence in pipeline.h):
 #   a_head_shape/    part A: frames, faces and landmarks, person masks, COLMAP, head frame, visual hull, depth
 #   b_strands_2d/    part B: hair segmentation, orientation maps, 2D strands
+#   c_face/          part C: the generic head fitted to the landmarks, its texture from the frames
 #   d_hair_strands/  part D: X_h, 3D query strands, retrieval, deformation of the top styles,
 #                    the local orientation field and the strands regrown from the scalp
 #   report/          report.html: a run's files as one page with a 3D viewer
@@ -24,6 +25,9 @@ add_library(hair_recon STATIC
   b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
   b_strands_2d/segment_images.cc b_strands_2d/segment_images.h
   b_strands_2d/strands_2d.cc b_strands_2d/strands_2d.h
+  c_face/face_model.cc c_face/face_model.h
+  c_face/head_fit.cc c_face/head_fit.h
+  c_face/head_texture.cc c_face/head_texture.h
   d_hair_strands/deformable_registration.cc d_hair_strands/deformable_registration.h
   d_hair_strands/hair_colour.cc d_hair_strands/hair_colour.h
   d_hair_strands/hair_deformation.cc d_hair_strands/hair_deformation.h
@@ -43,7 +47,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS report/report_vie
 target_include_directories(hair_recon PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
 target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
-  PRIVATE hair_indexer nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
+  PRIVATE hair_indexer Ceres::ceres nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
 # The project's trained hair segmentation network (b_strands_2d/hair_network/MODEL_CARD.md).
 target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/b_strands_2d/hair_network/hair_unet.onnx"
   HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -52,7 +56,7 @@ set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.
 if(HAIR_BUILD_TESTS)
   add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
-                 d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc report/run_report_test.cc)
+                 c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc report/run_report_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -7,6 +7,7 @@ namespace hair {
 void ReconstructionOptions::Check() const {
   head_shape.Check();
   strands_2d.Check();
+  face.Check();
   hair_strands.Check();
   report_options.Check();
   if (index.empty() && default_index) default_index_options.Check();
@@ -30,13 +31,18 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
   if (options.head_shape.depth_maps) {
     const HeadShapeResult& head = result.head_shape;
     runner.Withdraw(kHairStrandsResults);
+    runner.Withdraw(kFaceModelResults);
     nlohmann::json parameters = options.strands_2d.ToJson();
+    parameters["face"] = options.face.ToJson();
     parameters.update(options.hair_strands.ToJson());
     runner.BeginSection("hair", parameters);
     try {
       if (head.depths.size() != head.alignment.cameras.frames.size()) throw ValueError("hair: stage B needs stage A's depth maps (run without --no-depth)");
       result.strands_2d = RunImagesToStrands2d(head, options.strands_2d, runner);
-      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, options.hair_strands, runner);
+      result.face = RunFaceModel(head, *result.strands_2d, options.face, runner);
+      HairStrandsOptions hair_options = options.hair_strands;
+      hair_options.write_generic_head = !result.face.fit;  // The fitted head is written instead.
+      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, hair_options, runner);
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());

@@ -5,11 +5,13 @@
 //     frames -> masks -> cameras -> head frame -> hull -> depth
 //   part B, images to 2D strands (recon/b_strands_2d/images_to_strands_2d.h), run.json's "hair":
 //     hair masks -> strands 2d
+//   part C, the face model (recon/c_face/face_model.h), run.json's "hair":
+//     head fit -> head texture
 //   part D, 3D hair strands (recon/d_hair_strands/hair_strands.h), run.json's "hair":
 //     hair hull -> strands 3d -> retrieval -> deformation -> regrowth -> hair colour
 //
 // and last report.html (recon/report/run_report.h), the run's files as one page.
-// (Part C, the face model, is not built yet.) A rerun loads the stages whose inputs did not
+// A rerun loads the stages whose inputs did not
 // change; a failure leaves the earlier stages' outputs and a run.json that names it.
 #pragma once
 
@@ -18,6 +20,7 @@
 
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/c_face/face_model.h"
 #include "recon/default_index.h"
 #include "recon/d_hair_strands/hair_strands.h"
 #include "recon/report/run_report.h"
@@ -28,6 +31,7 @@ namespace hair {
 struct ReconstructionOptions {
   HeadShapeOptions head_shape;          // Part A.
   Strands2dStageOptions strands_2d;     // Part B.
+  FaceModelOptions face;                // Part C.
   HairStrandsOptions hair_strands;      // Part D.
   /// The hairstyle index to retrieve from. Empty: the default procedural index when
   /// `default_index` is set (made once in the cache folder after part A succeeds), else parts B
@@ -46,7 +50,8 @@ struct ReconstructionResult {
   HeadShapeResult head_shape;
   std::vector<StageRecord> head_shape_stages;     // Part A.
   std::vector<std::string> head_shape_warnings;
-  std::optional<Strands2dResult> strands_2d;      // Without depth maps, parts B and D do not run.
+  std::optional<Strands2dResult> strands_2d;      // Without depth maps, parts B, C and D do not run.
+  FaceModelResult face;
   std::optional<HairStrandsResult> hair_strands;
   std::vector<StageRecord> hair_stages;           // Parts B and D (part A's are in head_shape).
   std::vector<std::string> hair_warnings;

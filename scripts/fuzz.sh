@@ -15,8 +15,10 @@ trap 'rm -rf "$work"' EXIT
 # Seeds the toolkit writes: a small example in every writable format.
 mkdir -p "$work/generated"
 # Small photos for the photo decoder, and a cap on the pixels OpenCV allocates for a header's
-# claimed size, so a fuzzed header asking for gigapixels fails instead of exhausting memory.
-export CV_IO_MAX_IMAGE_PIXELS=16777216
+# claimed size (OpenCV's variable; DecodePhoto refuses more than 100 megapixels in a JPEG, PNG or
+# BMP header itself), so a fuzzed TIFF or WebP header asking for gigapixels fails instead of
+# exhausting memory.
+export OPENCV_IO_MAX_IMAGE_PIXELS=16777216
 if command -v ffmpeg >/dev/null; then
   ffmpeg -loglevel error -f lavfi -i testsrc=size=16x12 -frames:v 1 "$work/generated/photo.png" || true
   ffmpeg -loglevel error -f lavfi -i testsrc=size=16x12 -frames:v 1 "$work/generated/photo.jpg" || true

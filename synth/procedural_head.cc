@@ -361,6 +361,8 @@ ProceduralHead BuildProceduralHead(const ProceduralHeadOptions& options) {
   return head;
 }
 
+std::vector<Landmark> ProceduralHeadLandmarks(const HeadShape& shape) { return PlaceLandmarks(shape); }
+
 void WriteProceduralHead(const ProceduralHead& head, const std::string& folder) {
   WriteTriangleMesh(head.mesh, folder + "/head.obj");
   std::string roots = "# scalp roots of the procedural head: v = position (m), vn = outward normal\n";

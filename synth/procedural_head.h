@@ -83,6 +83,10 @@ double HeadImplicitDistance(const HeadShape& shape, const double p[3]);
 /// The canonical head centre (0, 1.72, 0): shape factors scale about it.
 constexpr std::array<double, 3> kHeadCentre{0.0, 1.72, 0.0};
 
+/// The 66 landmarks of the head of `shape` (as BuildProceduralHead places them, without building
+/// the level set: a few milliseconds). Throws ValueError when a landmark's ray misses the surface.
+std::vector<Landmark> ProceduralHeadLandmarks(const HeadShape& shape);
+
 /// Builds the head; deterministic for the options.
 ProceduralHead BuildProceduralHead(const ProceduralHeadOptions& options);
 

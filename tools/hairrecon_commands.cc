@@ -273,6 +273,8 @@ int RunRun(int argc, char** argv) {
   app.add_option("--strand-vertices", hair_options.regrowth.vertices, "Regrowth: vertices per regrown strand")->capture_default_str();
   bool colmap_defaults = false;
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
+  bool no_head_fit = false;
+  app.add_flag("--no-head-fit", no_head_fit, "No part C: the generic head, not one fitted to the face, is written under the hair");
   bool no_report = false, no_index = false;
   app.add_flag("--no-report", no_report, "No report.html (hairrecon report OUT writes it later)");
   app.add_flag("--no-index", no_index, "Without --index, no retrieval (the hair masks and strands only) instead of the default index");
@@ -284,6 +286,7 @@ int RunRun(int argc, char** argv) {
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   run_options.report = !no_report;
   run_options.default_index = !no_index;
+  run_options.face.enabled = !no_head_fit;
   options.depth_maps = !no_depth;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;
@@ -316,7 +319,7 @@ int RunRun(int argc, char** argv) {
   for (const std::string& w : run.head_shape_warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   double total = 0;
   for (const StageRecord& s : run.head_shape_stages) {
-    std::printf("  %-11s %7.1f s%s\n", s.name.c_str(), s.seconds, s.reused ? " (reused)" : "");
+    std::printf("  %-13s %7.1f s%s\n", s.name.c_str(), s.seconds, s.reused ? " (reused)" : "");
     total += s.seconds;
   }
   std::printf("%s: %zu of %zu frames registered, views span %.0f degrees, hull %zu vertices, %.1f s\n", output.c_str(), result.alignment.cameras.frames.size(),
@@ -335,7 +338,7 @@ int RunRun(int argc, char** argv) {
   const HairStrandsResult& hair = *run.hair_strands;
   for (const std::string& w : run.hair_warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   for (const StageRecord& s : run.hair_stages) {
-    std::printf("  %-11s %7.1f s\n", s.name.c_str(), s.seconds);
+    std::printf("  %-13s %7.1f s\n", s.name.c_str(), s.seconds);
     total += s.seconds;
   }
   std::size_t used = std::size_t(std::count(images.used.begin(), images.used.end(), 1)), traced = 0;
@@ -356,6 +359,10 @@ int RunRun(int argc, char** argv) {
     std::printf(" (--no-index: no retrieval)");
   }
   std::printf("; %.1f s in all\n", total);
+  if (run.face.fit)
+    std::printf("%s: the head fitted to %zu landmarks (%.1f mm RMS, the generic head %.1f mm), textured from %zu frames (%.0f%% of it seen): head.obj, head.ply\n",
+                output.c_str(), run.face.fit->landmarks_used, run.face.fit->rms_fitted * 1000, run.face.fit->rms_generic * 1000,
+                run.face.texture ? run.face.texture->frames_used : 0, run.face.texture ? 100 * run.face.texture->seen_fraction : 0.0);
   if (index.empty() && !run.index.empty())
     std::printf("%s: styles from the default procedural index %s%s (--index for your own)\n", output.c_str(), run.index.c_str(),
                 run.default_index_made ? ", made by this run and kept for the next" : "");

@@ -233,17 +233,17 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     }
   }
   if (r.field) r.field->WriteVdb(output / "orientation_field.vdb");
-  if (!r.best.points.empty()) {
-    // The generic head the output hair grew on, where it sits: not the person's head (part C, the
-    // fitted head, is an open issue), but what the hair is drawn on in the report and in Blender.
+  if (!r.best.points.empty() && options.write_generic_head) {
+    // The generic head the output hair grew on, where it sits, when part C did not fit the
+    // person's: what the hair is drawn on in the report and in Blender.
     TriangleMesh generic_head = BuildProceduralHead(ProceduralHeadOptions()).mesh;
     for (std::size_t v = 0; v < generic_head.num_vertices(); ++v)
       for (std::size_t k = 0; k < 3; ++k) generic_head.vertices[3 * v + k] += float(r.head_shift[k]);
     WriteTriangleMesh(generic_head, output / "head.obj");
     WriteTriangleMesh(generic_head, output / "head.ply");
     report["head"] = {{"kind", "generic"}, {"shift_m", r.head_shift}, {"vertices", generic_head.num_vertices()}};
-    WriteHairFiles(r.best, output, "hair");
   }
+  if (!r.best.points.empty()) WriteHairFiles(r.best, output, "hair");
   return r;
 }
 

@@ -24,8 +24,8 @@
 //   steps/global.hair steps/corrected.hair   retrieval's best after each step (--deform-steps)
 //   steps/deformed.hair steps/local.hair     the output style deformed, and its strands traced
 //                                   through the field from their own roots (--deform-steps)
-//   head.obj head.ply               the generic head the output hair grew on, placed under it (not
-//                                   yet the person's: the fitted head is part C's)
+//   head.obj head.ply               without part C's fitted head: the generic head the output hair
+//                                   grew on, placed under it
 // The output hair's vertices are coloured from the frames (hair_colour.h; `--no-colour`: not).
 #pragma once
 
@@ -55,6 +55,9 @@ struct HairStrandsOptions {
   QueryStrandOptions query;
   VideoRetrievalOptions retrieval;
   HairDeformationOptions deformation;
+  /// Write the generic head under the output hair as head.obj and head.ply (when part C did not
+  /// fit the person's).
+  bool write_generic_head = true;
   /// The local deformation and the regrowth from the scalp, after the deformation; false
   /// (`--no-regrow`): the deformed strands are the output.
   bool regrow = true;

@@ -39,6 +39,11 @@
   function triangleMesh(layer, material) {
     var geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.BufferAttribute(decode(layer.positions, Float32Array), 3));
+    if (layer.colours) {  // The fitted head's texture, at its vertices (linear RGB).
+      geometry.setAttribute('color', new THREE.BufferAttribute(decode(layer.colours, Float32Array), 3));
+      material.vertexColors = true;
+      material.color.set(0xffffff);
+    }
     geometry.setIndex(new THREE.BufferAttribute(decode(layer.triangles, Uint32Array), 1));
     geometry.computeVertexNormals();
     return new THREE.Mesh(geometry, material);

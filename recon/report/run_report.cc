@@ -120,6 +120,26 @@ json MeshLayer(const TriangleMesh& mesh) {
   return {{"positions", Base64Of(mesh.vertices)}, {"triangles", Base64Of(mesh.faces)}};
 }
 
+// The vertex colours of a head.ply as part C writes it (binary little-endian, float x y z then
+// uchar red green blue per vertex), as linear RGB; empty for any other layout (the generic head).
+std::vector<float> HeadVertexColours(const fs::path& path, std::size_t vertices) {
+  const std::vector<std::uint8_t> bytes = ReadFileBytes(path);
+  const std::string text(bytes.begin(), bytes.begin() + std::min<std::size_t>(bytes.size(), 1024));
+  const std::string layout = "format binary_little_endian 1.0\ncomment hair-toolkit fitted head\nelement vertex " + std::to_string(vertices) +
+                             "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
+  const std::size_t header_end = text.find("end_header\n");
+  if (text.rfind("ply\n", 0) != 0 || text.find(layout) != 4 || header_end == std::string::npos) return {};
+  const std::size_t body = header_end + 11;
+  if (bytes.size() < body + 15 * vertices) return {};
+  std::vector<float> colours(3 * vertices);
+  for (std::size_t v = 0; v < vertices; ++v)
+    for (int k = 0; k < 3; ++k) {
+      const float c = float(bytes[body + 15 * v + 12 + std::size_t(k)]) / 255.0f;
+      colours[3 * v + std::size_t(k)] = c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+    }
+  return colours;
+}
+
 // A style drawn as lines from the front and from its right side, orthographic, shaded by depth:
 // enough to tell the styles apart at a glance.
 cv::Mat StyleThumbnail(const HairModel& style, int size) {
@@ -377,6 +397,18 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
     result.notes.push_back("no retrieval.json (run without --index): no styles");
   }
 
+  // The fitted head's texture atlas and fit.
+  std::ostringstream head_html;
+  if (fs::exists(run / "head_texture.png") && hair_json.contains("head_fit")) {
+    WriteJpeg(Resized(ReadImageFile(run / "head_texture.png", cv::IMREAD_COLOR), 512), assets / "head-texture.jpg");
+    const json& f = hair_json["head_fit"];
+    head_html << "<p>The generic head fitted to " << f.value("landmarks", 0) << " triangulated landmarks: " << Fixed(f["rms_m"].value("fitted", 0.0) * 1000, 1)
+              << " mm RMS (the generic head " << Fixed(f["rms_m"].value("generic", 0.0) * 1000, 1) << " mm); shape " << Escape(f.value("shape", json::object()).dump())
+              << ". Texture (head.obj, head.mtl, head_texture.png; azimuth across, the seam at the back)";
+    if (hair_json.contains("head_texture")) head_html << ", " << Fixed(100 * hair_json["head_texture"].value("seen_fraction", 0.0), 0) << "% of it seen by the frames";
+    head_html << ":</p><img src=\"report/head-texture.jpg\" alt=\"head texture\">";
+  }
+
   // The 3D viewer's layers.
   json layers = json::object();
   float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
@@ -385,7 +417,11 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
       for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], points[i + k]), hi[k] = std::max(hi[k], points[i + k]);
   };
   if (hair) layers["hair"] = StrandLayer(*hair, std::size_t(options.viewer_strands)), extend(hair->points);
-  if (head) layers["head"] = MeshLayer(*head), extend(head->vertices);
+  if (head) {
+    layers["head"] = MeshLayer(*head), extend(head->vertices);
+    const std::vector<float> colours = HeadVertexColours(run / "head.ply", head->num_vertices());
+    if (!colours.empty()) layers["head"]["colours"] = Base64Of(colours);
+  }
   if (query) layers["query"] = StrandLayer(*query, 100000);
   if (hair_hull && hair_hull->num_faces() > 0) layers["hair_hull"] = MeshLayer(*hair_hull), extend(hair_hull->vertices);
   if (rig) {
@@ -432,7 +468,7 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
   for (const std::string& w : warnings) html << "<div class=\"warn\">warning: " << Escape(w) << "</div>\n";
   if (has_3d) {
     html << "<h2>3D view</h2>\n<p class=\"small\">";
-    const std::pair<const char*, const char*> toggles[] = {{"hair", "output hair"}, {"head", "head (the generic head, placed)"}, {"query", "query strands"},
+    const std::pair<const char*, const char*> toggles[] = {{"hair", "output hair"}, {"head", hair_json.contains("head_fit") ? "head (fitted to the face)" : "head (the generic head, placed)"}, {"query", "query strands"},
                                                            {"hair_hull", "X_h"}, {"cameras", "camera centres"}};
     for (const auto& [name, label] : toggles)
       if (layers.contains(name))
@@ -442,6 +478,7 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
   }
   if (!frames_html.str().empty()) html << "<h2>Frames and the output from the same cameras</h2>\n" << frames_html.str() << "\n";
   if (!strands_html.str().empty()) html << "<h2>Orientation maps and 2D strands</h2>\n" << strands_html.str() << "\n";
+  if (!head_html.str().empty()) html << "<h2>The head</h2>\n" << head_html.str() << "\n";
   if (!styles_html.str().empty()) html << "<h2>Retrieved styles (front and side)</h2>\n" << styles_html.str() << "\n";
   html << "<h2>Times</h2>\n<div class=\"row\"><div><b>stage A</b>" << StagesTable(run_json.value("stages", json::array())) << "</div>";
   if (hair_json.contains("stages")) html << "<div><b>stage B</b>" << StagesTable(hair_json["stages"]) << "</div>";

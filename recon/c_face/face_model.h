@@ -1,0 +1,51 @@
+// Part C of the paper ("Face Model", issue 19) as stages of `hairrecon run`, after part B's hair
+// masks (the texture leaves the hair out) and before part D:
+//   head fit      the generic head's similarity and shape factors fitted to stage A's
+//                 triangulated landmarks (head_fit.h), the head of that shape built and placed
+//   head texture  its cylindrical texture atlas from the frames (head_texture.h)
+// Output folder (written last, withdrawn at the start of stage B):
+//   head.obj head.mtl head_texture.png   the fitted head with its texture (head frame, metres)
+//   head.ply                             the same with vertex colours
+//   landmarks.json                       the fitted head's 66 landmarks and the triangulated ones
+//   scalp_roots.ply                      its 10,000 scalp roots with their normals (oriented points)
+// Not yet: the non-rigid fit to the hull's skin and the depth maps, the refined head frame, and
+// the regrowth from this scalp (the regrowth uses the generic head's).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "recon/a_head_shape/head_shape.h"
+#include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/c_face/head_fit.h"
+#include "recon/c_face/head_texture.h"
+
+namespace hair {
+
+class StageRunner;
+
+struct FaceModelOptions {
+  /// false (`--no-head-fit`): no part C; the generic head is written under the hair instead.
+  bool enabled = true;
+  HeadFitOptions fit;
+  HeadTextureOptions texture;
+
+  void Check() const;
+  nlohmann::json ToJson() const;
+};
+
+struct FaceModelResult {
+  std::optional<HeadFit> fit;
+  std::optional<HeadTexture> texture;
+};
+
+extern const std::vector<std::string> kFaceModelResults;
+
+/// Runs part C with `runner` (current section). A fit that cannot be made (too few landmarks)
+/// is a warning and no result, never an error: the generic head then stands in.
+FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult& strands_2d, const FaceModelOptions& options, StageRunner& runner);
+
+}  // namespace hair
