@@ -3,15 +3,28 @@
 // Per scene: the surface distance of the run's head (head.ply) and of the generic head where the
 // head frame puts it to the true head, on the face and the whole head, after the camera
 // similarity; the head frame's error without and with the fit's pose. Then the means.
+// --refit PARTS: the head fitted again to the run's triangulated landmarks with PARTS free.
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "benchmarks/measures/head_accuracy.h"
 
 int main(int argc, char** argv) {
+  // --refit rotation,shape | shape | rotation | none: fit again to the run's landmarks with these
+  // parts free (and the pose's scale and translation), instead of reading the run's head.
+  std::optional<hair::HeadFitOptions> refit;
+  if (argc > 2 && std::string(argv[1]) == "--refit") {
+    const std::string what = argv[2];
+    refit.emplace();
+    refit->fit_rotation = what.find("rotation") != std::string::npos;
+    refit->fit_shape = what.find("shape") != std::string::npos;
+    refit->num_roots = 100;
+    argv += 2, argc -= 2;
+  }
   if (argc < 3 || argc % 2 == 0) {
-    std::fprintf(stderr, "usage: head_measure SCENE RUN [SCENE RUN ...]\n");
+    std::fprintf(stderr, "usage: head_measure [--refit rotation,shape|shape|rotation|none] SCENE RUN [SCENE RUN ...]\n");
     return 2;
   }
   double sums[8] = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -19,7 +32,7 @@ int main(int argc, char** argv) {
   std::printf("%-28s %-26s %-26s %-20s %-20s\n", "scene", "face mm generic -> run", "head mm generic -> run", "frame deg", "frame mm");
   for (int i = 1; i + 1 < argc; i += 2) {
     try {
-      const hair::HeadAccuracy a = hair::MeasureHead(argv[i], argv[i + 1]);
+      const hair::HeadAccuracy a = hair::MeasureHead(argv[i], argv[i + 1], refit ? &*refit : nullptr);
       char face[64], head[64], deg[64], mm[64];
       std::snprintf(face, sizeof face, "%.1f (%.1f) -> %.1f (%.1f)", a.generic_face.mean_mm, a.generic_face.p95_mm, a.run_face.mean_mm, a.run_face.p95_mm);
       std::snprintf(head, sizeof head, "%.1f (%.1f) -> %.1f (%.1f)", a.generic_head.mean_mm, a.generic_head.p95_mm, a.run_head.mean_mm, a.run_head.p95_mm);

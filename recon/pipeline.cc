@@ -46,6 +46,7 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());
+      runner.Withdraw(kFaceModelResults);  // Stage B's results are not left, part C's among them.
       // The report shows stage A and the error; a failure of its own must not hide the run's.
       if (options.report) try {
           WriteRunReport(output, options.report_options);

@@ -31,9 +31,9 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
   using K = CameraPathKind;
   if (name == "ci") {
     // Style indices: categories cycle buzz, crop, bob, shoulder, long, waist, ponytail, bun.
-    return {{"ci-bob-selfie", 2, K::kSelfie, 40, 320, 240, 120, brown_root, brown_tip},
-            {"ci-long-interview", 4, K::kInterview, 40, 320, 240, 150, black_root, black_tip, {-0.4, 0.7, 0.6}},
-            {"ci-ponytail-selfie", 6, K::kSelfie, 40, 320, 240, 90, blond_root, blond_tip, {0.5, 0.8, 0.3}}};
+    return {{"ci-bob-selfie", 2, K::kSelfie, 40, 320, 240, 120, brown_root, brown_tip, {0.35, 0.75, 0.55}, 10'000, 24, HeadShape()},
+            {"ci-long-interview", 4, K::kInterview, 40, 320, 240, 150, black_root, black_tip, {-0.4, 0.7, 0.6}, 10'000, 24, HeadShape()},
+            {"ci-ponytail-selfie", 6, K::kSelfie, 40, 320, 240, 90, blond_root, blond_tip, {0.5, 0.8, 0.3}, 10'000, 24, HeadShape()}};
   }
   if (name == "benchmark") {
     std::vector<SceneSpec> set;
@@ -54,7 +54,28 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci or benchmark");
+  if (name == "heads") {
+    // Heads other than the generic one, each by a different factor or two (5 to 12%, about one
+    // to two standard deviations of adult heads), with short styles (buzz, crop) that leave the
+    // face and most of the head's outline in view; 48 selfie frames at 480 x 360.
+    std::vector<SceneSpec> set;
+    const HeadShape shapes[4] = {{1.10, 0.93, 1.0, 1.0, 1.10, 1.0, 1.0}, {0.92, 1.0, 1.08, 1.10, 1.0, 1.10, 1.0},
+                                 {0.95, 1.08, 1.0, 1.0, 0.92, 0.92, 1.10}, {1.05, 1.0, 0.93, 0.92, 1.05, 1.0, 1.0}};
+    const char* names[4] = {"heads-0-wide-short", "heads-1-narrow-deep", "heads-2-tall-narrow-jaw", "heads-3-shallow"};
+    for (std::uint64_t i = 0; i < 4; ++i) {
+      SceneSpec s;
+      s.name = names[i];
+      s.style_index = i % 2 == 0 ? 0 : 9;  // A buzz cut and a crop.
+      s.path = K::kSelfie;
+      s.frames = 48, s.width = 480, s.height = 360;
+      s.view_range = 120;
+      s.root_colour = i % 2 == 0 ? black_root : brown_root, s.tip_colour = i % 2 == 0 ? black_tip : brown_tip;
+      s.head_shape = shapes[i];
+      set.push_back(s);
+    }
+    return set;
+  }
+  throw ValueError("scene set \"" + name + "\": expected ci, benchmark or heads");
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {
@@ -63,17 +84,23 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
   nlohmann::json listing{{"format", "hair-toolkit scene set"}, {"version", 1}, {"set", name}, {"scenes", nlohmann::json::array()}};
   ProceduralHead head;
   int head_roots = -1;
+  HeadShape head_shape;
   for (std::size_t i = 0; i < set.size(); ++i) {
     const SceneSpec& s = set[i];
     const HairstyleParameters style = DefaultDatabaseStyle(1, s.style_index);
     listing["scenes"].push_back({{"name", s.name}, {"style_index", s.style_index}, {"category", style.category}, {"path", CameraPathKindName(s.path)},
                                  {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"strands", s.strands}});
     if (!std::filesystem::exists(output / s.name / "scene.json")) {
-      if (head_roots != s.strands) {
+      const auto same_shape = [](const HeadShape& a, const HeadShape& b) {
+        return a.width == b.width && a.height == b.height && a.depth == b.depth && a.forehead == b.forehead && a.jaw == b.jaw && a.chin == b.chin && a.neck == b.neck;
+      };
+      if (head_roots != s.strands || !same_shape(head_shape, s.head_shape)) {
         ProceduralHeadOptions head_options;
         head_options.num_roots = s.strands;
+        head_options.shape = s.head_shape;
         head = BuildProceduralHead(head_options);
         head_roots = s.strands;
+        head_shape = s.head_shape;
       }
       HairGrowthOptions growth;
       growth.vertices_per_strand = s.vertices;

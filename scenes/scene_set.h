@@ -6,6 +6,8 @@
 //              path kinds, view ranges from 90 to 150 degrees.
 #pragma once
 
+#include "synth/procedural_head.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -25,11 +27,14 @@ struct SceneSpec {
   std::array<float, 3> root_colour{0.09f, 0.055f, 0.03f}, tip_colour{0.30f, 0.20f, 0.10f};
   std::array<double, 3> light{0.35, 0.75, 0.55};
   int strands = 10'000, vertices = 24;
+  /// The head's shape (the procedural head's factors; the style is grown on that head).
+  HeadShape head_shape;
 
   SceneOptions Options() const;
 };
 
-/// "ci" or "benchmark"; throws ValueError otherwise.
+/// "ci", "benchmark" or "heads" (four heads of other shapes with short hair, for part C's fit);
+/// throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene

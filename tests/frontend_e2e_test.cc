@@ -217,9 +217,16 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
   EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
-  // The generic head under the hair, and report.html with its pictures (the browser test opens it).
+  // Part C: the generic head fitted to the triangulated landmarks comes closer to them than the
+  // generic head (measured 7.9 mm RMS against 10.0), and its texture sees a good part of it
+  // (measured 27%: the face and the sides; the scalp is under the hair).
   EXPECT_GT(ReadTriangleMesh(fs::path(out) / "head.obj").num_faces(), 10000u);
-  EXPECT_EQ(run["hair"]["head"]["kind"].get<std::string>(), "generic");
+  ASSERT_TRUE(run["hair"].contains("head_fit")) << run["hair"].dump();
+  EXPECT_LT(run["hair"]["head_fit"]["rms_m"]["fitted"].get<double>(), run["hair"]["head_fit"]["rms_m"]["generic"].get<double>());
+  EXPECT_GT(run["hair"]["head_texture"]["seen_fraction"].get<double>(), 0.1);
+  for (const char* name : {"head.mtl", "head_texture.png", "head.ply", "landmarks.json", "scalp_roots.ply"}) EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
+  EXPECT_EQ(ReadJson(fs::path(out) / "landmarks.json")["fitted"].size(), 66u);
+  // report.html with its pictures (the browser test opens it).
   ASSERT_TRUE(fs::exists(fs::path(out) / "report.html"));
   const std::vector<std::uint8_t> page = ReadFileBytes(fs::path(out) / "report.html");
   const std::string html(page.begin(), page.end());
@@ -257,8 +264,13 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // default procedural index, made in the cache folder (24 styles here, for time; 1,000 by default)
   // by the first run that needs it and reused by the next.
   const std::string cache = "HAIR_CACHE_DIR=" + (root_ / "cache").string() + " ";
-  const Result again = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 -o " + out);
+  const Result again = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 --no-head-fit -o " + out);
   ASSERT_EQ(again.exit_code, 0) << again.output;
+  // Without part C the generic head is written under the hair, and nothing of the fitted one is left.
+  EXPECT_EQ(ReadJson(fs::path(out) / "run.json")["hair"]["head"]["kind"].get<std::string>(), "generic");
+  EXPECT_TRUE(fs::exists(fs::path(out) / "head.obj"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "head_texture.png"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "landmarks.json"));
   EXPECT_NE(again.output.find("default procedural index"), std::string::npos) << again.output;
   EXPECT_NE(again.output.find("made by this run"), std::string::npos) << again.output;
   EXPECT_EQ(ReadJson(fs::path(out) / "retrieval.json")["index"].get<std::string>().rfind((root_ / "cache").string(), 0), 0u);
@@ -284,7 +296,8 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(no_index.exit_code, kExitIoError) << no_index.output;
   EXPECT_TRUE(fs::exists(fs::path(out) / "cameras.json"));
   for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply", "retrieval.json", "query_strands.ply", "hair_hull.ply", "deformation.json", "retrieved.hair",
-                           "registered_mesh.ply", "steps/global.hair", "orientation_field.vdb", "head.obj", "head.ply"}) {
+                           "registered_mesh.ply", "steps/global.hair", "orientation_field.vdb", "head.obj", "head.ply", "head_texture.png", "landmarks.json",
+                           "scalp_roots.ply"}) {
     EXPECT_FALSE(fs::exists(fs::path(out) / name)) << name;
   }
   run = ReadJson(fs::path(out) / "run.json");

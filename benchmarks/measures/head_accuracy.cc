@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -63,7 +64,7 @@ void Score(const TriangleMesh& mesh, const Similarity& align, const ClosestSurfa
 
 }  // namespace
 
-HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run) {
+HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadFitOptions* refit) {
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
   const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
   std::map<int, std::size_t> truth_of_index;
@@ -94,7 +95,16 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run) {
 
   const TriangleMesh generic = BuildProceduralHead(ProceduralHeadOptions()).mesh;
   Score(generic, align, truth_surface, face_centre, chin_y, &a.generic_face, &a.generic_head);
-  const TriangleMesh run_head = ReadTriangleMesh(run / "head.ply");
+  std::optional<HeadFit> fit;
+  if (refit) {
+    const nlohmann::json run_landmarks = ReadJsonFile(run / "landmarks.json");
+    std::vector<int> ids;
+    std::vector<std::array<double, 3>> points;
+    for (const nlohmann::json& l : run_landmarks.at("triangulated"))
+      ids.push_back(l.at("dlib_index").get<int>()), points.push_back(l.at("position").get<std::array<double, 3>>());
+    fit = FitHead(ids, points, *refit);
+  }
+  const TriangleMesh run_head = fit ? fit->mesh : ReadTriangleMesh(run / "head.ply");
   Score(run_head, align, truth_surface, face_centre, chin_y, &a.run_face, &a.run_head);
 
   // The head frame: the truth's head sits at the canonical pose, so `align` itself is the
@@ -106,12 +116,17 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run) {
   a.fitted_rotation_deg = a.frame_rotation_deg;
   a.fitted_position_mm = a.frame_position_mm;
   const nlohmann::json run_json = ReadJsonFile(run / "run.json");
-  if (run_json.contains("hair") && run_json["hair"].contains("head_fit") && fs::exists(run / "landmarks.json")) {
+  if (fit) {
+    a.fitted = true;
+    a.fitted_rotation_deg = RotationAngleDeg(Multiply(align.rotation, fit->pose.rotation));
+    a.fitted_position_mm = Norm(Sub(align.Apply(fit->pose.Apply(centre)), centre)) * 1000;
+  } else if (run_json.contains("hair") && run_json["hair"].contains("head_fit") && fs::exists(run / "landmarks.json")) {
     a.fitted = true;
     // The fit's pose from its landmarks: the similarity from the generic head's to the fitted head's.
     const std::vector<Landmark> generic_landmarks = ProceduralHeadLandmarks(HeadShape());
     std::map<int, std::array<double, 3>> fitted;
-    for (const nlohmann::json& l : ReadJsonFile(run / "landmarks.json").at("fitted")) fitted[l.at("dlib_index").get<int>()] = l.at("position").get<std::array<double, 3>>();
+    const nlohmann::json run_landmarks = ReadJsonFile(run / "landmarks.json");
+    for (const nlohmann::json& l : run_landmarks.at("fitted")) fitted[l.at("dlib_index").get<int>()] = l.at("position").get<std::array<double, 3>>();
     std::vector<std::array<double, 3>> g, f;
     for (const Landmark& l : generic_landmarks)
       if (fitted.count(l.dlib_index)) g.push_back({l.position[0], l.position[1], l.position[2]}), f.push_back(fitted[l.dlib_index]);

@@ -8,6 +8,8 @@
 
 #include <filesystem>
 
+#include "recon/c_face/head_fit.h"
+
 namespace hair {
 
 struct SurfaceDistance {
@@ -27,7 +29,9 @@ struct HeadAccuracy {
 };
 
 /// `scene`: a `hairrecon render` folder with truth/head.ply and truth/landmarks.json; `run`: its
-/// run. Throws IoError or FormatError on missing or bad files.
-HeadAccuracy MeasureHead(const std::filesystem::path& scene, const std::filesystem::path& run);
+/// run. `refit`: instead of the run's head.ply, the head fitted again to the run's triangulated
+/// landmarks (landmarks.json) with these options (to compare fits without rerunning). Throws
+/// IoError or FormatError on missing or bad files.
+HeadAccuracy MeasureHead(const std::filesystem::path& scene, const std::filesystem::path& run, const HeadFitOptions* refit = nullptr);
 
 }  // namespace hair

@@ -54,6 +54,7 @@ TEST(HeadFit, RecoversASimilarityOfTheGenericHead) {
   std::vector<std::array<double, 3>> points;
   Observe(ProceduralHeadLandmarks(HeadShape()), truth, &ids, &points);
   HeadFitOptions options;
+  options.fit_rotation = true;
   options.num_roots = 500;
   options.voxel_size = 0.005;
   const HeadFit fit = FitHead(ids, points, options);
@@ -71,6 +72,12 @@ TEST(HeadFit, RecoversASimilarityOfTheGenericHead) {
   for (const Landmark& l : fit.landmarks) fitted.push_back({l.position[0], l.position[1], l.position[2]});
   EXPECT_LT(MaxDistance(fitted, points), 0.001);
   EXPECT_EQ(fit.roots.size(), 3u * 500u);
+  // By default the rotation is stage A's levelled head frame's, kept: only scale, position and
+  // shape follow the landmarks.
+  options.fit_rotation = false;
+  const HeadFit kept = FitHead(ids, points, options);
+  for (int k = 0; k < 9; ++k) EXPECT_DOUBLE_EQ(kept.pose.rotation[std::size_t(k)], Similarity().rotation[std::size_t(k)]) << k;
+  EXPECT_LT(kept.rms_fitted, fit.rms_generic);
 }
 
 TEST(HeadFit, FitsTheShapeOfAWiderShorterHeadFromItsLandmarks) {
@@ -81,6 +88,7 @@ TEST(HeadFit, FitsTheShapeOfAWiderShorterHeadFromItsLandmarks) {
   std::vector<std::array<double, 3>> points;
   Observe(ProceduralHeadLandmarks(shape), truth, &ids, &points);
   HeadFitOptions options;
+  options.fit_rotation = true;
   options.num_roots = 500;
   options.voxel_size = 0.005;
   const HeadFit similarity_only = [&] {

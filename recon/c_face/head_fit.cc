@@ -23,7 +23,7 @@ void HeadFitOptions::Check() const {
 }
 
 nlohmann::json HeadFitOptions::ToJson() const {
-  return {{"fit_shape", fit_shape}, {"shape_prior", shape_prior}, {"shape_range", shape_range}, {"robust_scale_m", robust_scale},
+  return {{"fit_shape", fit_shape}, {"fit_rotation", fit_rotation}, {"shape_prior", shape_prior}, {"shape_range", shape_range}, {"robust_scale_m", robust_scale},
           {"max_scale", max_scale}, {"voxel_size_m", voxel_size}, {"num_roots", num_roots}};
 }
 
@@ -133,6 +133,7 @@ HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double
     cost->SetNumResiduals(int(3 * functor.observed.size()) + kShapeFactors);
     ceres::Problem problem;
     problem.AddResidualBlock(cost, nullptr, pose, shape);
+    if (!options.fit_rotation) problem.SetManifold(pose, new ceres::SubsetManifold(7, {0, 1, 2}));
     problem.SetParameterLowerBound(pose, 6, -std::log(options.max_scale));
     problem.SetParameterUpperBound(pose, 6, std::log(options.max_scale));
     if (options.fit_shape) {

@@ -22,6 +22,11 @@ namespace hair {
 struct HeadFitOptions {
   /// Fit the 7 shape factors as well as the similarity (false: the similarity only).
   bool fit_shape = true;
+  /// Fit the rotation too. Off by default: stage A's head frame is the landmarks' similarity
+  /// levelled with the camera arc, because landmarks tilt a fit by several degrees (the
+  /// detector's biases over a 10 cm face); fitting the rotation to them again undoes that
+  /// (measured on the 12 benchmark scenes: the head frame's rotation error 3.9 -> 8.6 degrees).
+  bool fit_rotation = false;
   /// The prior's weight, metres of residual per unit of factor: a Gaussian prior of 0.08 on each
   /// factor (heads vary by 5 to 8% in width, height and depth) against landmarks triangulated to
   /// about 8 mm (stage A's landmark RMS on the rendered scenes) gives 0.008 / 0.08 = 0.1: a factor
