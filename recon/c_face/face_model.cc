@@ -47,10 +47,14 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   if (!r.fit) return r;
   runner.Run({"head texture", options.texture.ToJson(), {}, [&] {
                 const CameraRig& rig = alignment.cameras;
-                std::vector<cv::Mat> images(rig.frames.size());
-                for (std::size_t c = 0; c < images.size(); ++c) images[c] = head.images[head.camera_frame[c]];
+                std::vector<cv::Mat> images(rig.frames.size()), person(rig.frames.size());
+                for (std::size_t c = 0; c < images.size(); ++c) {
+                  images[c] = head.images[head.camera_frame[c]];
+                  const cv::Mat& mask = head.masks[head.camera_frame[c]];
+                  if (!mask.empty() && mask.size() == images[c].size() && mask.type() == CV_8U) person[c] = mask;
+                }
                 const std::array<double, 3> centre = r.fit->pose.Apply(kHeadCentre);
-                r.texture = TextureHead(r.fit->mesh, centre, rig, images, strands_2d.hair, head.depths, options.texture);
+                r.texture = TextureHead(r.fit->mesh, centre, rig, images, strands_2d.hair, head.depths, person, options.texture);
                 report["head_texture"] = {{"frames", r.texture->frames_used}, {"seen_fraction", r.texture->seen_fraction},
                                           {"skin_linear_rgb", r.texture->skin_linear_rgb}, {"seconds", r.texture->seconds}};
                 if (r.texture->seen_fraction == 0) runner.Warn("no frame sees the head's skin: its texture is a flat skin colour");

@@ -152,7 +152,7 @@ TEST(HeadTexture, SeenTexelsTakeTheFramesColourHairAndDepthHideThem) {
   }
   HeadTextureOptions options;
   options.width = 256, options.height = 128, options.frame_step = 1;
-  HeadTexture t = TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, options);
+  HeadTexture t = TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, {}, options);
   EXPECT_EQ(t.frames_used, 8u);
   EXPECT_GT(t.seen_fraction, 0.3);
   EXPECT_LT(t.seen_fraction, 0.95);  // The hair band and the top of the head are not seen.
@@ -160,11 +160,19 @@ TEST(HeadTexture, SeenTexelsTakeTheFramesColourHairAndDepthHideThem) {
   EXPECT_NEAR(cv::mean(t.atlas)[1], 120, 3);
   EXPECT_EQ(t.corner_uv.size(), 6 * fit.mesh.num_faces());
   EXPECT_EQ(t.vertex_rgb.size(), 3 * fit.mesh.num_vertices());
+  // Person masks empty in all frames but the first: only what the front camera faces is seen
+  // (measured 0.28 of the 0.88 all eight see), and with every mask empty nothing.
+  std::vector<cv::Mat> person(8);
+  for (cv::Mat& m : person) m = cv::Mat(160, 160, CV_8U, cv::Scalar(0));
+  EXPECT_EQ(TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, person, options).seen_fraction, 0.0);
+  person[0].setTo(255);
+  EXPECT_LT(TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, person, options).seen_fraction, 0.5 * t.seen_fraction);
   // Depth maps nearer than the head everywhere: every point is behind what the frames saw.
   for (int i = 0; i < 8; ++i) depths[std::size_t(i)] = cv::Mat(160, 160, CV_32F, cv::Scalar(0.3f));
-  t = TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, options);
+  t = TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, {}, options);
   EXPECT_EQ(t.seen_fraction, 0.0);
-  EXPECT_THROW(TextureHead(fit.mesh, kHeadCentre, rig, {images.begin(), images.begin() + 3}, hair, depths, options), ValueError);
+  EXPECT_THROW(TextureHead(fit.mesh, kHeadCentre, rig, {images.begin(), images.begin() + 3}, hair, depths, {}, options), ValueError);
+  EXPECT_THROW(TextureHead(fit.mesh, kHeadCentre, rig, images, hair, depths, {person.begin(), person.begin() + 2}, options), ValueError);
 }
 
 }  // namespace

@@ -59,6 +59,7 @@ struct FrameSampler {
   const std::vector<cv::Mat>& images;
   const std::vector<cv::Mat>& hair;
   const std::vector<cv::Mat>& depths;
+  const std::vector<cv::Mat>& person;
   const HeadTextureOptions& options;
   std::vector<std::size_t> cameras;
   std::vector<Vec3> centres;
@@ -81,6 +82,7 @@ struct FrameSampler {
         const float d = depths[c].at<float>(std::min(y, depths[c].rows - 1), std::min(x, depths[c].cols - 1));
         if (d > 0 && uvz[2] > d + options.depth_tolerance) continue;  // Behind what the frame saw there.
       }
+      if (!person.empty() && !person[c].empty() && person[c].at<std::uint8_t>(std::min(y, person[c].rows - 1), std::min(x, person[c].cols - 1)) == 0) continue;
       if (!hair.empty() && !hair[c].empty() && hair[c].at<float>(std::min(y, hair[c].rows - 1), std::min(x, hair[c].cols - 1)) > options.max_hair_probability)
         continue;
       const double fx = u - x, fy = v - y;
@@ -105,15 +107,20 @@ struct FrameSampler {
 }  // namespace
 
 HeadTexture TextureHead(const TriangleMesh& mesh, const std::array<double, 3>& centre, const CameraRig& rig, const std::vector<cv::Mat>& images,
-                        const std::vector<cv::Mat>& hair, const std::vector<cv::Mat>& depths, const HeadTextureOptions& options) {
+                        const std::vector<cv::Mat>& hair, const std::vector<cv::Mat>& depths, const std::vector<cv::Mat>& person,
+                        const HeadTextureOptions& options) {
   options.Check();
   const Stopwatch clock;
   if (images.size() != rig.frames.size()) throw ValueError("head texture: " + std::to_string(images.size()) + " images for " + std::to_string(rig.frames.size()) + " cameras");
   if (!hair.empty() && hair.size() != rig.frames.size()) throw ValueError("head texture: hair maps do not match the cameras");
   if (!depths.empty() && depths.size() != rig.frames.size()) throw ValueError("head texture: depth maps do not match the cameras");
+  if (!person.empty() && person.size() != rig.frames.size()) throw ValueError("head texture: person masks do not match the cameras");
+  for (std::size_t c = 0; c < person.size(); ++c)
+    if (!person[c].empty() && (person[c].type() != CV_8U || person[c].size() != images[c].size()))
+      throw ValueError("head texture: person mask " + std::to_string(c) + " is not an 8-bit mask of its frame's size");
   if (mesh.num_faces() == 0) throw ValueError("head texture: the mesh has no faces");
   HeadTexture out;
-  FrameSampler sampler{rig, images, hair, depths, options, {}, {}, std::vector<float>(256)};
+  FrameSampler sampler{rig, images, hair, depths, person, options, {}, {}, std::vector<float>(256)};
   for (int i = 0; i < 256; ++i) sampler.linear[std::size_t(i)] = SrgbToLinear(float(i) / 255.0f);
   for (std::size_t c = 0; c < rig.frames.size(); c += std::size_t(options.frame_step)) {
     if (images[c].empty() || images[c].type() != CV_8UC3) continue;

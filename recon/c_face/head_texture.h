@@ -1,7 +1,7 @@
 // Part C of the paper ("Face Model"), second step: the fitted head's texture from the frames
 // (issue 19). A cylindrical atlas about the head's vertical axis (u: azimuth, the seam at the
 // back; v: height); each texel takes the colour of the frames that see its point (facing the
-// camera, in front of the depth map, not hair), averaged in linear RGB with weights that fall
+// camera, in front of the depth map, on the person, not hair), averaged in linear RGB with weights that fall
 // with the angle to the surface normal, so that the frames blend without seams; texels no frame
 // sees take the mean skin colour, as in the paper.
 #pragma once
@@ -50,11 +50,14 @@ struct HeadTexture {
 };
 
 /// Textures `mesh` (head frame) from the frames of `rig`: `images` (BGR), `hair` (CV_32F hair
-/// probability, or empty: none) and `depths` (CV_32F camera depth, metres, 0: none) per camera.
+/// probability, or empty: none), `depths` (CV_32F camera depth, metres, 0: none) and `person`
+/// (CV_8U, 0 off the person: the background where the generic head is wider than the person's;
+/// or empty: none) per camera.
 /// `centre` is the head's centre (the cylinder's axis is vertical through it). Throws ValueError
 /// on sizes that do not match.
 HeadTexture TextureHead(const TriangleMesh& mesh, const std::array<double, 3>& centre, const CameraRig& rig, const std::vector<cv::Mat>& images,
-                        const std::vector<cv::Mat>& hair, const std::vector<cv::Mat>& depths, const HeadTextureOptions& options);
+                        const std::vector<cv::Mat>& hair, const std::vector<cv::Mat>& depths, const std::vector<cv::Mat>& person,
+                        const HeadTextureOptions& options);
 
 /// Writes FOLDER/head.obj (with its texture coordinates and `mtllib head.mtl`), head.mtl,
 /// head_texture.png and head.ply (binary, with the vertex colours), each atomically.
