@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
       std::snprintf(head, sizeof head, "%.1f (%.1f) -> %.1f (%.1f)", a.generic_head.mean_mm, a.generic_head.p95_mm, a.run_head.mean_mm, a.run_head.p95_mm);
       std::snprintf(deg, sizeof deg, "%.2f -> %.2f", a.frame_rotation_deg, a.fitted_rotation_deg);
       std::snprintf(mm, sizeof mm, "%.1f -> %.1f", a.frame_position_mm, a.fitted_position_mm);
-      std::printf("%-28s %-26s %-26s %-20s %-20s%s\n", std::filesystem::path(argv[i]).filename().c_str(), face, head, deg, mm, a.fitted ? "" : "  (not fitted)");
+      std::printf("%-28s %-26s %-26s %-20s %-20s hair inside the head %.2f%% (%.2f%% by 2 mm)%s\n", std::filesystem::path(argv[i]).filename().c_str(), face, head,
+                  deg, mm, 100 * a.hair_inside_fraction, 100 * a.hair_inside_2mm_fraction, a.fitted ? "" : "  (not fitted)");
       const double v[8] = {a.generic_face.mean_mm, a.run_face.mean_mm, a.generic_head.mean_mm, a.run_head.mean_mm, a.frame_rotation_deg, a.fitted_rotation_deg,
                            a.frame_position_mm, a.fitted_position_mm};
       for (int k = 0; k < 8; ++k) sums[k] += v[k];

@@ -42,7 +42,7 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
       result.face = RunFaceModel(head, *result.strands_2d, options.face, runner);
       HairStrandsOptions hair_options = options.hair_strands;
       hair_options.write_generic_head = !result.face.fit;  // The fitted head is written instead.
-      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, hair_options, runner);
+      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, hair_options, runner, result.face.fit ? &*result.face.fit : nullptr);
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());

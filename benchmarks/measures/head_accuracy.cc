@@ -14,6 +14,7 @@
 #include "formats/camera_geometry.h"
 #include "formats/cameras.h"
 #include "formats/mesh.h"
+#include "formats/strand_formats.h"
 #include "recon/a_head_shape/head_alignment.h"
 #include "recon/d_hair_strands/surface_queries.h"
 #include "synth/procedural_head.h"
@@ -106,6 +107,23 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadF
   }
   const TriangleMesh run_head = fit ? fit->mesh : ReadTriangleMesh(run / "head.ply");
   Score(run_head, align, truth_surface, face_centre, chin_y, &a.run_face, &a.run_head);
+
+  // The output hair against the run's head: a vertex is inside when it lies behind the closest
+  // face (the head is closed and its faces wind outwards).
+  if (fs::exists(run / "hair.hair")) {
+    const HairModel hair = ReadHairModel(run / "hair.hair");
+    const ClosestSurfacePoint run_surface(run_head);
+    std::size_t inside = 0, deep = 0;
+    for (std::size_t v = 0; v < hair.num_points(); ++v) {
+      const Vec3 p{hair.points[3 * v], hair.points[3 * v + 1], hair.points[3 * v + 2]};
+      const ClosestSurfacePoint::Hit hit = run_surface.Closest(p);
+      if (Dot(Sub(p, hit.point), hit.face_normal) < 0) {
+        ++inside;
+        deep += hit.distance >= 0.002;
+      }
+    }
+    if (hair.num_points() > 0) a.hair_inside_fraction = double(inside) / double(hair.num_points()), a.hair_inside_2mm_fraction = double(deep) / double(hair.num_points());
+  }
 
   // The head frame: the truth's head sits at the canonical pose, so `align` itself is the
   // estimate's error (its rotation, and where it takes the head centre); with the fit, the head

@@ -26,6 +26,11 @@ struct HeadAccuracy {
   double frame_rotation_deg = 0, frame_position_mm = 0;
   double fitted_rotation_deg = 0, fitted_position_mm = 0;
   double alignment_scale = 1;
+  /// Of the run's output hair (hair.hair), the vertices inside the run's head (head.ply): the
+  /// hair grows from the generic head's scalp, so where the fitted head is larger it pokes in.
+  double hair_inside_fraction = 0;
+  /// The same, 2 mm or more inside.
+  double hair_inside_2mm_fraction = 0;
 };
 
 /// `scene`: a `hairrecon render` folder with truth/head.ply and truth/landmarks.json; `run`: its

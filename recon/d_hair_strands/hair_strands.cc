@@ -10,6 +10,7 @@
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
 #include "recon/d_hair_strands/hair_hull.h"
+#include "recon/d_hair_strands/surface_queries.h"
 #include "recon/stage_runner.h"
 
 namespace hair {
@@ -77,7 +78,7 @@ void WriteHairFiles(const HairModel& hair, const fs::path& output, const std::st
 }  // namespace
 
 HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const fs::path& index_path, const HairStrandsOptions& options,
-                                 StageRunner& runner) {
+                                 StageRunner& runner, const HeadFit* fitted_head) {
   options.Check();
   const fs::path& output = runner.folder();
   const CameraRig& rig = head.alignment.cameras;
@@ -173,7 +174,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   const OrientationFieldReport& f = r.field->report();
                   const ProceduralHead generic = BuildProceduralHead(ProceduralHeadOptions());
                   const Vec3 shift = d.hair_shift;
-                  const HeadSurface head_surface = HeadSurfaceOf(*generic.distance, shift);
+                  // The fitted head where part C made one: the strands keep out of it.
+                  const HeadSurface head_surface = fitted_head ? HeadSurfaceOf(*fitted_head->head.distance, fitted_head->pose) : HeadSurfaceOf(*generic.distance, shift);
                   json regrowth_report = {{"field", {{"dims", r.field->dims()}, {"voxel_m", r.field->voxel_size()}, {"strand_voxels", f.strand_voxels},
                                                      {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
                                                      {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};
@@ -192,7 +194,21 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   }
                   std::vector<float> roots = generic.roots;
                   for (std::size_t i = 0; i < roots.size(); ++i) roots[i] += float(shift[i % 3]);
-                  const std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic.root_normals, d.hair_undeformed, d.hair, options.regrowth);
+                  std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic.root_normals, d.hair_undeformed, d.hair, options.regrowth);
+                  if (fitted_head) {
+                    // The generic scalp's roots moved onto the fitted head: each to the closest
+                    // point of its surface, leaving along the surface's normal there.
+                    const ClosestSurfacePoint fitted_surface(fitted_head->mesh);
+                    double moved = 0;
+                    for (StrandRoot& root : scalp) {
+                      const ClosestSurfacePoint::Hit hit = fitted_surface.Closest(root.position);
+                      moved += hit.distance;
+                      root.position = hit.point;
+                      root.normal = head_surface.normal(hit.point);
+                    }
+                    regrowth_report["roots_moved_to_fitted_head_mean_m"] = scalp.empty() ? 0.0 : moved / double(scalp.size());
+                  }
+                  regrowth_report["head"] = fitted_head ? "fitted" : "generic";
                   RegrowthReport regrown;
                   HairModel grown = GrowStrands(*r.field, scalp, d.hair, head_surface, options.regrowth, &regrown);
                   regrowth_report["regrown"] = strands_json(regrown, grown);

@@ -10,8 +10,8 @@
 //               retrieved style is the output.
 //   regrowth    the local deformation: an orientation field from the deformed strands and the
 //               query strands (orientation_field.h), and the output strands grown through it
-//               from the generic head's scalp roots (regrowth.h; `--no-regrow`: the deformed
-//               strands are the output).
+//               from the scalp roots (regrowth.h; `--no-regrow`: the deformed strands are the
+//               output): the generic head's, moved onto part C's fitted head where it was fitted.
 // Output folder, beside parts A and B (written last):
 //   hair_hull.ply                   X_h
 //   query_strands.ply               the 3D query strands (root to tip)
@@ -40,6 +40,7 @@
 #include "formats/mesh.h"
 #include "recon/a_head_shape/head_shape.h"
 #include "recon/b_strands_2d/images_to_strands_2d.h"
+#include "recon/c_face/head_fit.h"
 #include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
 #include "recon/d_hair_strands/orientation_field.h"
@@ -97,9 +98,10 @@ struct HairStrandsResult {
 extern const std::vector<std::string> kHairStrandsResults;
 
 /// Runs part D on parts A and B with `runner` (current section). `index` empty: no retrieval.
-/// Throws ValueError (no strands, no style passes the pruning), IoError / FormatError (index,
-/// style file).
+/// `fitted_head` (part C's, or null): the regrowth grows from its scalp and keeps out of it
+/// (null: the generic head's). Throws ValueError (no strands, no style passes the pruning),
+/// IoError / FormatError (index, style file).
 HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const std::filesystem::path& index,
-                                 const HairStrandsOptions& options, StageRunner& runner);
+                                 const HairStrandsOptions& options, StageRunner& runner, const HeadFit* fitted_head = nullptr);
 
 }  // namespace hair

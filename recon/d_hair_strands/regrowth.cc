@@ -219,6 +219,28 @@ HeadSurface HeadSurfaceOf(const HeadDistance& head, const Vec3& shift) {
   return surface;
 }
 
+HeadSurface HeadSurfaceOf(const HeadDistance& head, const Similarity& pose) {
+  // p = s R q + t, so q = R^T (p - t) / s, and a canonical distance d is s d in the head frame.
+  auto canonical = [pose](const Vec3& p) {
+    const Vec3 d = Sub(p, Vec3{pose.translation[0], pose.translation[1], pose.translation[2]});
+    std::array<float, 3> q{};
+    for (int c = 0; c < 3; ++c)
+      q[std::size_t(c)] = float((pose.rotation[std::size_t(c)] * d[0] + pose.rotation[std::size_t(3 + c)] * d[1] + pose.rotation[std::size_t(6 + c)] * d[2]) / pose.scale);
+    return q;
+  };
+  const Vec3 centre = pose.Apply(kHeadCentre);
+  HeadSurface surface;
+  surface.distance = [&head, pose, canonical](const Vec3& p) { return pose.scale * double(head.Distance(canonical(p).data())); };
+  surface.normal = [&head, pose, canonical, centre](const Vec3& p) {
+    float n[3];
+    head.Normal(canonical(p).data(), n);
+    Vec3 normal{};
+    for (int r = 0; r < 3; ++r) normal[std::size_t(r)] = pose.rotation[std::size_t(3 * r)] * n[0] + pose.rotation[std::size_t(3 * r + 1)] * n[1] + pose.rotation[std::size_t(3 * r + 2)] * n[2];
+    return Norm(normal) > 0.5 ? Normalized(normal) : Normalized(Sub(p, centre));
+  };
+  return surface;
+}
+
 std::vector<StrandRoot> RootsOfStrands(const HairModel& strands) {
   std::vector<StrandRoot> roots;
   for (std::size_t s = 0; s < strands.num_strands(); ++s) {

@@ -21,6 +21,7 @@
 
 #include "formats/hair_model.h"
 #include "formats/vec3.h"
+#include "recon/a_head_shape/head_alignment.h"
 #include "recon/d_hair_strands/orientation_field.h"
 
 namespace hair {
@@ -76,6 +77,10 @@ class HeadDistance;
 /// where its gradient vanishes, the normal points outward from the head's centre. `head` must
 /// outlive the result.
 HeadSurface HeadSurfaceOf(const HeadDistance& head, const Vec3& shift = {0, 0, 0});
+
+/// `head` (a level set in its canonical frame) placed by the similarity `pose` (part C's fitted
+/// head): distances scale with it, normals turn with it. `head` must outlive the result.
+HeadSurface HeadSurfaceOf(const HeadDistance& head, const Similarity& pose);
 
 struct RegrowthReport {
   std::size_t roots = 0, grown = 0;
