@@ -8,8 +8,8 @@
 //   head.ply                             the same with vertex colours
 //   landmarks.json                       the fitted head's 66 landmarks and the triangulated ones
 //   scalp_roots.ply                      its 10,000 scalp roots with their normals (oriented points)
-// Not yet: the non-rigid fit to the hull's skin and the depth maps, the refined head frame, and
-// the regrowth from this scalp (the regrowth uses the generic head's).
+// Part D's regrowth grows the hair from this head's scalp. Not yet: the non-rigid fit to the
+// hull's skin and the depth maps, and the refined head frame.
 #pragma once
 
 #include <optional>
