@@ -84,6 +84,12 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
   const CameraRig& rig = head.alignment.cameras;
   json& report = runner.Report();
   HairStrandsResult r;
+  // The generic head (about 0.4 s to build), built once for the stages that need it.
+  std::optional<ProceduralHead> generic_head;
+  auto generic = [&]() -> const ProceduralHead& {
+    if (!generic_head) generic_head = BuildProceduralHead(ProceduralHeadOptions());
+    return *generic_head;
+  };
 
   // 1. X_h, the rough hair shape, and whether the frames cut it off below.
   runner.Run({"hair hull", {{"visibility_tolerance", options.visibility_tolerance}}, {}, [&] {
@@ -144,10 +150,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     } else {
       runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
-                    std::optional<ProceduralHead> generic_head;
-                    if (options.deformation.head_clearance >= 0) generic_head = BuildProceduralHead(ProceduralHeadOptions());
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
-                                                          generic_head ? generic_head->distance.get() : nullptr, runner.callbacks().progress);
+                                                          options.deformation.head_clearance >= 0 ? generic().distance.get() : nullptr, runner.callbacks().progress);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     r.head_shift = d.hair_shift;
@@ -172,10 +176,10 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                   const HairDeformationResult& d = *r.deformation;
                   r.field.emplace(d.hair, r.query, options.field);
                   const OrientationFieldReport& f = r.field->report();
-                  const ProceduralHead generic = BuildProceduralHead(ProceduralHeadOptions());
+                  const ProceduralHead& generic_scalp = generic();
                   const Vec3 shift = d.hair_shift;
                   // The fitted head where part C made one: the strands keep out of it.
-                  const HeadSurface head_surface = fitted_head ? HeadSurfaceOf(*fitted_head->head.distance, fitted_head->pose) : HeadSurfaceOf(*generic.distance, shift);
+                  const HeadSurface head_surface = fitted_head ? HeadSurfaceOf(*fitted_head->head.distance, fitted_head->pose) : HeadSurfaceOf(*generic_scalp.distance, shift);
                   json regrowth_report = {{"field", {{"dims", r.field->dims()}, {"voxel_m", r.field->voxel_size()}, {"strand_voxels", f.strand_voxels},
                                                      {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
                                                      {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};
@@ -192,9 +196,9 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     r.local = GrowStrands(*r.field, RootsOfStrands(d.hair), d.hair, head_surface, options.regrowth, &local);
                     regrowth_report["local"] = strands_json(local, r.local);
                   }
-                  std::vector<float> roots = generic.roots;
+                  std::vector<float> roots = generic_scalp.roots;
                   for (std::size_t i = 0; i < roots.size(); ++i) roots[i] += float(shift[i % 3]);
-                  std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic.root_normals, d.hair_undeformed, d.hair, options.regrowth);
+                  std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic_scalp.root_normals, d.hair_undeformed, d.hair, options.regrowth);
                   if (fitted_head) {
                     // The generic scalp's roots moved onto the fitted head: each to the closest
                     // point of its surface, leaving along the surface's normal there.
@@ -252,12 +256,12 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
   if (!r.best.points.empty() && options.write_generic_head) {
     // The generic head the output hair grew on, where it sits, when part C did not fit the
     // person's: what the hair is drawn on in the report and in Blender.
-    TriangleMesh generic_head = BuildProceduralHead(ProceduralHeadOptions()).mesh;
-    for (std::size_t v = 0; v < generic_head.num_vertices(); ++v)
-      for (std::size_t k = 0; k < 3; ++k) generic_head.vertices[3 * v + k] += float(r.head_shift[k]);
-    WriteTriangleMesh(generic_head, output / "head.obj");
-    WriteTriangleMesh(generic_head, output / "head.ply");
-    report["head"] = {{"kind", "generic"}, {"shift_m", r.head_shift}, {"vertices", generic_head.num_vertices()}};
+    TriangleMesh placed = generic().mesh;
+    for (std::size_t v = 0; v < placed.num_vertices(); ++v)
+      for (std::size_t k = 0; k < 3; ++k) placed.vertices[3 * v + k] += float(r.head_shift[k]);
+    WriteTriangleMesh(placed, output / "head.obj");
+    WriteTriangleMesh(placed, output / "head.ply");
+    report["head"] = {{"kind", "generic"}, {"shift_m", r.head_shift}, {"vertices", placed.num_vertices()}};
   }
   if (!r.best.points.empty()) WriteHairFiles(r.best, output, "hair");
   return r;
