@@ -217,12 +217,18 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
   EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
-  // Part C: the generic head fitted to the triangulated landmarks comes closer to them than the
-  // generic head (measured 7.9 mm RMS against 10.0), and its texture sees a good part of it
-  // (measured 27%: the face and the sides; the scalp is under the hair).
+  // Part C: the generic head fitted to the triangulated landmarks and to the skin of the depth
+  // maps. The skin (measured 3,211 patches) ends closer to the refitted head than to the
+  // landmarks' fit (4.9 against 5.9 mm RMS); the landmarks, now one term of two, stay near the
+  // generic head's distance (measured 10.6 mm RMS against 10.0; the landmarks alone fit to 7.9).
+  // Its texture sees a good part of the head (measured 25%: the face and the sides; the scalp is
+  // under the hair).
   EXPECT_GT(ReadTriangleMesh(fs::path(out) / "head.obj").num_faces(), 10000u);
   ASSERT_TRUE(run["hair"].contains("head_fit")) << run["hair"].dump();
-  EXPECT_LT(run["hair"]["head_fit"]["rms_m"]["fitted"].get<double>(), run["hair"]["head_fit"]["rms_m"]["generic"].get<double>());
+  const json& head_fit = run["hair"]["head_fit"];
+  EXPECT_GT(head_fit["skin"]["points"].get<int>(), 1000);
+  EXPECT_LT(head_fit["skin"]["rms_m"]["refitted"].get<double>(), head_fit["skin"]["rms_m"]["landmark_fit"].get<double>());
+  EXPECT_LT(head_fit["rms_m"]["fitted"].get<double>(), 1.3 * head_fit["rms_m"]["generic"].get<double>());
   EXPECT_GT(run["hair"]["head_texture"]["seen_fraction"].get<double>(), 0.1);
   for (const char* name : {"head.mtl", "head_texture.png", "head.ply", "landmarks.json", "scalp_roots.ply"}) EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
   EXPECT_EQ(ReadJson(fs::path(out) / "landmarks.json")["fitted"].size(), 66u);

@@ -359,10 +359,14 @@ int RunRun(int argc, char** argv) {
     std::printf(" (--no-index: no retrieval)");
   }
   std::printf("; %.1f s in all\n", total);
-  if (run.face.fit)
-    std::printf("%s: the head fitted to %zu landmarks (%.1f mm RMS, the generic head %.1f mm), textured from %zu frames (%.0f%% of it seen): head.obj, head.ply\n",
-                output.c_str(), run.face.fit->landmarks_used, run.face.fit->rms_fitted * 1000, run.face.fit->rms_generic * 1000,
-                run.face.texture ? run.face.texture->frames_used : 0, run.face.texture ? 100 * run.face.texture->seen_fraction : 0.0);
+  if (run.face.fit) {
+    const HeadFit& f = *run.face.fit;
+    char skin[128] = "";
+    if (f.skin_points > 0) std::snprintf(skin, sizeof skin, " and %zu patches of skin in the depth maps (%.1f mm RMS)", f.skin_points, f.skin_rms_displaced * 1000);
+    std::printf("%s: the head fitted to %zu landmarks (%.1f mm RMS, the generic head %.1f mm)%s, textured from %zu frames (%.0f%% of it seen): head.obj, head.ply\n",
+                output.c_str(), f.landmarks_used, f.rms_fitted * 1000, f.rms_generic * 1000, skin, run.face.texture ? run.face.texture->frames_used : 0,
+                run.face.texture ? 100 * run.face.texture->seen_fraction : 0.0);
+  }
   if (index.empty() && !run.index.empty())
     std::printf("%s: styles from the default procedural index %s%s (--index for your own)\n", output.c_str(), run.index.c_str(),
                 run.default_index_made ? ", made by this run and kept for the next" : "");

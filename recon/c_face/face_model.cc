@@ -28,9 +28,23 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   const fs::path& output = runner.folder();
   json& report = runner.Report();
   const HeadAlignment& alignment = head.alignment;
+  // The person masks per camera (they are per kept frame), for the skin fit and the texture.
+  const CameraRig& rig = alignment.cameras;
+  std::vector<cv::Mat> person(rig.frames.size());
+  for (std::size_t c = 0; c < person.size(); ++c) {
+    const cv::Mat& mask = head.masks[head.camera_frame[c]];
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[c]);
+    if (!mask.empty() && mask.cols == k.width && mask.rows == k.height && mask.type() == CV_8U) person[c] = mask;
+  }
   runner.Run({"head fit", options.fit.ToJson(), {}, [&] {
+                SkinObservations skin;
+                skin.rig = &rig;
+                skin.depths = &head.depths;
+                skin.hair = &strands_2d.hair;
+                skin.person = &person;
+                skin.hull = &head.hull.mesh;
                 try {
-                  r.fit = FitHead(alignment.landmark_ids, alignment.landmarks, options.fit);
+                  r.fit = FitHead(alignment.landmark_ids, alignment.landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
                 } catch (const ValueError& e) {
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");
                   return;
@@ -41,18 +55,17 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
                                       {"shape", {{"width", f.shape.width}, {"height", f.shape.height}, {"depth", f.shape.depth}, {"forehead", f.shape.forehead},
                                                  {"jaw", f.shape.jaw}, {"chin", f.shape.chin}, {"neck", f.shape.neck}}},
                                       {"scale", f.pose.scale},
+                                      {"skin", {{"points", f.skin_points},
+                                                {"rms_m", {{"landmark_fit", f.skin_rms_landmark_fit}, {"refitted", f.skin_rms_refitted}, {"displaced", f.skin_rms_displaced}}},
+                                                {"signed_mean_m", f.skin_signed_mean},
+                                                {"displacement_m", {{"rms", f.displacement_rms}, {"max", f.displacement_max}}}}},
                                       {"iterations", f.iterations},
                                       {"seconds", {{"fit", f.seconds_fit}, {"build", f.seconds_build}}}};
               }, kAlwaysCompute});
   if (!r.fit) return r;
   runner.Run({"head texture", options.texture.ToJson(), {}, [&] {
-                const CameraRig& rig = alignment.cameras;
-                std::vector<cv::Mat> images(rig.frames.size()), person(rig.frames.size());
-                for (std::size_t c = 0; c < images.size(); ++c) {
-                  images[c] = head.images[head.camera_frame[c]];
-                  const cv::Mat& mask = head.masks[head.camera_frame[c]];
-                  if (!mask.empty() && mask.size() == images[c].size() && mask.type() == CV_8U) person[c] = mask;
-                }
+                std::vector<cv::Mat> images(rig.frames.size());
+                for (std::size_t c = 0; c < images.size(); ++c) images[c] = head.images[head.camera_frame[c]];
                 const std::array<double, 3> centre = r.fit->pose.Apply(kHeadCentre);
                 r.texture = TextureHead(r.fit->mesh, centre, rig, images, strands_2d.hair, head.depths, person, options.texture);
                 report["head_texture"] = {{"frames", r.texture->frames_used}, {"seen_fraction", r.texture->seen_fraction},

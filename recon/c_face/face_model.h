@@ -1,15 +1,17 @@
 // Part C of the paper ("Face Model", issue 19) as stages of `hairrecon run`, after part B's hair
 // masks (the texture leaves the hair out) and before part D:
 //   head fit      the generic head's similarity and shape factors fitted to stage A's
-//                 triangulated landmarks (head_fit.h), the head of that shape built and placed
+//                 triangulated landmarks, then again with the skin stage A's depth maps see
+//                 (head_fit.h), the head of that shape built and placed
 //   head texture  its cylindrical texture atlas from the frames (head_texture.h)
 // Output folder (written last, withdrawn at the start of stage B):
 //   head.obj head.mtl head_texture.png   the fitted head with its texture (head frame, metres)
 //   head.ply                             the same with vertex colours
 //   landmarks.json                       the fitted head's 66 landmarks and the triangulated ones
 //   scalp_roots.ply                      its 10,000 scalp roots with their normals (oriented points)
-// Part D's regrowth grows the hair from this head's scalp. Not yet: the non-rigid fit to the
-// hull's skin and the depth maps, and the refined head frame.
+// Part D's regrowth grows the hair from this head's scalp. The non-rigid displacement is built
+// but off (SkinFitOptions::non_rigid: the depth maps' biases on skin made it worse). Not yet: the
+// head frame refined by the fit, with the hair written in it.
 #pragma once
 
 #include <optional>

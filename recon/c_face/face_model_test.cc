@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <opencv2/core.hpp>
 
 #include "base/errors.h"
 #include "formats/camera_geometry.h"
+#include "recon/a_head_shape/depth_maps.h"
 #include "recon/c_face/head_fit.h"
 #include "recon/c_face/head_texture.h"
 
@@ -124,6 +126,160 @@ TEST(HeadFit, TooFewLandmarksIsAValueErrorNoisyOnesAreToleratedByTheLoss) {
   const auto centre = fit.pose.Apply(kHeadCentre);
   EXPECT_NEAR(fit.pose.scale, 1.0, 0.02);
   EXPECT_NEAR(centre[2], kHeadCentre[2], 0.004);
+}
+
+// The skin's second step: a head of another face shape (a narrower jaw, a longer chin, a flatter
+// forehead) seen by exact depth maps from a 120-degree arc, with landmarks biased as a
+// detector's are. The landmarks alone leave the face millimetres
+// off; with the skin it comes within a millimetre or so.
+struct SkinScene {
+  HeadShape shape;
+  Similarity pose;
+  CameraRig rig;
+  std::vector<cv::Mat> depths;
+  std::vector<int> ids;
+  std::vector<std::array<double, 3>> landmarks;
+};
+
+SkinScene MakeSkinScene(double yaw_degrees = 0, double pitch_degrees = 0) {
+  SkinScene s;
+  s.shape.jaw = 0.9, s.shape.chin = 1.1, s.shape.forehead = 0.9;
+  s.pose = MakePose(yaw_degrees, pitch_degrees, 1.03, {0.003, -0.002, 0.004});
+  ProceduralHeadOptions head_options;
+  head_options.shape = s.shape;
+  head_options.voxel_size = 0.004;
+  head_options.num_roots = 10;
+  TriangleMesh mesh = BuildProceduralHead(head_options).mesh;
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) {
+    const auto p = s.pose.Apply(std::array<double, 3>{mesh.vertices[3 * v], mesh.vertices[3 * v + 1], mesh.vertices[3 * v + 2]});
+    for (int k = 0; k < 3; ++k) mesh.vertices[3 * v + std::size_t(k)] = float(p[std::size_t(k)]);
+  }
+  s.rig.intrinsics = {240, 240, 320, 320, 119.5, 119.5};
+  for (int i = 0; i < 9; ++i) {
+    const double a = (-60.0 + 15.0 * i) * std::numbers::pi / 180;
+    CameraFrame frame;
+    frame.world_to_camera = LookAt({0.6 * std::sin(a), 1.70, 0.6 * std::cos(a)}, {0, 1.70, 0});
+    s.rig.frames.push_back(frame);
+  }
+  for (std::size_t c = 0; c < s.rig.frames.size(); ++c) s.depths.push_back(RenderMeshDepth(s.rig, c, mesh));
+  Observe(ProceduralHeadLandmarks(s.shape), s.pose, &s.ids, &s.landmarks);
+  // A detector's biases: the jaw line 8 mm wider than the face's outline, the inner face 5 mm in
+  // front of the skin, and 3 mm of scatter.
+  for (std::size_t i = 0; i < s.landmarks.size(); ++i) {
+    auto& l = s.landmarks[i];
+    if (s.ids[i] < 17) l[0] += l[0] > 0 ? 0.008 : -0.008;
+    else l[2] += 0.005;
+    for (int k = 0; k < 3; ++k) l[std::size_t(k)] += 0.003 * std::sin(1.7 * double(i) + 2.1 * k);
+  }
+  return s;
+}
+
+// Mean distance of the fitted mesh's face (in front of the ears, above the neck) to the truth.
+double FaceError(const HeadFit& fit, const SkinScene& s) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t v = 0; v < fit.mesh.num_vertices(); ++v) {
+    const std::array<double, 3> p{fit.mesh.vertices[3 * v], fit.mesh.vertices[3 * v + 1], fit.mesh.vertices[3 * v + 2]};
+    // Back to the truth's canonical frame: q = R^T (p - t) / s.
+    std::array<double, 3> q{};
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 3; ++j) q[std::size_t(k)] += s.pose.rotation[std::size_t(3 * j + k)] * (p[std::size_t(j)] - s.pose.translation[std::size_t(j)]);
+      q[std::size_t(k)] /= s.pose.scale;
+    }
+    if (q[2] < 0.04 || q[1] < 1.6) continue;
+    sum += std::abs(HeadImplicitDistance(s.shape, q.data())) * s.pose.scale;
+    ++n;
+  }
+  return n ? sum / n : 1.0;
+}
+
+TEST(HeadFit, TheSkinOfTheDepthMapsCorrectsNoisyLandmarksOnTheFace) {
+  const SkinScene s = MakeSkinScene();
+  HeadFitOptions options;
+  options.num_roots = 200;
+  options.voxel_size = 0.004;
+  SkinObservations skin;
+  skin.rig = &s.rig;
+  skin.depths = &s.depths;
+  const HeadFit landmarks_only = FitHead(s.ids, s.landmarks, options);
+  const HeadFit fit = FitHead(s.ids, s.landmarks, options, &skin);
+  // Measured: 4.3 mm from the landmarks alone, 1.5 mm with the skin (4,600 cells; their RMS to
+  // the head 4.6 -> 1.5 mm; the overall width stays as the widened jaw line put it).
+  EXPECT_EQ(landmarks_only.skin_points, 0u);
+  EXPECT_GT(fit.skin_points, 1000u);
+  EXPECT_EQ(fit.skin_cloud.size(), fit.skin_points);
+  EXPECT_GT(FaceError(landmarks_only, s), 0.002);
+  EXPECT_LT(FaceError(fit, s), 0.5 * FaceError(landmarks_only, s));
+  EXPECT_LT(FaceError(fit, s), 0.0025);
+  EXPECT_LT(fit.skin_rms_refitted, 0.6 * fit.skin_rms_landmark_fit);
+  EXPECT_NEAR(fit.pose.scale, 1.03, 0.02);
+  // The non-rigid displacement takes what the factors cannot: exact depth brings the face within
+  // a fraction of a millimetre (measured 0.16 mm, the skin's residual 1.5 -> 0.2 mm).
+  options.skin.non_rigid = true;
+  const HeadFit displaced = FitHead(s.ids, s.landmarks, options, &skin);
+  EXPECT_GT(displaced.displacement_max, 0.0);
+  EXPECT_LE(displaced.displacement_max, options.skin.max_displacement);
+  EXPECT_LT(displaced.skin_rms_displaced, 0.5 * displaced.skin_rms_refitted);
+  EXPECT_LT(FaceError(displaced, s), 0.5 * FaceError(fit, s));
+}
+
+// Stage A's frame 5 degrees off the head's (yaw and pitch): the landmark fit keeps that rotation
+// (HeadFitOptions::fit_rotation is off), the skin turns the head back.
+TEST(HeadFit, TheSkinRefitsTheRotationTheLandmarksKeep) {
+  const SkinScene s = MakeSkinScene(4, -3);
+  HeadFitOptions options;
+  options.num_roots = 100;
+  options.voxel_size = 0.004;
+  SkinObservations skin;
+  skin.rig = &s.rig;
+  skin.depths = &s.depths;
+  const HeadFit landmarks_only = FitHead(s.ids, s.landmarks, options);
+  const HeadFit fit = FitHead(s.ids, s.landmarks, options, &skin);
+  const auto angle = [&](const Similarity& pose) {
+    // The angle between the fit's rotation and the truth's: acos((trace(R_fit^T R_true) - 1) / 2).
+    double trace = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) trace += pose.rotation[std::size_t(3 * r + c)] * s.pose.rotation[std::size_t(3 * r + c)];
+    return std::acos(std::clamp((trace - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
+  };
+  EXPECT_NEAR(angle(landmarks_only.pose), 5.0, 0.2);
+  // Measured 0.43 degrees; the face 1.3 mm from the truth, against 6.5 mm.
+  EXPECT_LT(angle(fit.pose), 1.5);
+  EXPECT_LT(FaceError(fit, s), 0.5 * FaceError(landmarks_only, s));
+  options.skin.refit_rotation = false;
+  EXPECT_NEAR(angle(FitHead(s.ids, s.landmarks, options, &skin).pose), 5.0, 0.2);
+}
+
+TEST(HeadFit, NoSkinOrMismatchedMapsLeaveTheLandmarkFitOrSayWhatIsWrong) {
+  const SkinScene s = MakeSkinScene();
+  HeadFitOptions options;
+  options.num_roots = 100;
+  options.voxel_size = 0.005;
+  const HeadFit landmarks_only = FitHead(s.ids, s.landmarks, options);
+  // Depth maps that see nothing (all hair, or all empty): the landmark fit, unchanged.
+  std::vector<cv::Mat> hair;
+  for (const cv::Mat& d : s.depths) hair.emplace_back(d.size(), CV_32F, cv::Scalar(1.0f));
+  SkinObservations skin;
+  skin.rig = &s.rig;
+  skin.depths = &s.depths;
+  skin.hair = &hair;
+  const HeadFit all_hair = FitHead(s.ids, s.landmarks, options, &skin);
+  EXPECT_EQ(all_hair.skin_points, 0u);
+  EXPECT_DOUBLE_EQ(all_hair.pose.scale, landmarks_only.pose.scale);
+  const std::vector<cv::Mat> empty(s.depths.size());
+  skin.hair = nullptr;
+  skin.depths = &empty;
+  EXPECT_EQ(FitHead(s.ids, s.landmarks, options, &skin).skin_points, 0u);
+  // Maps of another size, or fewer than the cameras: a ValueError that says so.
+  std::vector<cv::Mat> small;
+  for (const cv::Mat& d : s.depths) small.emplace_back(d.rows / 2, d.cols / 2, CV_32F, cv::Scalar(0.6f));
+  skin.depths = &small;
+  EXPECT_THROW(FitHead(s.ids, s.landmarks, options, &skin), ValueError);
+  const std::vector<cv::Mat> few(s.depths.begin(), s.depths.begin() + 3);
+  skin.depths = &few;
+  EXPECT_THROW(FitHead(s.ids, s.landmarks, options, &skin), ValueError);
+  options.skin.cell = 0;
+  EXPECT_THROW(options.Check(), ValueError);
 }
 
 // Cameras all round a mesh, each frame one flat colour: every seen texel takes that colour, hair

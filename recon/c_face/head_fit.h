@@ -5,19 +5,97 @@
 // fitted to the landmarks stage A triangulated, by Ceres (numeric derivatives through the
 // landmarks' placement on the head's implicit surface; a Huber loss on each landmark's distance;
 // a prior that keeps each factor near 1, since 49 points on the front of a face say little about
-// the back of the head). The head of the fitted shape is then built and placed.
+// the back of the head). Where the frames' depth maps are given, a second step: the skin they see
+// (face, ears, neck: the person and not hair, facing the camera) as points near that head, the
+// rotation, scale, position and the face's shape factors fitted again to the landmarks and those
+// points together; optionally (off by default, see SkinFitOptions::non_rigid) a non-rigid displacement
+// along the surface normal (a smooth field of radial basis functions, landmarks as constraints,
+// zero where nothing is seen) towards the points. The head of the fitted shape is then built,
+// placed and displaced.
 #pragma once
 
 #include <array>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
+#include <opencv2/core.hpp>
+
+#include "formats/cameras.h"
 
 #include "formats/mesh.h"
 #include "recon/a_head_shape/head_alignment.h"
 #include "synth/procedural_head.h"
 
 namespace hair {
+
+/// The fit's second step: the skin the depth maps see.
+struct SkinFitOptions {
+  bool enabled = true;
+  /// Every n-th camera, every n-th pixel of its rows and columns.
+  int frame_step = 2;
+  int pixel_step = 3;
+  /// A pixel whose hair probability is above this is not skin.
+  float max_hair_probability = 0.3f;
+  /// A depth point counts when it lies within this of the landmark fit's head, metres, and the
+  /// head's normal there faces the camera by at least this cosine (grazing depth is poor).
+  double max_distance = 0.015;
+  double min_facing = 0.4;
+  /// The points are averaged per cube of this side, metres, so that each stands for one patch of
+  /// skin (neighbouring pixels and frames see the same patch: they are not independent).
+  double cell = 0.005;
+  /// At least this many cells, or the step is skipped with the landmark fit kept.
+  int min_points = 100;
+  /// A point's distance noise, metres (the landmarks': 8 mm, see shape_prior): each point weighs
+  /// (0.008 / point_sigma)^2 landmarks. Huber loss beyond robust_scale.
+  double point_sigma = 0.004;
+  double robust_scale = 0.004;
+  /// With the skin, the head's overall width, height and depth are fitted again as well. Off: they
+  /// stay as the landmarks put them, and the skin refits the similarity and the face's factors
+  /// (forehead, jaw, chin, neck). The skin is the front and sides of the face and the neck; refitting the
+  /// overall factors to it extrapolates the back of the head (measured, benchmarks/RESULTS.md:
+  /// the whole head 6.3 -> 7.6 mm on the heads set, where holding them gives 6.1).
+  bool refit_overall_shape = false;
+  /// With the skin, the scale is fitted again as well (false: it stays as the landmarks put it).
+  bool refit_scale = true;
+  /// With the skin, the rotation is fitted as well, although HeadFitOptions::fit_rotation keeps it
+  /// from the landmarks alone: thousands of skin patches over the face and its sides hold the
+  /// rotation where 40 to 49 biased landmarks tilt it (measured, benchmarks/RESULTS.md: the head
+  /// frame's rotation error 3.9 -> 1.9 degrees on the benchmark, 2.4 -> 1.2 on the heads set).
+  bool refit_rotation = true;
+  /// The points' errors are correlated over the skin (a depth map's bias is smooth), so together
+  /// they count as at most this many independent points: each point's weight is scaled by
+  /// sqrt(effective_points / points) when there are more.
+  double effective_points = 100;
+  /// Where a depth map is the hull's own depth within this, metres, the photo-consistency did not
+  /// confirm it: the hull only bounds the surface from outside, and the pixel is left out.
+  double hull_tolerance = 0.0005;
+  /// The non-rigid displacement: Gaussian radial basis functions of this radius, metres, centred
+  /// on the head's surface at this spacing; a zero-mean prior on each of `displacement_sigma`
+  /// metres keeps the unseen head where the parametric fit put it; never more than
+  /// max_displacement. Off by default: the depth maps' errors on skin are smooth biases of 2 to
+  /// 8 mm (measured against the renderer's truth), which the displacement follows; it made the
+  /// face worse on both scene sets (2.6 -> 3.0 and 2.4 -> 3.0 mm).
+  bool non_rigid = false;
+  double rbf_spacing = 0.02;
+  double rbf_radius = 0.02;
+  double displacement_sigma = 0.004;
+  double max_displacement = 0.015;
+
+  void Check() const;
+  nlohmann::json ToJson() const;
+};
+
+/// What the frames see of the skin, per camera of `rig`: depth maps (CV_32F camera z, metres, 0:
+/// none), hair probabilities (CV_32F, or empty: none) and person masks (CV_8U, 0 off the person,
+/// or empty: none). The vectors are empty or one per camera.
+struct SkinObservations {
+  const CameraRig* rig = nullptr;
+  const std::vector<cv::Mat>* depths = nullptr;
+  const std::vector<cv::Mat>* hair = nullptr;
+  const std::vector<cv::Mat>* person = nullptr;
+  /// The visual hull (head frame), or none: then every depth pixel counts.
+  const TriangleMesh* hull = nullptr;
+};
 
 struct HeadFitOptions {
   /// Fit the 7 shape factors as well as the similarity (false: the similarity only).
@@ -42,6 +120,7 @@ struct HeadFitOptions {
   /// The fitted head's mesh: level-set voxel, metres, and scalp roots.
   double voxel_size = 0.0025;
   int num_roots = 10'000;
+  SkinFitOptions skin;
 
   /// Throws ValueError on a value out of range.
   void Check() const;
@@ -60,12 +139,28 @@ struct HeadFit {
   /// head's (after), metres; and the fit's iterations.
   double rms_generic = 0, rms_fitted = 0;
   int iterations = 0;
+  /// The second step: the skin points (cells) used; their RMS distance to the landmark fit's head,
+  /// to the refitted parametric head and to the displaced head, metres; their mean signed
+  /// distance to the refitted head (positive: outside, as the hull's depth would be); the
+  /// displacement's RMS and largest size over the mesh, metres.
+  std::size_t skin_points = 0;
+  std::vector<std::array<double, 3>> skin_cloud;  // Those points (head frame).
+  double skin_rms_landmark_fit = 0, skin_rms_refitted = 0, skin_rms_displaced = 0, skin_signed_mean = 0;
+  double displacement_rms = 0, displacement_max = 0;
   double seconds_fit = 0, seconds_build = 0;
 };
 
-/// Fits the generic head to `landmarks` (dlib numbers `ids`, head frame, metres). Throws
-/// ValueError with fewer than 6 landmarks that the generic head has.
-HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options);
+/// Fits the generic head to `landmarks` (dlib numbers `ids`, head frame, metres) and, where
+/// `skin` is given and options.skin.enabled, to the skin its depth maps see. Throws ValueError
+/// with fewer than 6 landmarks that the generic head has, or on observations whose sizes do not
+/// match the rig; too little skin is no error (HeadFit::skin_points says how much was used).
+HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                const SkinObservations* skin = nullptr);
+
+/// The skin points of `skin` near the head of `shape` placed by `pose` (the fit's second step's
+/// data, for tests and measures): cell means, head frame, metres.
+std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin, const HeadShape& shape, const Similarity& pose,
+                                                    const SkinFitOptions& options);
 
 /// The generic head's landmark positions moved by `pose` (for the fit and its tests).
 std::vector<std::array<double, 3>> PlacedLandmarks(const std::vector<Landmark>& canonical, const Similarity& pose);

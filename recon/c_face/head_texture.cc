@@ -315,4 +315,18 @@ void WriteTexturedHead(const TriangleMesh& mesh, const HeadTexture& texture, con
   WriteFileAtomically(folder / "head.ply", ply);
 }
 
+std::vector<std::uint8_t> ReadHeadVertexColours(const std::filesystem::path& path, std::size_t vertices) {
+  const std::vector<std::uint8_t> bytes = ReadFileBytes(path);
+  const std::string text(bytes.begin(), bytes.begin() + std::min<std::size_t>(bytes.size(), 1024));
+  const std::string layout = "format binary_little_endian 1.0\ncomment hair-toolkit fitted head\nelement vertex " + std::to_string(vertices) +
+                             "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
+  const std::size_t header_end = text.find("end_header\n");
+  if (text.rfind("ply\n", 0) != 0 || text.find(layout) != 4 || header_end == std::string::npos) return {};
+  const std::size_t body = header_end + 11;
+  if (bytes.size() < body + 15 * vertices) return {};
+  std::vector<std::uint8_t> colours(3 * vertices);
+  for (std::size_t v = 0; v < vertices; ++v) std::copy_n(bytes.begin() + std::ptrdiff_t(body + 15 * v + 12), 3, colours.begin() + std::ptrdiff_t(3 * v));
+  return colours;
+}
+
 }  // namespace hair

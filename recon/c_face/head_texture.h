@@ -63,4 +63,9 @@ HeadTexture TextureHead(const TriangleMesh& mesh, const std::array<double, 3>& c
 /// head_texture.png and head.ply (binary, with the vertex colours), each atomically.
 void WriteTexturedHead(const TriangleMesh& mesh, const HeadTexture& texture, const std::filesystem::path& folder);
 
+/// The per-vertex sRGB colours (3 per vertex) of a head.ply as WriteTexturedHead writes it for a
+/// mesh of `vertices` vertices; empty for any other file (the generic head has none). Throws
+/// IoError when the file cannot be read.
+std::vector<std::uint8_t> ReadHeadVertexColours(const std::filesystem::path& path, std::size_t vertices);
+
 }  // namespace hair

@@ -23,6 +23,7 @@
 #include "formats/image_files.h"
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
+#include "recon/c_face/head_texture.h"
 #include "recon/report/report_viewer_js.h"
 #include "scenes/render.h"
 
@@ -120,23 +121,14 @@ json MeshLayer(const TriangleMesh& mesh) {
   return {{"positions", Base64Of(mesh.vertices)}, {"triangles", Base64Of(mesh.faces)}};
 }
 
-// The vertex colours of a head.ply as part C writes it (binary little-endian, float x y z then
-// uchar red green blue per vertex), as linear RGB; empty for any other layout (the generic head).
+// The vertex colours of part C's head.ply as linear RGB; empty for the generic head.
 std::vector<float> HeadVertexColours(const fs::path& path, std::size_t vertices) {
-  const std::vector<std::uint8_t> bytes = ReadFileBytes(path);
-  const std::string text(bytes.begin(), bytes.begin() + std::min<std::size_t>(bytes.size(), 1024));
-  const std::string layout = "format binary_little_endian 1.0\ncomment hair-toolkit fitted head\nelement vertex " + std::to_string(vertices) +
-                             "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
-  const std::size_t header_end = text.find("end_header\n");
-  if (text.rfind("ply\n", 0) != 0 || text.find(layout) != 4 || header_end == std::string::npos) return {};
-  const std::size_t body = header_end + 11;
-  if (bytes.size() < body + 15 * vertices) return {};
-  std::vector<float> colours(3 * vertices);
-  for (std::size_t v = 0; v < vertices; ++v)
-    for (int k = 0; k < 3; ++k) {
-      const float c = float(bytes[body + 15 * v + 12 + std::size_t(k)]) / 255.0f;
-      colours[3 * v + std::size_t(k)] = c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-    }
+  const std::vector<std::uint8_t> srgb = ReadHeadVertexColours(path, vertices);
+  std::vector<float> colours(srgb.size());
+  for (std::size_t i = 0; i < srgb.size(); ++i) {
+    const float c = float(srgb[i]) / 255.0f;
+    colours[i] = c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+  }
   return colours;
 }
 
