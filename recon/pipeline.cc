@@ -1,8 +1,38 @@
 #include "recon/pipeline.h"
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
 #include "base/errors.h"
+#include "formats/vec3.h"
 
 namespace hair {
+
+namespace {
+
+// Part A's result moved into another frame (the refined head frame): the cameras, the hull's
+// mesh, the landmarks and the depth maps (camera z, times the scale). The frames and masks are
+// shared, not copied.
+HeadShapeResult MovedHeadShape(const HeadShapeResult& head, const Similarity& move) {
+  HeadShapeResult moved = head;
+  moved.alignment.cameras = move.Apply(head.alignment.cameras);
+  move.ApplyTo(moved.hull.mesh);
+  for (auto& landmark : moved.alignment.landmarks) landmark = move.Apply(landmark);
+  for (std::size_t c = 0; c < head.depths.size(); ++c) {
+    cv::Mat scaled;  // A buffer of its own: the copy's Mat shares the original's pixels.
+    if (!head.depths[c].empty()) head.depths[c].convertTo(scaled, CV_32F, move.scale);
+    moved.depths[c] = scaled;
+  }
+  return moved;
+}
+
+double RotationDegrees(const Similarity& s) {
+  const double trace = s.rotation[0] + s.rotation[4] + s.rotation[8];
+  return std::acos(std::clamp((trace - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
+}
+
+}  // namespace
 
 void ReconstructionOptions::Check() const {
   head_shape.Check();
@@ -42,7 +72,19 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
       result.face = RunFaceModel(head, *result.strands_2d, options.face, runner);
       HairStrandsOptions hair_options = options.hair_strands;
       hair_options.write_generic_head = !result.face.fit;  // The fitted head is written instead.
-      result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, hair_options, runner, result.face.fit ? &*result.face.fit : nullptr);
+      if (result.face.fit && options.face.refine_head_frame) {
+        // Part D in the head frame the fitted head implies, its files moved back into stage A's.
+        const Similarity to_head_frame = ImpliedHeadFrame(*result.face.fit);
+        const Similarity into = to_head_frame.Inverse();
+        const HeadShapeResult refined = MovedHeadShape(head, into);
+        const HeadFit refined_fit = MovedHeadFit(*result.face.fit, into);
+        runner.Report()["refined_head_frame"] = {{"scale", to_head_frame.scale},
+                                                 {"rotation_deg", RotationDegrees(to_head_frame)},
+                                                 {"head_centre_shift_m", Norm(Sub(to_head_frame.Apply(kHeadCentre), kHeadCentre))}};
+        result.hair_strands = RunHairStrands(refined, *result.strands_2d, result.index, hair_options, runner, &refined_fit, &to_head_frame);
+      } else {
+        result.hair_strands = RunHairStrands(head, *result.strands_2d, result.index, hair_options, runner, result.face.fit ? &*result.face.fit : nullptr);
+      }
       runner.WriteReport();
     } catch (const std::exception& e) {
       runner.WriteFailure(e.what());

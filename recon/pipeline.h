@@ -9,6 +9,8 @@
 //     head fit -> head texture
 //   part D, 3D hair strands (recon/d_hair_strands/hair_strands.h), run.json's "hair":
 //     hair hull -> strands 3d -> retrieval -> deformation -> regrowth -> hair colour
+//     in the head frame part C's fitted head implies (ImpliedHeadFrame), its files moved back into
+//     stage A's head frame, which every file of the run shares
 //
 // and last report.html (recon/report/run_report.h), the run's files as one page.
 // A rerun loads the stages whose inputs did not

@@ -293,6 +293,17 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     }
   }
   EXPECT_NE(again.output.find("(reused)"), std::string::npos);
+  // Part C ran again in that run (the one before had none); run once more, its fit is read back
+  // from head_fit.json and the head is built again, the same to the byte.
+  const std::vector<std::uint8_t> head_before = ReadFileBytes(fs::path(out) / "head.ply");
+  const Result fit_again = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 --no-report -o " + out);
+  ASSERT_EQ(fit_again.exit_code, 0) << fit_again.output;
+  bool fit_reused = false;
+  const json fit_again_run = ReadJson(fs::path(out) / "run.json");
+  for (const json& stage : fit_again_run["hair"]["stages"])
+    if (stage["name"] == "head fit") fit_reused = stage["reused"].get<bool>();
+  EXPECT_TRUE(fit_reused) << fit_again_run.dump();
+  EXPECT_EQ(ReadFileBytes(fs::path(out) / "head.ply"), head_before);
   // Stage B on the reused stage A (depth loaded from its files) gives the X_h of the run that made
   // them (the query strands may differ: another index's styles vote on their directions).
   EXPECT_EQ(ReadFileBytes(fs::path(out) / "hair_hull.ply"), ReadFileBytes(fs::path(out2) / "hair_hull.ply"));

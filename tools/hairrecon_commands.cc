@@ -275,6 +275,8 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   bool no_head_fit = false;
   app.add_flag("--no-head-fit", no_head_fit, "No part C: the generic head, not one fitted to the face, is written under the hair");
+  bool stage_a_frame = false;
+  app.add_flag("--stage-a-frame", stage_a_frame, "Part D in stage A's head frame, not the one the fitted head refines");
   bool no_report = false, no_index = false;
   app.add_flag("--no-report", no_report, "No report.html (hairrecon report OUT writes it later)");
   app.add_flag("--no-index", no_index, "Without --index, no retrieval (the hair masks and strands only) instead of the default index");
@@ -287,6 +289,7 @@ int RunRun(int argc, char** argv) {
   run_options.report = !no_report;
   run_options.default_index = !no_index;
   run_options.face.enabled = !no_head_fit;
+  run_options.face.refine_head_frame = !stage_a_frame;
   options.depth_maps = !no_depth;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;

@@ -197,24 +197,27 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadF
   a.fitted_rotation_deg = a.frame_rotation_deg;
   a.fitted_position_mm = a.frame_position_mm;
   const nlohmann::json run_json = ReadJsonFile(run / "run.json");
-  // The head frame the fitted head implies: the similarity from the generic head's landmarks to
-  // the fitted head's (its pose and how its shape moved the face), from the refit or from the
-  // run's landmarks.json.
-  std::map<int, std::array<double, 3>> fitted;
+  // The head frame the fitted head implies (ImpliedHeadFrame), from the refit or from the run's
+  // landmarks.json.
+  std::optional<Similarity> implied;
   if (fit) {
-    for (const Landmark& l : fit->landmarks) fitted[l.dlib_index] = {l.position[0], l.position[1], l.position[2]};
+    implied = ImpliedHeadFrame(*fit);
   } else if (run_json.contains("hair") && run_json["hair"].contains("head_fit") && fs::exists(run / "landmarks.json")) {
+    HeadFit from_file;
     const nlohmann::json run_landmarks = ReadJsonFile(run / "landmarks.json");
-    for (const nlohmann::json& l : run_landmarks.at("fitted")) fitted[l.at("dlib_index").get<int>()] = l.at("position").get<std::array<double, 3>>();
+    for (const nlohmann::json& l : run_landmarks.at("fitted")) {
+      Landmark landmark;
+      landmark.dlib_index = l.at("dlib_index").get<int>();
+      const auto p = l.at("position").get<std::array<double, 3>>();
+      for (std::size_t k = 0; k < 3; ++k) landmark.position[k] = float(p[k]);
+      from_file.landmarks.push_back(landmark);
+    }
+    implied = ImpliedHeadFrame(from_file);
   }
-  if (!fitted.empty()) {
+  if (implied) {
     a.fitted = true;
-    std::vector<std::array<double, 3>> g, f;
-    for (const Landmark& l : ProceduralHeadLandmarks(HeadShape()))
-      if (fitted.count(l.dlib_index)) g.push_back({l.position[0], l.position[1], l.position[2]}), f.push_back(fitted[l.dlib_index]);
-    const Similarity pose = FitSimilarity(g, f);
-    a.fitted_rotation_deg = RotationAngleDeg(Multiply(align.rotation, pose.rotation));
-    a.fitted_position_mm = Norm(Sub(align.Apply(pose.Apply(centre)), centre)) * 1000;
+    a.fitted_rotation_deg = RotationAngleDeg(Multiply(align.rotation, implied->rotation));
+    a.fitted_position_mm = Norm(Sub(align.Apply(implied->Apply(centre)), centre)) * 1000;
   }
   return a;
 }

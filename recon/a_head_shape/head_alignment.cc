@@ -85,6 +85,53 @@ CameraRig Similarity::Apply(const CameraRig& rig) const {
   return out;
 }
 
+void Similarity::ApplyTo(TriangleMesh& mesh) const {
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) {
+    const auto p = Apply(std::array<double, 3>{mesh.vertices[3 * v], mesh.vertices[3 * v + 1], mesh.vertices[3 * v + 2]});
+    for (std::size_t k = 0; k < 3; ++k) mesh.vertices[3 * v + k] = float(p[k]);
+  }
+  for (std::size_t v = 0; v + 2 < mesh.normals.size(); v += 3) {
+    float n[3];
+    for (std::size_t r = 0; r < 3; ++r)
+      n[r] = float(rotation[3 * r] * mesh.normals[v] + rotation[3 * r + 1] * mesh.normals[v + 1] + rotation[3 * r + 2] * mesh.normals[v + 2]);
+    std::copy(n, n + 3, mesh.normals.begin() + std::ptrdiff_t(v));
+  }
+}
+
+void Similarity::ApplyTo(HairModel& hair) const {
+  for (std::size_t v = 0; v < hair.num_points(); ++v) {
+    const auto p = Apply(std::array<double, 3>{hair.points[3 * v], hair.points[3 * v + 1], hair.points[3 * v + 2]});
+    for (std::size_t k = 0; k < 3; ++k) hair.points[3 * v + k] = float(p[k]);
+  }
+}
+
+Similarity Similarity::Inverse() const {
+  // x = R^T (x' - t) / s: scale 1/s, rotation R^T, translation -R^T t / s.
+  Similarity inverse;
+  inverse.scale = 1 / scale;
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t c = 0; c < 3; ++c) inverse.rotation[3 * r + c] = rotation[3 * c + r];
+  for (std::size_t r = 0; r < 3; ++r) {
+    double v = 0;
+    for (std::size_t k = 0; k < 3; ++k) v += inverse.rotation[3 * r + k] * translation[k];
+    inverse.translation[r] = -v / scale;
+  }
+  return inverse;
+}
+
+Similarity Compose(const Similarity& outer, const Similarity& inner) {
+  Similarity c;
+  c.scale = outer.scale * inner.scale;
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t k = 0; k < 3; ++k) {
+      double v = 0;
+      for (std::size_t j = 0; j < 3; ++j) v += outer.rotation[3 * r + j] * inner.rotation[3 * j + k];
+      c.rotation[3 * r + k] = v;
+    }
+  c.translation = outer.Apply(inner.translation);
+  return c;
+}
+
 Similarity FitSimilarity(const std::vector<std::array<double, 3>>& from, const std::vector<std::array<double, 3>>& to) {
   if (from.size() != to.size() || from.size() < 3) throw ValueError("similarity: at least three point pairs are needed");
   Eigen::Matrix3Xd a(3, Eigen::Index(from.size())), b(3, Eigen::Index(to.size()));

@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "formats/cameras.h"
+#include "formats/hair_model.h"
+#include "formats/mesh.h"
 #include "recon/a_head_shape/face_landmarks.h"
 #include "synth/procedural_head.h"
 
@@ -49,7 +51,16 @@ struct Similarity {
   std::array<double, 3> Apply(const std::array<double, 3>& p) const;
   /// Cameras moved with the points: the same pixels, depths times `scale`.
   CameraRig Apply(const CameraRig& rig) const;
+  /// Vertices moved (normals turned) in place.
+  void ApplyTo(TriangleMesh& mesh) const;
+  /// Strand points moved in place.
+  void ApplyTo(HairModel& hair) const;
+  /// The similarity that undoes this one.
+  Similarity Inverse() const;
 };
+
+/// outer o inner: the similarity that applies `inner`, then `outer`.
+Similarity Compose(const Similarity& outer, const Similarity& inner);
 
 /// Least-squares similarity from `from` onto `to` (Umeyama 1991); throws ValueError when fewer than
 /// three points or a degenerate set.

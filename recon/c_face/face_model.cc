@@ -1,9 +1,12 @@
 #include "recon/c_face/face_model.h"
 
+#include <functional>
+
 #include <nlohmann/json.hpp>
 
 #include "base/errors.h"
 #include "base/json_file.h"
+#include "base/timer.h"
 #include "base/file_io.h"
 #include "recon/stage_runner.h"
 
@@ -19,7 +22,9 @@ void FaceModelOptions::Check() const {
   texture.Check();
 }
 
-json FaceModelOptions::ToJson() const { return {{"enabled", enabled}, {"fit", fit.ToJson()}, {"texture", texture.ToJson()}}; }
+json FaceModelOptions::ToJson() const {
+  return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit", fit.ToJson()}, {"texture", texture.ToJson()}};
+}
 
 FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult& strands_2d, const FaceModelOptions& options, StageRunner& runner) {
   options.Check();
@@ -36,7 +41,24 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[c]);
     if (!mask.empty() && mask.cols == k.width && mask.rows == k.height && mask.type() == CV_8U) person[c] = mask;
   }
-  runner.Run({"head fit", options.fit.ToJson(), {}, [&] {
+  // A fit read back from head_fit.json is built again (about 1 s; the fit itself takes 3 to 8 s),
+  // unless the non-rigid displacement is on, which the file does not hold.
+  const fs::path fit_file = output / "head_fit.json";
+  const auto report_fit = [&](const HeadFit& f) {
+    json j = HeadFitToJson(f);
+    j.erase("format");
+    report["head_fit"] = j;
+  };
+  std::function<void()> load_fit;
+  if (!options.fit.skin.non_rigid)
+    load_fit = [&] {
+      r.fit = HeadFitFromJson(ReadJsonFile(fit_file), fit_file.string());
+      const Stopwatch clock;
+      BuildFittedHead(*r.fit, options.fit);
+      r.fit->seconds_build = clock.Seconds();
+      report_fit(*r.fit);
+    };
+  runner.Run({"head fit", {options.fit.ToJson(), alignment.landmark_ids, alignment.landmarks}, {"head_fit.json"}, [&] {
                 SkinObservations skin;
                 skin.rig = &rig;
                 skin.depths = &head.depths;
@@ -49,19 +71,9 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");
                   return;
                 }
-                const HeadFit& f = *r.fit;
-                report["head_fit"] = {{"landmarks", f.landmarks_used},
-                                      {"rms_m", {{"generic", f.rms_generic}, {"fitted", f.rms_fitted}}},
-                                      {"shape", {{"width", f.shape.width}, {"height", f.shape.height}, {"depth", f.shape.depth}, {"forehead", f.shape.forehead},
-                                                 {"jaw", f.shape.jaw}, {"chin", f.shape.chin}, {"neck", f.shape.neck}}},
-                                      {"scale", f.pose.scale},
-                                      {"skin", {{"points", f.skin_points},
-                                                {"rms_m", {{"landmark_fit", f.skin_rms_landmark_fit}, {"refitted", f.skin_rms_refitted}, {"displaced", f.skin_rms_displaced}}},
-                                                {"signed_mean_m", f.skin_signed_mean},
-                                                {"displacement_m", {{"rms", f.displacement_rms}, {"max", f.displacement_max}}}}},
-                                      {"iterations", f.iterations},
-                                      {"seconds", {{"fit", f.seconds_fit}, {"build", f.seconds_build}}}};
-              }, kAlwaysCompute});
+                report_fit(*r.fit);
+                WriteJsonFile(fit_file, HeadFitToJson(*r.fit), 1);
+              }, load_fit});
   if (!r.fit) return r;
   runner.Run({"head texture", options.texture.ToJson(), {}, [&] {
                 std::vector<cv::Mat> images(rig.frames.size());

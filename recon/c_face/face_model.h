@@ -9,9 +9,11 @@
 //   head.ply                             the same with vertex colours
 //   landmarks.json                       the fitted head's 66 landmarks and the triangulated ones
 //   scalp_roots.ply                      its 10,000 scalp roots with their normals (oriented points)
-// Part D's regrowth grows the hair from this head's scalp. The non-rigid displacement is built
-// but off (SkinFitOptions::non_rigid: the depth maps' biases on skin made it worse). Not yet: the
-// head frame refined by the fit, with the hair written in it.
+//   head_fit.json                        the fit's shape, pose and numbers (the head fit stage's
+//                                        output: a rerun reads it back and builds the head again)
+// Part D's regrowth grows the hair from this head's scalp, and part D works in the head frame the
+// fitted head implies (FaceModelOptions::refine_head_frame). The non-rigid displacement is built
+// but off (SkinFitOptions::non_rigid: the depth maps' biases on skin made it worse).
 #pragma once
 
 #include <optional>
@@ -32,6 +34,10 @@ class StageRunner;
 struct FaceModelOptions {
   /// false (`--no-head-fit`): no part C; the generic head is written under the hair instead.
   bool enabled = true;
+  /// Part D works in the head frame the fitted head implies (ImpliedHeadFrame: the database's
+  /// styles then sit on the person's face), its files moved back into stage A's frame, that of
+  /// cameras.json; false (`--stage-a-frame`): part D works in stage A's head frame.
+  bool refine_head_frame = true;
   HeadFitOptions fit;
   HeadTextureOptions texture;
 

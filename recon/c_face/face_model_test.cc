@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "base/errors.h"
@@ -80,6 +81,86 @@ TEST(HeadFit, RecoversASimilarityOfTheGenericHead) {
   const HeadFit kept = FitHead(ids, points, options);
   for (int k = 0; k < 9; ++k) EXPECT_DOUBLE_EQ(kept.pose.rotation[std::size_t(k)], Similarity().rotation[std::size_t(k)]) << k;
   EXPECT_LT(kept.rms_fitted, fit.rms_generic);
+}
+
+// The refined head frame: the similarity a fit implies, and the fit moved into another frame.
+TEST(HeadFit, TheImpliedHeadFrameIsTheSimilarityOfTheFaceAndMovesWithTheFit) {
+  const Similarity truth = MakePose(5, -3, 1.04, {0.006, -0.004, 0.003});
+  std::vector<int> ids;
+  std::vector<std::array<double, 3>> points;
+  Observe(ProceduralHeadLandmarks(HeadShape()), truth, &ids, &points);
+  HeadFitOptions options;
+  options.fit_rotation = true;
+  options.fit_shape = false;
+  options.num_roots = 100;
+  options.voxel_size = 0.005;
+  const HeadFit fit = FitHead(ids, points, options);
+  const Similarity implied = ImpliedHeadFrame(fit);
+  const std::array<double, 3> p{0.05, 1.8, -0.07};
+  const auto expect_same = [&](const Similarity& a, const Similarity& b, double tolerance) {
+    const auto pa = a.Apply(p), pb = b.Apply(p);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(pa[std::size_t(k)], pb[std::size_t(k)], tolerance) << k;
+  };
+  expect_same(implied, truth, 2e-4);
+  expect_same(Compose(implied.Inverse(), implied), Similarity(), 1e-12);
+  // Moved by m, the fit implies m o (what it implied), and its mesh and roots moved with it.
+  const Similarity m = MakePose(-20, 10, 0.9, {0.1, -0.2, 0.05});
+  const HeadFit moved = MovedHeadFit(fit, m);
+  expect_same(ImpliedHeadFrame(moved), Compose(m, implied), 1e-5);
+  expect_same(moved.pose, Compose(m, fit.pose), 1e-12);
+  const auto v = m.Apply(std::array<double, 3>{fit.mesh.vertices[0], fit.mesh.vertices[1], fit.mesh.vertices[2]});
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(moved.mesh.vertices[std::size_t(k)], v[std::size_t(k)], 1e-5);
+  double normal_length = 0;
+  for (int k = 0; k < 3; ++k) normal_length += moved.root_normals[std::size_t(k)] * moved.root_normals[std::size_t(k)];
+  EXPECT_NEAR(normal_length, 1.0, 1e-4);
+}
+
+// head_fit.json, what a rerun reads back: the same fit and head again, and a clear FormatError
+// for a file that is not one.
+TEST(HeadFit, HeadFitJsonGivesTheSameHeadBackAndRefusesWhatIsNotOne) {
+  std::vector<int> ids;
+  std::vector<std::array<double, 3>> points;
+  HeadShape shape;
+  shape.width = 1.05, shape.chin = 0.95;
+  Observe(ProceduralHeadLandmarks(shape), MakePose(3, 2, 1.02, {0.002, 0.001, -0.003}), &ids, &points);
+  HeadFitOptions options;
+  options.num_roots = 100;
+  options.voxel_size = 0.005;
+  const HeadFit fit = FitHead(ids, points, options);
+  const nlohmann::json written = nlohmann::json::parse(HeadFitToJson(fit).dump());
+  HeadFit read = HeadFitFromJson(written, "head_fit.json");
+  BuildFittedHead(read, options);
+  EXPECT_EQ(read.mesh.vertices, fit.mesh.vertices);
+  EXPECT_EQ(read.roots, fit.roots);
+  EXPECT_DOUBLE_EQ(read.rms_fitted, fit.rms_fitted);
+  EXPECT_EQ(read.landmarks_used, fit.landmarks_used);
+  const auto refused = [](nlohmann::json j) {
+    try {
+      HeadFitFromJson(j, "head_fit.json");
+    } catch (const FormatError& e) {
+      return std::string(e.what()).find("head_fit.json") != std::string::npos;
+    }
+    return false;
+  };
+  nlohmann::json j = written;
+  j["format"] = "something else";
+  EXPECT_TRUE(refused(j));
+  j = written;
+  j["shape"].erase("jaw");
+  EXPECT_TRUE(refused(j));
+  j = written;
+  j["shape"]["width"] = 7.0;  // Out of HeadShape's range.
+  EXPECT_TRUE(refused(j));
+  j = written;
+  j["pose"]["scale"] = -1.0;
+  EXPECT_TRUE(refused(j));
+  j = written;
+  j["pose"]["rotation"] = "none";
+  EXPECT_TRUE(refused(j));
+  j = written;
+  j["pose"]["rotation"] = {2, 0, 0, 0, 1, 0, 0, 0, 1};
+  EXPECT_TRUE(refused(j));
+  EXPECT_TRUE(refused(nlohmann::json::array()));
 }
 
 TEST(HeadFit, FitsTheShapeOfAWiderShorterHeadFromItsLandmarks) {

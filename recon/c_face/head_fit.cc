@@ -342,6 +342,34 @@ std::vector<std::array<double, 3>> PlacedLandmarks(const std::vector<Landmark>& 
   return out;
 }
 
+Similarity ImpliedHeadFrame(const HeadFit& fit) {
+  std::map<int, Point> fitted;
+  for (const Landmark& l : fit.landmarks) fitted[l.dlib_index] = {l.position[0], l.position[1], l.position[2]};
+  std::vector<Point> from, to;
+  for (const Landmark& l : ProceduralHeadLandmarks(HeadShape()))
+    if (fitted.count(l.dlib_index)) from.push_back({l.position[0], l.position[1], l.position[2]}), to.push_back(fitted[l.dlib_index]);
+  return FitSimilarity(from, to);
+}
+
+HeadFit MovedHeadFit(const HeadFit& fit, const Similarity& move) {
+  HeadFit moved = fit;
+  moved.pose = Compose(move, fit.pose);
+  move.ApplyTo(moved.mesh);
+  for (std::size_t r = 0; r + 2 < moved.roots.size(); r += 3) {
+    const Point p = move.Apply(Point{moved.roots[r], moved.roots[r + 1], moved.roots[r + 2]});
+    Point n{};
+    for (std::size_t k = 0; k < 3; ++k)
+      n[k] = move.rotation[3 * k] * moved.root_normals[r] + move.rotation[3 * k + 1] * moved.root_normals[r + 1] + move.rotation[3 * k + 2] * moved.root_normals[r + 2];
+    for (std::size_t k = 0; k < 3; ++k) moved.roots[r + k] = float(p[k]), moved.root_normals[r + k] = float(n[k]);
+  }
+  for (Landmark& l : moved.landmarks) {
+    const Point p = move.Apply(Point{l.position[0], l.position[1], l.position[2]});
+    for (std::size_t k = 0; k < 3; ++k) l.position[k] = float(p[k]);
+  }
+  for (Point& p : moved.skin_cloud) p = move.Apply(p);
+  return moved;
+}
+
 std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin, const HeadShape& shape, const Similarity& pose,
                                                     const SkinFitOptions& options) {
   options.Check();
@@ -408,6 +436,89 @@ std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin
   return points;
 }
 
+void BuildFittedHead(HeadFit& fit, const HeadFitOptions& options) {
+  ProceduralHeadOptions head_options;
+  head_options.shape = fit.shape;
+  head_options.voxel_size = options.voxel_size;
+  head_options.num_roots = options.num_roots;
+  fit.head = BuildProceduralHead(head_options);
+  fit.mesh = fit.head.mesh;
+  fit.mesh.normals.clear();
+  fit.pose.ApplyTo(fit.mesh);
+  fit.roots.resize(fit.head.roots.size());
+  fit.root_normals.resize(fit.head.root_normals.size());
+  for (std::size_t r = 0; r < fit.head.num_roots(); ++r) {
+    const auto p = fit.pose.Apply(Point{fit.head.roots[3 * r], fit.head.roots[3 * r + 1], fit.head.roots[3 * r + 2]});
+    for (int k = 0; k < 3; ++k) {
+      fit.roots[3 * r + std::size_t(k)] = float(p[std::size_t(k)]);
+      double n = 0;
+      for (int j = 0; j < 3; ++j) n += fit.pose.rotation[std::size_t(3 * k + j)] * fit.head.root_normals[3 * r + std::size_t(j)];
+      fit.root_normals[3 * r + std::size_t(k)] = float(n);
+    }
+  }
+  fit.landmarks = fit.head.landmarks;
+  const auto placed = PlacedLandmarks(fit.head.landmarks, fit.pose);
+  for (std::size_t i = 0; i < placed.size(); ++i)
+    for (int k = 0; k < 3; ++k) fit.landmarks[i].position[std::size_t(k)] = float(placed[i][std::size_t(k)]);
+}
+
+nlohmann::json HeadFitToJson(const HeadFit& f) {
+  const HeadShape& s = f.shape;
+  return {{"format", "hair-toolkit head fit"},
+          {"shape", {{"width", s.width}, {"height", s.height}, {"depth", s.depth}, {"forehead", s.forehead}, {"jaw", s.jaw}, {"chin", s.chin}, {"neck", s.neck}}},
+          {"pose", {{"scale", f.pose.scale}, {"rotation", f.pose.rotation}, {"translation_m", f.pose.translation}}},
+          {"landmarks", f.landmarks_used},
+          {"rms_m", {{"generic", f.rms_generic}, {"fitted", f.rms_fitted}}},
+          {"iterations", f.iterations},
+          {"skin",
+           {{"points", f.skin_points},
+            {"rms_m", {{"landmark_fit", f.skin_rms_landmark_fit}, {"refitted", f.skin_rms_refitted}, {"displaced", f.skin_rms_displaced}}},
+            {"signed_mean_m", f.skin_signed_mean},
+            {"displacement_m", {{"rms", f.displacement_rms}, {"max", f.displacement_max}}}}},
+          {"seconds", {{"fit", f.seconds_fit}, {"build", f.seconds_build}}}};
+}
+
+HeadFit HeadFitFromJson(const nlohmann::json& j, const std::string& source) {
+  HeadFit f;
+  try {
+    if (j.at("format").get<std::string>() != "hair-toolkit head fit") throw FormatError(source + ": not a head fit (\"format\")");
+    const nlohmann::json& s = j.at("shape");
+    f.shape = {s.at("width").get<double>(), s.at("height").get<double>(), s.at("depth").get<double>(), s.at("forehead").get<double>(),
+               s.at("jaw").get<double>(), s.at("chin").get<double>(), s.at("neck").get<double>()};
+    f.shape.Check();
+    const nlohmann::json& p = j.at("pose");
+    f.pose.scale = p.at("scale").get<double>();
+    f.pose.rotation = p.at("rotation").get<std::array<double, 9>>();
+    f.pose.translation = p.at("translation_m").get<std::array<double, 3>>();
+    if (!(f.pose.scale > 0) || !std::isfinite(f.pose.scale)) throw FormatError(source + ": pose.scale must be a positive number");
+    for (std::size_t a = 0; a < 3; ++a)
+      for (std::size_t b = 0; b < 3; ++b) {
+        double dot = 0;
+        for (std::size_t k = 0; k < 3; ++k) dot += f.pose.rotation[3 * a + k] * f.pose.rotation[3 * b + k];
+        if (!(std::abs(dot - (a == b ? 1.0 : 0.0)) < 1e-6)) throw FormatError(source + ": pose.rotation must be a rotation matrix (orthonormal rows)");
+      }
+    f.landmarks_used = j.at("landmarks").get<std::size_t>();
+    f.rms_generic = j.at("rms_m").at("generic").get<double>();
+    f.rms_fitted = j.at("rms_m").at("fitted").get<double>();
+    f.iterations = j.at("iterations").get<int>();
+    const nlohmann::json& skin = j.at("skin");
+    f.skin_points = skin.at("points").get<std::size_t>();
+    f.skin_rms_landmark_fit = skin.at("rms_m").at("landmark_fit").get<double>();
+    f.skin_rms_refitted = skin.at("rms_m").at("refitted").get<double>();
+    f.skin_rms_displaced = skin.at("rms_m").at("displaced").get<double>();
+    f.skin_signed_mean = skin.at("signed_mean_m").get<double>();
+    f.displacement_rms = skin.at("displacement_m").at("rms").get<double>();
+    f.displacement_max = skin.at("displacement_m").at("max").get<double>();
+    f.seconds_fit = j.at("seconds").at("fit").get<double>();
+    f.seconds_build = j.at("seconds").at("build").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw FormatError(source + ": " + e.what());
+  } catch (const ValueError& e) {
+    throw FormatError(source + ": " + e.what());
+  }
+  return f;
+}
+
 HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options, const SkinObservations* skin) {
   options.Check();
   if (ids.size() != landmarks.size()) throw ValueError("head fit: " + std::to_string(ids.size()) + " landmark numbers for " + std::to_string(landmarks.size()) + " positions");
@@ -470,29 +581,7 @@ HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double
   fit.seconds_fit = clock.Seconds();
 
   const Stopwatch build_clock;
-  ProceduralHeadOptions head_options;
-  head_options.shape = fit.shape;
-  head_options.voxel_size = options.voxel_size;
-  head_options.num_roots = options.num_roots;
-  fit.head = BuildProceduralHead(head_options);
-  fit.mesh = fit.head.mesh;
-  for (std::size_t v = 0; v < fit.mesh.num_vertices(); ++v) {
-    const auto p = fit.pose.Apply(Point{fit.mesh.vertices[3 * v], fit.mesh.vertices[3 * v + 1], fit.mesh.vertices[3 * v + 2]});
-    for (int k = 0; k < 3; ++k) fit.mesh.vertices[3 * v + std::size_t(k)] = float(p[std::size_t(k)]);
-  }
-  fit.mesh.normals.clear();
-  fit.roots.resize(fit.head.roots.size());
-  fit.root_normals.resize(fit.head.root_normals.size());
-  for (std::size_t r = 0; r < fit.head.num_roots(); ++r) {
-    const auto p = fit.pose.Apply(Point{fit.head.roots[3 * r], fit.head.roots[3 * r + 1], fit.head.roots[3 * r + 2]});
-    for (int k = 0; k < 3; ++k) {
-      fit.roots[3 * r + std::size_t(k)] = float(p[std::size_t(k)]);
-      double n = 0;
-      for (int j = 0; j < 3; ++j) n += fit.pose.rotation[std::size_t(3 * k + j)] * fit.head.root_normals[3 * r + std::size_t(j)];
-      fit.root_normals[3 * r + std::size_t(k)] = float(n);
-    }
-  }
-  fit.landmarks = fit.head.landmarks;
+  BuildFittedHead(fit, options);
   std::vector<Point> placed = PlacedLandmarks(fit.head.landmarks, fit.pose);
 
   // 3. The non-rigid displacement towards the skin points, the landmarks as constraints.

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -157,10 +158,28 @@ struct HeadFit {
 HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
                 const SkinObservations* skin = nullptr);
 
+/// The head of `fit.shape` built, and it, its scalp roots and its landmarks placed by `fit.pose`:
+/// what FitHead does after the fit (before the non-rigid displacement), and what a rerun does with
+/// a fit it reads back.
+void BuildFittedHead(HeadFit& fit, const HeadFitOptions& options);
+
+/// head_fit.json: the fit's shape, pose and numbers, all a rerun needs to build the head again.
+nlohmann::json HeadFitToJson(const HeadFit& fit);
+/// Its reader; throws FormatError naming `source` and what is wrong. The head is not built.
+HeadFit HeadFitFromJson(const nlohmann::json& json, const std::string& source);
+
 /// The skin points of `skin` near the head of `shape` placed by `pose` (the fit's second step's
 /// data, for tests and measures): cell means, head frame, metres.
 std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin, const HeadShape& shape, const Similarity& pose,
                                                     const SkinFitOptions& options);
+
+/// The head frame the fitted head implies: the similarity from the generic head's 66 landmarks
+/// (canonical frame) to the fitted head's (head frame). Part D works in it, so that the database's
+/// styles, which sit on the generic head, sit on the person's face.
+Similarity ImpliedHeadFrame(const HeadFit& fit);
+
+/// `fit` with everything it placed (mesh, roots, landmarks, skin points, pose) moved by `move`.
+HeadFit MovedHeadFit(const HeadFit& fit, const Similarity& move);
 
 /// The generic head's landmark positions moved by `pose` (for the fit and its tests).
 std::vector<std::array<double, 3>> PlacedLandmarks(const std::vector<Landmark>& canonical, const Similarity& pose);

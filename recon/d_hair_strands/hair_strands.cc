@@ -78,7 +78,7 @@ void WriteHairFiles(const HairModel& hair, const fs::path& output, const std::st
 }  // namespace
 
 HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const fs::path& index_path, const HairStrandsOptions& options,
-                                 StageRunner& runner, const HeadFit* fitted_head) {
+                                 StageRunner& runner, const HeadFit* fitted_head, const Similarity* to_output_frame) {
   options.Check();
   const fs::path& output = runner.folder();
   const CameraRig& rig = head.alignment.cameras;
@@ -235,7 +235,19 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                 }, kAlwaysCompute});
   }
 
-  // The results, last.
+  // The results, last, in the output frame.
+  if (to_output_frame) {
+    const Similarity& move = *to_output_frame;
+    move.ApplyTo(r.hair_hull);
+    move.ApplyTo(r.query);
+    move.ApplyTo(r.best);
+    move.ApplyTo(r.local);
+    if (r.deformation) {
+      HairDeformationResult& d = *r.deformation;
+      for (HairModel* hair : {&d.retrieved, &d.retrieved_global, &d.retrieved_corrected, &d.hair}) move.ApplyTo(*hair);
+      for (TriangleMesh* mesh : {&d.rough, &d.registered, &d.corrected}) move.ApplyTo(*mesh);
+    }
+  }
   WriteTriangleMesh(r.hair_hull, output / "hair_hull.ply");
   WriteHairModel(r.query, output / "query_strands.ply", StrandFormat::kPly);
   if (r.deformation) {
@@ -252,7 +264,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       if (r.local.num_strands() > 0) WriteHairModel(r.local, output / "steps" / "local.hair", StrandFormat::kCemYukselHair);
     }
   }
-  if (r.field) r.field->WriteVdb(output / "orientation_field.vdb");
+  if (r.field) r.field->WriteVdb(output / "orientation_field.vdb", to_output_frame ? *to_output_frame : Similarity());
   if (!r.best.points.empty() && options.write_generic_head) {
     // The generic head the output hair grew on, where it sits, when part C did not fit the
     // person's: what the hair is drawn on in the report and in Blender.

@@ -99,9 +99,13 @@ extern const std::vector<std::string> kHairStrandsResults;
 
 /// Runs part D on parts A and B with `runner` (current section). `index` empty: no retrieval.
 /// `fitted_head` (part C's, or null): the regrowth grows from its scalp and keeps out of it
-/// (null: the generic head's). Throws ValueError (no strands, no style passes the pruning),
-/// IoError / FormatError (index, style file).
+/// (null: the generic head's). `to_output_frame` (or null): `head` and `fitted_head` are in a
+/// frame of their own (the refined head frame), and the results are moved by this similarity
+/// into the frame the files are written in (stage A's head frame, that of cameras.json); the
+/// returned result is in that frame too. Throws ValueError (no strands, no style passes the
+/// pruning), IoError / FormatError (index, style file).
 HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dResult& strands_2d, const std::filesystem::path& index,
-                                 const HairStrandsOptions& options, StageRunner& runner, const HeadFit* fitted_head = nullptr);
+                                 const HairStrandsOptions& options, StageRunner& runner, const HeadFit* fitted_head = nullptr,
+                                 const Similarity* to_output_frame = nullptr);
 
 }  // namespace hair

@@ -224,12 +224,19 @@ bool OrientationField::Inside(const Vec3& p) const {
                   int(std::lround((p[2] - origin_[2]) / voxel_)));
 }
 
-void OrientationField::WriteVdb(const std::filesystem::path& path) const {
+void OrientationField::WriteVdb(const std::filesystem::path& path, const Similarity& to_frame) const {
   openvdb::initialize();
   openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
-  // Index (i, j, k) is the voxel centred at origin + (i, j, k) * voxel.
+  // Index (i, j, k) is the voxel centred at origin + (i, j, k) * voxel, then moved by `to_frame`
+  // (OpenVDB's matrices act on row vectors: p' = p M, so M holds s R^T and t in its last row).
   openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(voxel_);
   transform->postTranslate(openvdb::Vec3d(origin_[0], origin_[1], origin_[2]));
+  openvdb::Mat4d move = openvdb::Mat4d::identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) move(r, c) = to_frame.scale * to_frame.rotation[std::size_t(3 * c + r)];
+    move(3, r) = to_frame.translation[std::size_t(r)];
+  }
+  transform->postMult(move);
   grid->setTransform(transform);
   grid->setName("orientation");
   grid->setVectorType(openvdb::VEC_INVARIANT);
@@ -240,7 +247,10 @@ void OrientationField::WriteVdb(const std::filesystem::path& path) const {
       for (int i = 0; i < dims_[0]; ++i) {
         if (!InVolume(i, j, k)) continue;
         const Vec3 v = NormalizedOr(Value(i, j, k), Vec3{0, 0, 0}, 1e-12);
-        accessor.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(float(v[0]), float(v[1]), float(v[2])));
+        float turned[3];  // The direction in `to_frame`: R v.
+        for (std::size_t a = 0; a < 3; ++a)
+          turned[a] = float(to_frame.rotation[3 * a] * v[0] + to_frame.rotation[3 * a + 1] * v[1] + to_frame.rotation[3 * a + 2] * v[2]);
+        accessor.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(turned[0], turned[1], turned[2]));
       }
   AtomicOutputPath out(path);
   try {

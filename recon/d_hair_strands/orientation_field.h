@@ -21,6 +21,7 @@
 
 #include "formats/hair_model.h"
 #include "formats/vec3.h"
+#include "recon/a_head_shape/head_alignment.h"
 
 namespace hair {
 
@@ -76,7 +77,7 @@ class OrientationField {
 
   /// Writes the field as an OpenVDB vector grid ("orientation", Vec3s, world-space voxels of the
   /// field's size, active over the hair volume, unit vectors), atomically. Throws IoError.
-  void WriteVdb(const std::filesystem::path& path) const;
+  void WriteVdb(const std::filesystem::path& path, const Similarity& to_frame = Similarity()) const;
 
  private:
   std::ptrdiff_t Index(int i, int j, int k) const;

@@ -115,6 +115,25 @@ TEST(OrientationField, IsWrittenAsAnOpenVdbVectorGrid) {
   const openvdb::Vec3d index = grid->transform().worldToIndex(openvdb::Vec3d(0, 0.05, 0));
   const openvdb::Vec3s v = grid->getConstAccessor().getValue(openvdb::Coord::round(index));
   EXPECT_NEAR(v.y(), 1.0, 1e-3);
+  // Written in another frame (a quarter turn about z, scale 2, a shift): the point (0, 0.05, 0)
+  // is at (-0.1, 0, 0) + shift there, and its direction +y turned to -x.
+  Similarity move;
+  move.scale = 2;
+  move.rotation = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+  move.translation = {0.3, 0.2, 0.1};
+  field.WriteVdb(path, move);
+  openvdb::io::File moved_file(path.string());
+  moved_file.open();
+  const auto moved = openvdb::gridPtrCast<openvdb::Vec3SGrid>(moved_file.readGrid("orientation"));
+  moved_file.close();
+  ASSERT_TRUE(moved);
+  const openvdb::Vec3d moved_index = moved->transform().worldToIndex(openvdb::Vec3d(0.3 - 0.1, 0.2, 0.1));
+  EXPECT_NEAR(moved_index.x(), index.x(), 1e-6);
+  EXPECT_NEAR(moved_index.y(), index.y(), 1e-6);
+  EXPECT_NEAR(moved_index.z(), index.z(), 1e-6);
+  const openvdb::Vec3s turned = moved->getConstAccessor().getValue(openvdb::Coord::round(moved_index));
+  EXPECT_NEAR(turned.x(), -1.0, 1e-3);
+  EXPECT_NEAR(turned.y(), 0.0, 1e-3);
   fs::remove(path);
   EXPECT_THROW(OrientationField(HairModel(), HairModel(), options), ValueError);
   options.resolution = 2;

@@ -395,7 +395,11 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
     WriteJpeg(Resized(ReadImageFile(run / "head_texture.png", cv::IMREAD_COLOR), 512), assets / "head-texture.jpg");
     const json& f = hair_json["head_fit"];
     head_html << "<p>The generic head fitted to " << f.value("landmarks", 0) << " triangulated landmarks: " << Fixed(f["rms_m"].value("fitted", 0.0) * 1000, 1)
-              << " mm RMS (the generic head " << Fixed(f["rms_m"].value("generic", 0.0) * 1000, 1) << " mm); shape " << Escape(f.value("shape", json::object()).dump())
+              << " mm RMS (the generic head " << Fixed(f["rms_m"].value("generic", 0.0) * 1000, 1) << " mm)";
+    if (f.contains("skin") && f["skin"].value("points", 0) > 0)
+      head_html << " and " << f["skin"].value("points", 0) << " patches of skin in the depth maps (" << Fixed(f["skin"]["rms_m"].value("displaced", 0.0) * 1000, 1)
+                << " mm RMS)";
+    head_html << "; shape " << Escape(f.value("shape", json::object()).dump())
               << ". Texture (head.obj, head.mtl, head_texture.png; azimuth across, the seam at the back)";
     if (hair_json.contains("head_texture")) head_html << ", " << Fixed(100 * hair_json["head_texture"].value("seen_fraction", 0.0), 0) << "% of it seen by the frames";
     head_html << ":</p><img src=\"report/head-texture.jpg\" alt=\"head texture\">";
