@@ -220,6 +220,13 @@ struct SkinScene {
   std::vector<cv::Mat> depths;
   std::vector<int> ids;
   std::vector<std::array<double, 3>> landmarks;
+
+  SkinObservations Observations() const {
+    SkinObservations skin;
+    skin.rig = &rig;
+    skin.depths = &depths;
+    return skin;
+  }
 };
 
 SkinScene MakeSkinScene(double yaw_degrees = 0, double pitch_degrees = 0) {
@@ -279,9 +286,7 @@ TEST(HeadFit, TheSkinOfTheDepthMapsCorrectsNoisyLandmarksOnTheFace) {
   HeadFitOptions options;
   options.num_roots = 200;
   options.voxel_size = 0.004;
-  SkinObservations skin;
-  skin.rig = &s.rig;
-  skin.depths = &s.depths;
+  const SkinObservations skin = s.Observations();
   const HeadFit landmarks_only = FitHead(s.ids, s.landmarks, options);
   const HeadFit fit = FitHead(s.ids, s.landmarks, options, &skin);
   // Measured: 4.3 mm from the landmarks alone, 1.5 mm with the skin (4,600 cells; their RMS to
@@ -311,9 +316,7 @@ TEST(HeadFit, TheSkinRefitsTheRotationTheLandmarksKeep) {
   HeadFitOptions options;
   options.num_roots = 100;
   options.voxel_size = 0.004;
-  SkinObservations skin;
-  skin.rig = &s.rig;
-  skin.depths = &s.depths;
+  const SkinObservations skin = s.Observations();
   const HeadFit landmarks_only = FitHead(s.ids, s.landmarks, options);
   const HeadFit fit = FitHead(s.ids, s.landmarks, options, &skin);
   const auto angle = [&](const Similarity& pose) {
@@ -340,9 +343,7 @@ TEST(HeadFit, NoSkinOrMismatchedMapsLeaveTheLandmarkFitOrSayWhatIsWrong) {
   // Depth maps that see nothing (all hair, or all empty): the landmark fit, unchanged.
   std::vector<cv::Mat> hair;
   for (const cv::Mat& d : s.depths) hair.emplace_back(d.size(), CV_32F, cv::Scalar(1.0f));
-  SkinObservations skin;
-  skin.rig = &s.rig;
-  skin.depths = &s.depths;
+  SkinObservations skin = s.Observations();
   skin.hair = &hair;
   const HeadFit all_hair = FitHead(s.ids, s.landmarks, options, &skin);
   EXPECT_EQ(all_hair.skin_points, 0u);
