@@ -1,9 +1,5 @@
 #include "recon/pipeline.h"
 
-#include <algorithm>
-#include <cmath>
-#include <numbers>
-
 #include "base/errors.h"
 #include "formats/vec3.h"
 
@@ -25,11 +21,6 @@ HeadShapeResult MovedHeadShape(const HeadShapeResult& head, const Similarity& mo
     moved.depths[c] = scaled;
   }
   return moved;
-}
-
-double RotationDegrees(const Similarity& s) {
-  const double trace = s.rotation[0] + s.rotation[4] + s.rotation[8];
-  return std::acos(std::clamp((trace - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
 }
 
 }  // namespace
@@ -79,7 +70,7 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
         const HeadShapeResult refined = MovedHeadShape(head, into);
         const HeadFit refined_fit = MovedHeadFit(*result.face.fit, into);
         runner.Report()["refined_head_frame"] = {{"scale", to_head_frame.scale},
-                                                 {"rotation_deg", RotationDegrees(to_head_frame)},
+                                                 {"rotation_deg", to_head_frame.RotationDegrees()},
                                                  {"head_centre_shift_m", Norm(Sub(to_head_frame.Apply(kHeadCentre), kHeadCentre))}};
         result.hair_strands = RunHairStrands(refined, *result.strands_2d, result.index, hair_options, runner, &refined_fit, &to_head_frame);
       } else {

@@ -29,19 +29,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double RotationAngleDeg(const std::array<double, 9>& r) {
-  const double c = std::clamp((r[0] + r[4] + r[8] - 1) / 2, -1.0, 1.0);
-  return std::acos(c) * 180 / std::numbers::pi;
-}
-
-std::array<double, 9> Multiply(const std::array<double, 9>& a, const std::array<double, 9>& b) {
-  std::array<double, 9> m{};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c)
-      for (int k = 0; k < 3; ++k) m[std::size_t(3 * r + c)] += a[std::size_t(3 * r + k)] * b[std::size_t(3 * k + c)];
-  return m;
-}
-
 // Distances of `mesh`'s vertices (moved by `align`) to the truth, split into the face (within
 // 7 cm of the inner face landmarks' centroid, in front of the ears) and the head above the chin.
 void Score(const TriangleMesh& mesh, const Similarity& align, const ClosestSurfacePoint& truth, const Vec3& face_centre, double chin_y, SurfaceDistance* face,
@@ -192,7 +179,7 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadF
   // estimate's error (its rotation, and where it takes the head centre); with the fit, the head
   // is at align o pose.
   const Vec3 centre{kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]};
-  a.frame_rotation_deg = RotationAngleDeg(align.rotation);
+  a.frame_rotation_deg = align.RotationDegrees();
   a.frame_position_mm = Norm(Sub(align.Apply(centre), centre)) * 1000;
   a.fitted_rotation_deg = a.frame_rotation_deg;
   a.fitted_position_mm = a.frame_position_mm;
@@ -216,7 +203,7 @@ HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadF
   }
   if (implied) {
     a.fitted = true;
-    a.fitted_rotation_deg = RotationAngleDeg(Multiply(align.rotation, implied->rotation));
+    a.fitted_rotation_deg = Compose(align, *implied).RotationDegrees();
     a.fitted_position_mm = Norm(Sub(align.Apply(implied->Apply(centre)), centre)) * 1000;
   }
   return a;

@@ -119,6 +119,11 @@ Similarity Similarity::Inverse() const {
   return inverse;
 }
 
+double Similarity::RotationDegrees() const {
+  const double c = std::clamp((rotation[0] + rotation[4] + rotation[8] - 1) / 2, -1.0, 1.0);
+  return std::acos(c) * 180 / std::numbers::pi;
+}
+
 Similarity Compose(const Similarity& outer, const Similarity& inner) {
   Similarity c;
   c.scale = outer.scale * inner.scale;

@@ -57,6 +57,8 @@ struct Similarity {
   void ApplyTo(HairModel& hair) const;
   /// The similarity that undoes this one.
   Similarity Inverse() const;
+  /// The rotation's angle, degrees.
+  double RotationDegrees() const;
 };
 
 /// outer o inner: the similarity that applies `inner`, then `outer`.
