@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
                   a.head_frame.position_p95_mm, a.head_frame.rotation_mean_deg, a.head_frame.rotation_p95_deg);
       std::printf("  after a similarity:        position mean %.1f mm, p95 %.1f mm; rotation mean %.2f deg, p95 %.2f deg (its scale %.4f)\n",
                   a.aligned.position_mean_mm, a.aligned.position_p95_mm, a.aligned.rotation_mean_deg, a.aligned.rotation_p95_deg, a.alignment_scale);
+      std::printf("  head frame error: rotation %.2f deg (yaw %+.2f deg, tilt %.2f deg), head centre %.1f mm, scale %.4f\n", a.frame_rotation_deg,
+                  a.frame_yaw_deg, a.frame_tilt_deg, a.frame_centre_mm, a.alignment_scale);
       std::printf("  person-mask IoU mean %.4f, p10 %.4f, min %.4f\n", a.mask_iou_mean, a.mask_iou_p10, a.mask_iou_min);
       std::printf("  hull IoU above the chin: against the true-mask hull %.4f, against the true volume %.4f (the true-mask hull against it: %.4f)\n",
                   a.hull_iou_true_mask_hull, a.hull_iou_true_volume, a.true_mask_hull_iou_true_volume);

@@ -47,7 +47,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS report/report_vie
 target_include_directories(hair_recon PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # The preview draws the hull with the scenes' renderer; the head frame fits the procedural head's landmarks.
 target_link_libraries(hair_recon PUBLIC hair_retrieval hair_scenes hair_synth opencv_core
-  PRIVATE hair_indexer Ceres::ceres nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn SQLite::SQLite3)
+  PRIVATE hair_indexer Ceres::ceres nlohmann_json::nlohmann_json CGAL::CGAL embree TBB::tbb OpenVDB::openvdb dlib::dlib Eigen3::Eigen opencv_imgproc opencv_imgcodecs opencv_videoio opencv_dnn opencv_calib3d SQLite::SQLite3)
 # The project's trained hair segmentation network (b_strands_2d/hair_network/MODEL_CARD.md).
 target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/b_strands_2d/hair_network/hair_unet.onnx"
   HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -14,6 +14,7 @@
 #include "formats/cameras.h"
 #include "scenes/camera_path.h"
 #include "scenes/render_scene.h"
+#include "scenes/scene_set.h"
 
 namespace hair {
 namespace {
@@ -204,6 +205,32 @@ TEST(CameraPath, EveryKindLooksAtTheHeadAndSweepsItsRange) {
     }
   }
   EXPECT_THROW(CameraPathKindFromName("orbit"), ValueError);
+}
+
+TEST(SceneSet, TheProfileSetShowsTheFaceLittleOrNotAtAll) {
+  const std::vector<SceneSpec> set = SceneSet("profile");
+  ASSERT_EQ(set.size(), 4u);
+  for (const SceneSpec& s : set) {
+    const SceneOptions options = s.Options();
+    const CameraRig rig = MakeCameraPath(options.path);
+    // Where each path's cameras are, in degrees from the face (wrapped to [0, 180]).
+    double nearest = 180, farthest = 0;
+    for (const CameraFrame& f : rig.frames) {
+      const auto c = CameraCentre(f);
+      const double azimuth = std::abs(std::remainder(std::atan2(c[0], c[2]) * 180 / M_PI, 360.0));
+      nearest = std::min(nearest, azimuth), farthest = std::max(farthest, azimuth);
+    }
+    if (s.name.find("three-quarter") != std::string::npos || s.name.find("turn-nod") != std::string::npos) {
+      EXPECT_LT(nearest, 15) << s.name;  // A face in the first frames...
+      EXPECT_GT(farthest, 95) << s.name;  // ...then past profile.
+    } else if (s.name.find("back") != std::string::npos) {
+      EXPECT_GT(nearest, 115) << s.name;
+    } else {
+      EXPECT_GT(nearest, 25) << s.name;
+      EXPECT_LT(std::atan2(CameraCentre(rig.frames[0])[0], CameraCentre(rig.frames[0])[2]), 0) << s.name;  // The head's right side.
+    }
+  }
+  EXPECT_THROW(SceneSet("profiles"), ValueError);
 }
 
 TEST(RenderScene, WritesFramesTruthCamerasAndAnH264VideoAndRefusesOtherFolders) {

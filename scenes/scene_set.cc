@@ -15,7 +15,8 @@ SceneOptions SceneSpec::Options() const {
   options.path.kind = path;
   options.path.frames = frames;
   options.path.width = width, options.path.height = height;
-  options.path.azimuth_min = -view_range / 2, options.path.azimuth_max = view_range / 2;
+  options.path.azimuth_min = view_centre - view_range / 2, options.path.azimuth_max = view_centre + view_range / 2;
+  options.path.pitch = pitch;
   options.path.seed = style_index + 1;
   options.render.root_colour = root_colour, options.render.tip_colour = tip_colour;
   options.render.light_direction = light;
@@ -75,7 +76,35 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci, benchmark or heads");
+  if (name == "profile") {
+    // Videos that show the face little or not at all, 48 frames at 480 x 360. dlib's frontal
+    // detector finds the rendered face up to about 25 degrees of yaw, so the first two scenes
+    // have a face in a few frames only and the last two in none.
+    struct Case {
+      const char* name;
+      std::uint64_t style;
+      K path;
+      double centre, range, pitch;
+    };
+    const Case cases[4] = {{"profile-0-three-quarter-selfie", 9, K::kSelfie, 55, 90, 5},  // 10 to 100 degrees: to past profile.
+                           {"profile-1-turn-nod-interview", 1, K::kInterview, 60, 100, 15},  // A fixed camera; the head turns and looks up and down.
+                           {"profile-2-back-selfie", 3, K::kSelfie, 180, 120, 5},          // The back of the head only.
+                           {"profile-3-side-selfie", 8, K::kSelfie, -70, 80, 10}};         // The right side, the face never in view.
+    std::vector<SceneSpec> set;
+    for (std::size_t i = 0; i < 4; ++i) {
+      SceneSpec s;
+      s.name = cases[i].name;
+      s.style_index = cases[i].style;
+      s.path = cases[i].path;
+      s.frames = 48, s.width = 480, s.height = 360;
+      s.view_centre = cases[i].centre, s.view_range = cases[i].range, s.pitch = cases[i].pitch;
+      s.root_colour = i % 2 == 0 ? brown_root : black_root, s.tip_colour = i % 2 == 0 ? brown_tip : black_tip;
+      if (cases[i].centre > 90) s.light = {0.3, 0.75, -0.6};  // Lit from where the camera is.
+      set.push_back(s);
+    }
+    return set;
+  }
+  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads or profile");
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {
@@ -89,7 +118,7 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
     const SceneSpec& s = set[i];
     const HairstyleParameters style = DefaultDatabaseStyle(1, s.style_index);
     listing["scenes"].push_back({{"name", s.name}, {"style_index", s.style_index}, {"category", style.category}, {"path", CameraPathKindName(s.path)},
-                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"strands", s.strands}});
+                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"view_centre", s.view_centre}, {"strands", s.strands}});
     if (!std::filesystem::exists(output / s.name / "scene.json")) {
       const auto same_shape = [](const HeadShape& a, const HeadShape& b) {
         return a.width == b.width && a.height == b.height && a.depth == b.depth && a.forehead == b.forehead && a.jaw == b.jaw && a.chin == b.chin && a.neck == b.neck;

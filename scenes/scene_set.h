@@ -3,7 +3,10 @@
 // `hairindex synth` database of that seed), a camera path, a view range, a hair colour and a light.
 //   ci:        3 scenes of 40 frames at 320 x 240 (renders within CI's time);
 //   benchmark: 12 scenes of 80 frames at 640 x 480: short to long hair, straight to curly, both
-//              path kinds, view ranges from 90 to 150 degrees.
+//              path kinds, view ranges from 90 to 150 degrees;
+//   heads:     4 heads of other shapes with short hair (part C's fit);
+//   profile:   4 scenes that show the face little or not at all (issue 21): three-quarter view to
+//              past profile, a turning and nodding head, the back, the other side.
 #pragma once
 
 #include "synth/procedural_head.h"
@@ -23,18 +26,19 @@ struct SceneSpec {
   std::uint64_t style_index = 0;  // In the default database of seed 1 (DefaultDatabaseStyle(1, i)).
   CameraPathKind path = CameraPathKind::kSelfie;
   int frames = 40, width = 320, height = 240;
-  double view_range = 120;  // Degrees, centred on the face.
+  double view_range = 120;  // Degrees, centred on `view_centre`.
   std::array<float, 3> root_colour{0.09f, 0.055f, 0.03f}, tip_colour{0.30f, 0.20f, 0.10f};
   std::array<double, 3> light{0.35, 0.75, 0.55};
   int strands = 10'000, vertices = 24;
   /// The head's shape (the procedural head's factors; the style is grown on that head).
   HeadShape head_shape;
+  double view_centre = 0;  // Degrees of azimuth (0: the face; 90: the head's left side, +x).
+  double pitch = 5;        // Degrees: the path's elevation (selfie) or nodding amplitude (interview).
 
   SceneOptions Options() const;
 };
 
-/// "ci", "benchmark" or "heads" (four heads of other shapes with short hair, for part C's fit);
-/// throws ValueError otherwise.
+/// "ci", "benchmark", "heads" or "profile"; throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene

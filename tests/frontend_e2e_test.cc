@@ -54,9 +54,9 @@ class FrontEnd : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(root_); }
   // A scene of the style along a selfie arc.
-  std::string Render(const std::string& name, const std::string& options) const {
+  std::string Render(const std::string& name, const std::string& options, const std::string& style = {}) const {
     const std::string scene = (root_ / name).string();
-    const Result r = Hairrecon("render " + style_ + " --path selfie " + options + " -o " + scene);
+    const Result r = Hairrecon("render " + (style.empty() ? style_ : style) + " --path selfie " + options + " -o " + scene);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return scene;
   }
@@ -331,6 +331,51 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   ExpectNoResults(root_ / "no_colmap");
 }
 
+TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRestsOn) {
+  // Issue 21. The head's right side only, 30 to 110 degrees from the face, with a crop: dlib finds
+  // the face in a frame or two at most, too few to triangulate. Then the back only, with hair to
+  // the shoulders: no face at all. (The crop's back, a sparse spiky style, gave COLMAP too few
+  // features once its masks were cut without a face; lit from the front, the back is in shadow and
+  // COLMAP registered 16 of 40 frames.)
+  const std::string crop = (root_ / "db" / "styles" / "style-000001.hair").string();
+  const std::string side = Render("side", "--frames 24 --width 480 --height 360 --azimuth-min -110 --azimuth-max -30", crop);
+  const fs::path side_run = root_ / "side_run";
+  Result r = Hairrecon("run " + side + "/video.mp4 --no-index -o " + side_run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  json run = ReadJson(side_run / "run.json");
+  const std::string source = run.value("head_frame_source", std::string());
+  EXPECT_NE(source, "triangulated landmarks");
+  EXPECT_NE(r.output.find("warning: "), std::string::npos) << r.output;
+  EXPECT_NE(run["warnings"].dump().find(source == "landmarks of few frames" ? "too few to triangulate" : "no face was found in any registered frame"), std::string::npos)
+      << run["warnings"].dump();
+  FrontEndAccuracy a = MeasureFrontEnd(side, side_run);
+  std::printf("side: %s, %d frames with a face; head frame %.2f deg (yaw %+.2f, tilt %.2f), centre %.1f mm, scale %.4f\n", source.c_str(),
+              a.frames_with_face, a.frame_rotation_deg, a.frame_yaw_deg, a.frame_tilt_deg, a.frame_centre_mm, a.alignment_scale);
+  EXPECT_LT(a.frame_tilt_deg, 8);
+  EXPECT_LT(a.frame_centre_mm, 50);
+  EXPECT_NEAR(a.alignment_scale, 1.0, 0.15);
+  for (const char* name : {"cameras.json", "hull.ply", "hull.json", "hair_masks"}) EXPECT_TRUE(fs::exists(side_run / name)) << name;
+
+  const std::string back = Render("back", "--frames 40 --width 480 --height 360 --azimuth-min 120 --azimuth-max 240 --light 0.3 0.75 -0.6",
+                                  (root_ / "db" / "styles" / "style-000003.hair").string());
+  const fs::path back_run = root_ / "back_run";
+  r = Hairrecon("run " + back + "/video.mp4 --no-index -o " + back_run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  run = ReadJson(back_run / "run.json");
+  EXPECT_EQ(run.value("head_frame_source", std::string()), "silhouette and cameras");
+  EXPECT_EQ(run.value("frames_with_face", -1), 0);
+  EXPECT_NE(run["warnings"].dump().find("person masks are cut from the middle frame"), std::string::npos) << run["warnings"].dump();
+  a = MeasureFrontEnd(back, back_run);
+  std::printf("back: head frame %.2f deg (yaw %+.2f, tilt %.2f), centre %.1f mm, scale %.4f; mask IoU %.3f\n", a.frame_rotation_deg, a.frame_yaw_deg,
+              a.frame_tilt_deg, a.frame_centre_mm, a.alignment_scale, a.mask_iou_mean);
+  // The face's direction is a guess without a face (the warning says so): only up, the centre
+  // and the scale are bounded.
+  EXPECT_LT(a.frame_tilt_deg, 5);
+  EXPECT_LT(a.frame_centre_mm, 50);
+  EXPECT_NEAR(a.alignment_scale, 1.0, 0.35);  // 1.23: the silhouette's top is the hair's.
+  EXPECT_GT(a.mask_iou_mean, 0.85);
+}
+
 TEST_F(FrontEnd, BadVideosTooFewFramesNoFaceAndNarrowViewsGiveTheirErrors) {
   const fs::path out = root_ / "bad";
   // Missing, not a video.
@@ -354,9 +399,9 @@ TEST_F(FrontEnd, BadVideosTooFewFramesNoFaceAndNarrowViewsGiveTheirErrors) {
   r = Hairrecon("run " + (root_ / "cut.mp4").string() + " -o " + (root_ / "cut_run").string());
   EXPECT_TRUE(r.exit_code == kExitIoError || r.exit_code == kExitFormatError) << r.output;
   EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
-  // The back of the head only: no face to start from.
+  // The back of the head only: no face to start from, an error when faces are required.
   const std::string back = Render("back", "--frames 10 --width 320 --height 240 --azimuth-min 150 --azimuth-max 210");
-  r = Hairrecon("run " + back + "/video.mp4 -o " + (root_ / "back_run").string());
+  r = Hairrecon("run " + back + "/video.mp4 --faces-required -o " + (root_ / "back_run").string());
   EXPECT_EQ(r.exit_code, kExitValueError) << r.output;
   EXPECT_NE(r.output.find("no face"), std::string::npos) << r.output;
   ExpectNoResults(root_ / "back_run");

@@ -209,7 +209,7 @@ int RunRun(int argc, char** argv) {
   std::string video, output, index;
   ReconstructionOptions run_options;
   HeadShapeOptions& options = run_options.head_shape;
-  bool no_depth = false;
+  bool no_depth = false, frontal_faces = false;
   app.add_option("video", video, "The video (mp4, avi, mkv, mov; a turn of the head)")->required();
   app.add_option("--index", index, "Hairstyle index to retrieve from (hairindex build)");
   app.add_option("-o,--output", output, "Output folder")->required();
@@ -228,6 +228,11 @@ int RunRun(int argc, char** argv) {
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();
   app.add_option("--depth-band", options.depth.band, "Depth maps: search band behind the hull, metres (0: the hull's depth)")->capture_default_str();
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
+  bool level_by_plane = false;
+  app.add_flag("--level-by-plane", level_by_plane, "Level the head frame with the plane of the camera centres (before issue 21), not the cameras' x axes");
+  app.add_flag("--faces-required", frontal_faces,
+               "Stop with an error when the face is seen too little to triangulate its landmarks (default: a head frame from a few frames' landmarks, "
+               "or from the cameras and the silhouette, with a warning)");
   Strands2dStageOptions& images_options = run_options.strands_2d;
   HairStrandsOptions& hair_options = run_options.hair_strands;
   app.add_option("--database", hair_options.database, "Database folder of the index's style files (default: the one the index records)");
@@ -291,6 +296,9 @@ int RunRun(int argc, char** argv) {
   run_options.face.enabled = !no_head_fit;
   run_options.face.refine_head_frame = !stage_a_frame;
   options.depth_maps = !no_depth;
+  options.alignment.few_faces = !frontal_faces;
+  if (level_by_plane) options.alignment.level_by_camera_axes = false;
+  options.masks.seed_without_face = !frontal_faces;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;
   options.colmap.reproducible = !fast;
@@ -456,7 +464,7 @@ std::span<const Command> HairreconCommands() {
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
       {"report", "Write a run folder's report.html again (frames beside the output, masks, strands, styles, a 3D viewer)", &RunReport},
       {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
-      {"render-set", "Render a fixed scene set (ci, benchmark) that the benchmarks and end-to-end tests use", &RunRenderSet},
+      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;
 }

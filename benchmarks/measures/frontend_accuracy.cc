@@ -96,6 +96,13 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   const Similarity align = FitSimilarity(from, to);
   a.aligned = CompareCameras(align.Apply(estimate), truth, truth_of_index);
   a.alignment_scale = align.scale;
+  a.frame_rotation_deg = align.RotationDegrees();
+  // The estimated face direction (+z) in the true frame.
+  const std::array<double, 9>& r = align.rotation;
+  a.frame_yaw_deg = std::atan2(r[2], r[8]) * 180 / std::numbers::pi;
+  a.frame_tilt_deg = std::acos(std::clamp(r[4], -1.0, 1.0)) * 180 / std::numbers::pi;
+  const Vec3 centre = align.Apply(kHeadCentre);
+  a.frame_centre_mm = 1000 * std::hypot(centre[0] - kHeadCentre[0], centre[1] - kHeadCentre[1], centre[2] - kHeadCentre[2]);
 
   std::vector<double> mask_iou;
   for (std::size_t i = 0; i < kept_index.size(); ++i) {

@@ -23,6 +23,11 @@ struct FrontEndAccuracy {
   CameraAccuracy head_frame;  // As estimated: the head frame from the landmarks.
   CameraAccuracy aligned;     // After the similarity that best maps the estimated centres to the true ones.
   double alignment_scale = 1;  // That similarity's scale (1: the head frame's scale is right).
+  /// The head frame's error, from that similarity: its rotation's angle and the part of it about
+  /// the vertical (yaw, signed: positive turns the estimated face towards +x), degrees, and how
+  /// far from the true head centre the estimated one lies, mm; the tilt is the angle between the
+  /// estimated and the true up.
+  double frame_rotation_deg = 0, frame_yaw_deg = 0, frame_tilt_deg = 0, frame_centre_mm = 0;
   double mask_iou_mean = 0, mask_iou_min = 0, mask_iou_p10 = 0;
   /// Hull IoU above the chin (y > 1.58; below it the masks hold a neck the true volume does not):
   /// the estimate against the hull carved from the true masks and cameras (the error of the

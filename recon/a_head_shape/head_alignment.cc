@@ -2,9 +2,14 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "base/errors.h"
@@ -50,13 +55,489 @@ double AngleBetween(const Vec3& a, const Vec3& b) {
   return std::acos(std::clamp(d / std::max(n, 1e-300), -1.0, 1.0));
 }
 
+
+Eigen::Matrix3d RotationOf(const CameraFrame& frame) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) r(i, k) = frame.world_to_camera[std::size_t(4 * i + k)];
+  }
+  return r;
+}
+
+Eigen::Vector3d TranslationOf(const CameraFrame& frame) {
+  return {frame.world_to_camera[3], frame.world_to_camera[7], frame.world_to_camera[11]};
+}
+
+Eigen::Vector3d ToEigen(const Vec3& v) { return {v[0], v[1], v[2]}; }
+
+Similarity SimilarityOf(double scale, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) {
+  Similarity s;
+  s.scale = scale;
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) s.rotation[std::size_t(3 * r + k)] = rotation(r, k);
+    s.translation[std::size_t(r)] = translation[r];
+  }
+  return s;
+}
+
+Eigen::Matrix3d RotationOf(const Similarity& s) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) r(i, k) = s.rotation[std::size_t(3 * i + k)];
+  }
+  return r;
+}
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The rotation that levels a head frame with the cameras' arc (HeadAlignmentOptions), or none.
+std::optional<std::pair<Eigen::Matrix3d, double>> ArcLevelling(const CameraRig& rig, const Similarity& s, const HeadAlignmentOptions& options) {
+  std::vector<Vec3> c;
+  double lo = 1e9, hi = -1e9;
+  for (const CameraFrame& f : rig.frames) {
+    c.push_back(s.Apply(CameraCentre(f)));
+    const double g = HeadAzimuth(c.back());
+    lo = std::min(lo, g), hi = std::max(hi, g);
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Vec3& p : c) mean += ToEigen(p);
+  mean /= double(c.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Vec3& p : c) {
+    const Eigen::Vector3d d = ToEigen(p) - mean;
+    scatter += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);  // Ascending eigenvalues.
+  Eigen::Vector3d normal = eigen.eigenvectors().col(0);
+  // Planar: the thinnest spread well below the others.
+  bool planar = eigen.eigenvalues()[0] < 0.3 * eigen.eigenvalues()[1];
+  if (options.level_by_camera_axes) {
+    // Up is normal to every camera's x axis (in the head frame): level in upright footage
+    // however the camera pitches or its distance varies.
+    const Eigen::Matrix3d to_head = RotationOf(s);
+    Eigen::Matrix3d rights = Eigen::Matrix3d::Zero();
+    for (const CameraFrame& f : rig.frames) {
+      const Eigen::Vector3d x = to_head * RotationOf(f).row(0).transpose();
+      rights += x * x.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(rights);
+    normal = axes.eigenvectors().col(0);
+    planar = axes.eigenvalues()[1] > 0.05 * double(rig.frames.size());
+  }
+  if (normal.y() < 0) normal = -normal;
+  const double tilt = std::acos(std::clamp(normal.y(), -1.0, 1.0)) * 180 / std::numbers::pi;
+  if ((hi - lo) * 180 / std::numbers::pi >= options.level_min_span && planar && tilt <= options.level_max_tilt && tilt > 0) {
+    return std::make_pair(Eigen::Matrix3d(Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitY()).toRotationMatrix()), tilt);
+  }
+  return std::nullopt;
+}
+
+// Where the cameras' optical axes pass closest to, in least squares (a video of a head keeps it
+// in view; for a head turning in place before a fixed camera, the centre it turns about), or
+// none when the axes are near parallel.
+std::optional<Eigen::Vector3d> AimPoint(const CameraRig& rig) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const CameraFrame& f : rig.frames) {
+    const Eigen::Vector3d axis = RotationOf(f).row(2).transpose();
+    const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - axis * axis.transpose();
+    a += across;
+    b += across * ToEigen(CameraCentre(f));
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> spread(a);
+  if (rig.frames.empty() || spread.eigenvalues()[0] < 0.01 * double(rig.frames.size())) return std::nullopt;
+  return Eigen::Vector3d(a.ldlt().solve(b));
+}
+
+// The generic head's landmarks (model: x_model = scale * R * x_head + t) projected into a camera.
+struct LandmarkReprojection {
+  LandmarkReprojection(const CameraFrame& frame, const CameraIntrinsics& k, const Vec3& head_point, const cv::Point2f& observed)
+      : k_(k), head_(head_point), observed_(observed) {
+    for (int i = 0; i < 12; ++i) pose_[i] = frame.world_to_camera[std::size_t(i)];
+  }
+  template <typename T>
+  bool operator()(const T* angle_axis, const T* translation, const T* log_scale, T* residual) const {
+    const T head[3] = {T(head_[0]), T(head_[1]), T(head_[2])};
+    T rotated[3];
+    ceres::AngleAxisRotatePoint(angle_axis, head, rotated);
+    const T scale = exp(log_scale[0]);
+    T model[3], camera[3];
+    for (int i = 0; i < 3; ++i) model[i] = scale * rotated[i] + translation[i];
+    for (int i = 0; i < 3; ++i) camera[i] = T(pose_[4 * i]) * model[0] + T(pose_[4 * i + 1]) * model[1] + T(pose_[4 * i + 2]) * model[2] + T(pose_[4 * i + 3]);
+    if (camera[2] <= T(0)) return false;
+    residual[0] = T(k_.fx) * camera[0] / camera[2] + T(k_.cx) - T(observed_.x);
+    residual[1] = T(k_.fy) * camera[1] / camera[2] + T(k_.cy) - T(observed_.y);
+    return true;
+  }
+
+ private:
+  CameraIntrinsics k_;
+  Vec3 head_;
+  cv::Point2f observed_;
+  double pose_[12];
+};
+
+struct LogScalePrior {
+  double target, weight;
+  template <typename T>
+  bool operator()(const T* log_scale, T* residual) const {
+    residual[0] = T(weight) * (log_scale[0] - T(target));
+    return true;
+  }
+};
+
+// The few-faces head frame (issue 21): each frame's landmarks against the generic head's by PnP
+// (OpenCV), a scale from the sparse points inside the face box, then one pose fitted to every
+// accepted frame's landmarks at once (Ceres, Huber loss) with that scale as a prior. Returns the
+// model-to-head similarity, or none when no frame's landmarks fit.
+std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic,
+                                               const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
+  std::vector<cv::Point3f> object;
+  std::vector<int> ids;
+  for (const Landmark& l : generic) {
+    if (l.dlib_index < 17 || l.dlib_index > 67) continue;  // Not the jaw's contour (a silhouette).
+    object.emplace_back(float(l.position[0]), float(l.position[1]), float(l.position[2]));
+    ids.push_back(l.dlib_index);
+  }
+  if (object.size() < 6) return std::nullopt;
+  cv::Point3f centroid(0, 0, 0);
+  for (const cv::Point3f& p : object) centroid += p * (1.0f / float(object.size()));
+  struct View {
+    std::size_t camera;
+    std::vector<cv::Point2f> image;  // Per landmark of `object`.
+    std::vector<std::size_t> used;   // The landmarks the pose rests on.
+    double rms = 0;
+    Eigen::Matrix3d rotation;     // Head to camera.
+    Eigen::Vector3d translation;  // Metres.
+    std::optional<double> scale;  // Model units per metre, from the sparse points.
+  };
+  std::vector<View> views;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!faces[f]) continue;
+    View v;
+    v.camera = f;
+    for (int id : ids) v.image.push_back(faces[f]->landmarks[std::size_t(id)]);
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[f]);
+    const cv::Matx33d camera_matrix(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+    // PnP on the landmarks in `v.used`; false when it fails.
+    const auto pose = [&](View& view) {
+      std::vector<cv::Point3f> o;
+      std::vector<cv::Point2f> x;
+      for (std::size_t i : view.used) o.push_back(object[i]), x.push_back(view.image[i]);
+      cv::Mat rvec, tvec;
+      if (!cv::solvePnP(o, x, camera_matrix, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP)) return false;
+      cv::solvePnP(o, x, camera_matrix, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+      std::vector<cv::Point2f> projected;
+      cv::projectPoints(o, rvec, tvec, camera_matrix, cv::noArray(), projected);
+      double sum = 0;
+      for (std::size_t i = 0; i < projected.size(); ++i) sum += std::pow(cv::norm(projected[i] - x[i]), 2);
+      view.rms = std::sqrt(sum / double(projected.size()));
+      cv::Matx33d r;
+      cv::Rodrigues(rvec, r);
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) view.rotation(i, j) = r(i, j);
+        view.translation[i] = tvec.at<double>(i);
+      }
+      return true;
+    };
+    for (std::size_t i = 0; i < object.size(); ++i) v.used.push_back(i);
+    if (!pose(v)) continue;
+    // The far side of a turned face is kept here (unlike in the triangulation): one view's pose
+    // on the near half alone turned the head frame further, 19 degrees against 6 on the profile
+    // set's side scene.
+    const double centroid_depth = (v.rotation * Eigen::Vector3d(centroid.x, centroid.y, centroid.z) + v.translation).z();
+    if (!(centroid_depth > 0) || v.rms > options.max_pnp_error * faces[f]->box.width) continue;
+    if (evidence.sparse_points) {
+      // The face's depth in model units: the sparse points that project into the face box.
+      const Eigen::Matrix3d rc = RotationOf(rig.frames[f]);
+      const Eigen::Vector3d tc = TranslationOf(rig.frames[f]);
+      std::vector<double> depths;
+      for (const auto& p : *evidence.sparse_points) {
+        const Eigen::Vector3d c = rc * Eigen::Vector3d(p[0], p[1], p[2]) + tc;
+        if (c.z() <= 0) continue;
+        const cv::Point2f pixel(float(k.fx * c.x() / c.z() + k.cx), float(k.fy * c.y() / c.z() + k.cy));
+        if (faces[f]->box.contains(cv::Point(int(pixel.x), int(pixel.y)))) depths.push_back(c.z());
+      }
+      if (depths.size() >= 5) v.scale = Median(depths) / centroid_depth;
+    }
+    views.push_back(v);
+  }
+  if (views.empty()) return std::nullopt;
+  std::vector<double> scales;
+  for (const View& v : views) {
+    if (v.scale) scales.push_back(*v.scale);
+  }
+  // One view alone fixes no scale; several views spanning an angle do, through the cameras.
+  if (scales.empty() && views.size() < 2) return std::nullopt;
+  const bool has_prior = !scales.empty();
+  const double prior_scale = has_prior ? Median(scales) : 0;
+  // Start from the surest view; a fixed scale guess when the sparse points give none.
+  const View& start = *std::min_element(views.begin(), views.end(), [](const View& a, const View& b) { return a.rms < b.rms; });
+  const double scale0 = has_prior ? prior_scale : 1.0 / start.translation.norm();
+  const Eigen::Matrix3d rc = RotationOf(rig.frames[start.camera]);
+  const Eigen::Vector3d tc = TranslationOf(rig.frames[start.camera]);
+  // x_model = rc^T (scale * (R x_head + t) - tc).
+  const Eigen::Matrix3d rotation0 = rc.transpose() * start.rotation;
+  const Eigen::Vector3d translation0 = rc.transpose() * (scale0 * start.translation - tc);
+  double angle_axis[3], translation[3] = {translation0[0], translation0[1], translation0[2]}, log_scale = std::log(scale0);
+  const Eigen::AngleAxisd aa(rotation0);
+  for (int i = 0; i < 3; ++i) angle_axis[i] = aa.angle() * aa.axis()[i];
+  ceres::Problem problem;
+  std::size_t observations = 0;
+  for (const View& v : views) {
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
+    for (std::size_t i : v.used) {
+      const Vec3 head{object[i].x, object[i].y, object[i].z};
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LandmarkReprojection, 2, 3, 3, 1>(new LandmarkReprojection(rig.frames[v.camera], k, head, v.image[i])),
+                               new ceres::HuberLoss(3.0), angle_axis, translation, &log_scale);
+      ++observations;
+    }
+  }
+  if (has_prior) {
+    // As sure as every observation put together being off by a pixel at a 10% scale error.
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LogScalePrior, 1, 1>(new LogScalePrior{std::log(prior_scale), std::sqrt(double(observations)) / 0.1}),
+                             nullptr, &log_scale);
+  }
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 100;
+  solver.num_threads = 1;  // Reproducible.
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return std::nullopt;
+  double sum = 0;
+  for (const View& v : views) {
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
+    for (std::size_t i : v.used) {
+      const LandmarkReprojection r(rig.frames[v.camera], k, Vec3{object[i].x, object[i].y, object[i].z}, v.image[i]);
+      double residual[2] = {1e3, 1e3};
+      r(angle_axis, translation, &log_scale, residual);
+      sum += residual[0] * residual[0] + residual[1] * residual[1];
+    }
+  }
+  out.reprojection_rms = std::sqrt(sum / double(observations));
+  out.frames_with_landmarks = int(views.size());
+  const double angle = std::sqrt(angle_axis[0] * angle_axis[0] + angle_axis[1] * angle_axis[1] + angle_axis[2] * angle_axis[2]);
+  const Eigen::Matrix3d rotation =
+      angle > 0 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(angle_axis[0], angle_axis[1], angle_axis[2]) / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  const Similarity head_to_model = SimilarityOf(std::exp(log_scale), rotation, Eigen::Vector3d(translation[0], translation[1], translation[2]));
+  // A few frames' landmarks are trusted only where the head they place lies where the cameras
+  // aim: a frontal landmark model thrown by a turned or hidden face places it elsewhere.
+  if (const std::optional<Eigen::Vector3d> aim = AimPoint(rig)) {
+    const double off = (ToEigen(head_to_model.Apply(kHeadCentre)) - *aim).norm() / head_to_model.scale;
+    if (off > options.max_aim_offset) {
+      char note[300];
+      std::snprintf(note, sizeof note, "the landmarks of %d registered frames placed the head %.0f mm from where the cameras aim; they were not used",
+                    int(views.size()), off * 1000);
+      out.warning = note;
+      return std::nullopt;
+    }
+  }
+  char note[400];
+  std::snprintf(note, sizeof note,
+                "the face's landmarks were found in %d registered frames, too few to triangulate: the head frame is the generic head fitted to them "
+                "(%.1f px RMS; scale %s)",
+                out.frames_with_landmarks, out.reprojection_rms, has_prior ? "from the sparse points on the face" : "from the cameras alone");
+  out.warning = note;
+  return head_to_model.Inverse();
+}
+
+// Skin in BGR pixels: the classic YCrCb box (Chai and Ngan 1999).
+bool IsSkin(const cv::Vec3b& bgr) {
+  const double b = bgr[0], g = bgr[1], r = bgr[2];
+  const double y = 0.299 * r + 0.587 * g + 0.114 * b;
+  const double cr = 128 + 0.713 * (r - y), cb = 128 + 0.564 * (b - y);
+  return y > 40 && cr >= 133 && cr <= 173 && cb >= 77 && cb <= 127;
+}
+
+// The no-face head frame (issue 21): the head centre where the cameras' optical axes meet (a
+// video of a head keeps it in view), up from the cameras' level x axes (footage is filmed upright), the
+// scale from the silhouette's top above the centre, and the face towards where skin is
+// seen: each frame's skin to one side of the head says the face turns that way, and frames that
+// see more skin look at it more from the front.
+Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
+  const std::size_t n = rig.frames.size();
+  if (!evidence.masks || evidence.masks->size() != n) throw ValueError("head frame: no face was found and no person masks were given to place the head without one");
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  for (const CameraFrame& f : rig.frames) up -= RotationOf(f).row(1).transpose();
+  up.normalize();
+  // A camera held upright keeps its x axis level however it pitches, so up is the direction
+  // normal to every camera's x axis once they span the horizontal (their mean up leans back by
+  // the cameras' pitch).
+  Eigen::Matrix3d rights = Eigen::Matrix3d::Zero();
+  for (const CameraFrame& f : rig.frames) rights += RotationOf(f).row(0).transpose() * RotationOf(f).row(0);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> level(rights);
+  if (level.eigenvalues()[1] > 0.05 * double(n)) {
+    const Eigen::Vector3d normal = level.eigenvectors().col(0);
+    up = normal.dot(up) >= 0 ? normal : Eigen::Vector3d(-normal);
+  }
+  const std::optional<Eigen::Vector3d> aim = AimPoint(rig);
+  if (!aim) {
+    throw ValueError("head frame: no face was found in any registered frame, and the cameras do not turn around the head enough to place it without one (" +
+                     std::to_string(n) + " frames). Film the face in a few frames");
+  }
+  const Eigen::Vector3d centre = *aim;
+  // Scale: the silhouette's height above the projected centre.
+  std::vector<double> scales;
+  std::vector<double> skin_fraction(n, 0), skin_offset(n, 0);
+  struct HeadInView {
+    std::size_t camera;
+    int px, py, left, right, top;  // The projected centre and the silhouette's extent, pixels.
+  };
+  std::vector<HeadInView> heads;
+  for (std::size_t f = 0; f < n; ++f) {
+    const cv::Mat& mask = (*evidence.masks)[f];
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[f]);
+    const Eigen::Vector3d c = RotationOf(rig.frames[f]) * centre + TranslationOf(rig.frames[f]);
+    if (mask.empty() || mask.type() != CV_8U || c.z() <= 0) continue;
+    const int px = int(std::lround(k.fx * c.x() / c.z() + k.cx)), py = int(std::lround(k.fy * c.y() / c.z() + k.cy));
+    if (px < 0 || py < 0 || px >= mask.cols || py >= mask.rows || !mask.at<std::uint8_t>(py, px)) continue;
+    int left = px, right = px;
+    while (left > 0 && mask.at<std::uint8_t>(py, left - 1)) --left;
+    while (right + 1 < mask.cols && mask.at<std::uint8_t>(py, right + 1)) ++right;
+    if (left == 0 || right + 1 == mask.cols) continue;  // Cut by the frame's edge: no width.
+    const double width = right - left + 1;
+    // The silhouette's top above the centre, over the middle half of the head's width.
+    int top = py;
+    for (int x = px - int(width / 4); x <= px + int(width / 4); ++x) {
+      if (x < 0 || x >= mask.cols) continue;
+      for (int y = 0; y < top; ++y) {
+        if (mask.at<std::uint8_t>(y, x)) {
+          top = y;
+          break;
+        }
+      }
+    }
+    if (top > 0) scales.push_back((py - top) * c.z() / k.fy / options.silhouette_head_top);  // 0: cut by the frame's edge.
+    if (evidence.images && evidence.images->size() == n && (*evidence.images)[f].type() == CV_8UC3 && (*evidence.images)[f].size() == mask.size())
+      heads.push_back({f, px, py, left, right, top});
+  }
+  // Skin, and not the hair's colour: hair of a light brown or blond falls in the skin's box, so
+  // the crown (the silhouette's top tenth, hair on nearly every head) gives the hair's colours
+  // (per Lab channel, the median and a robust deviation over every frame), and a pixel within 3
+  // of those deviations is not skin. On a bald head the crown is skin, nothing counts, and the
+  // face is taken to be where no camera was. Hair lighter at its tips than at the crown still
+  // passes for skin: the warning says how clear the direction was.
+  std::vector<cv::Mat> lab(n);
+  std::array<std::vector<double>, 3> crown_colours;
+  for (const HeadInView& h : heads) {
+    cv::cvtColor((*evidence.images)[h.camera], lab[h.camera], cv::COLOR_BGR2Lab);
+    const cv::Mat& mask = (*evidence.masks)[h.camera];
+    const int half_width = (h.right - h.left) / 4;
+    for (int y = h.top; y <= h.top + (h.py - h.top) / 10; ++y) {
+      for (int x = std::max(0, h.px - half_width); x <= std::min(mask.cols - 1, h.px + half_width); ++x) {
+        if (!mask.at<std::uint8_t>(y, x)) continue;
+        const cv::Vec3b v = lab[h.camera].at<cv::Vec3b>(y, x);
+        for (int c = 0; c < 3; ++c) crown_colours[std::size_t(c)].push_back(v[c]);
+      }
+    }
+  }
+  std::array<double, 3> hair_median{}, hair_deviation{};
+  const bool hair_model = crown_colours[0].size() >= 50;
+  for (std::size_t c = 0; hair_model && c < 3; ++c) {
+    hair_median[c] = Median(crown_colours[c]);
+    std::vector<double> deviation;
+    for (double v : crown_colours[c]) deviation.push_back(std::abs(v - hair_median[c]));
+    hair_deviation[c] = std::max(2.0, 1.4826 * Median(deviation));
+  }
+  for (const HeadInView& h : heads) {
+    const cv::Mat& mask = (*evidence.masks)[h.camera];
+    const cv::Mat& image = (*evidence.images)[h.camera];
+    const double width = h.right - h.left + 1;
+    const int half = int(width / 2);
+    double count = 0, skin = 0, skin_x = 0;
+    for (int y = std::max(0, h.py - half); y <= std::min(mask.rows - 1, h.py + half); ++y) {
+      for (int x = h.left; x <= h.right; ++x) {
+        if (!mask.at<std::uint8_t>(y, x)) continue;
+        ++count;
+        if (!IsSkin(image.at<cv::Vec3b>(y, x))) continue;
+        if (hair_model) {
+          const cv::Vec3b v = lab[h.camera].at<cv::Vec3b>(y, x);
+          double d2 = 0;
+          for (std::size_t c = 0; c < 3; ++c) d2 += std::pow((v[int(c)] - hair_median[c]) / hair_deviation[c], 2);
+          if (d2 < 9) continue;
+        }
+        ++skin, skin_x += x;
+      }
+    }
+    if (count > 0 && skin > 0) {
+      skin_fraction[h.camera] = skin / count;
+      skin_offset[h.camera] = (skin_x / skin - 0.5 * (h.left + h.right)) / (0.5 * width);
+    }
+  }
+  if (scales.empty()) throw ValueError("head frame: no face was found, and the top of the person's head is out of every registered frame");
+  const double scale = Median(scales);  // Model units per metre.
+  // The face's direction, in the plane normal to up.
+  const Eigen::Vector3d e1 = (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ()).cross(up).normalized(), e2 = up.cross(e1);
+  auto horizontal = [&](const Eigen::Vector3d& v) { return Eigen::Vector2d(v.dot(e1), v.dot(e2)).normalized(); };
+  double mean_fraction = 0;
+  for (double s : skin_fraction) mean_fraction += s / double(n);
+  Eigen::Vector2d away = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> towards(n), right(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    towards[f] = horizontal(ToEigen(CameraCentre(rig.frames[f])) - centre);
+    right[f] = horizontal(RotationOf(rig.frames[f]).row(0).transpose());
+    away -= towards[f];
+  }
+  double best = -1e300, second = -1e300, best_phi = std::atan2(away.y(), away.x());
+  std::string how = "opposite the cameras (no skin was seen)";
+  if (mean_fraction > 0.01) {
+    std::vector<double> score(360);
+    for (int d = 0; d < 360; ++d) {
+      const double phi = d * std::numbers::pi / 180;
+      const Eigen::Vector2d face(std::cos(phi), std::sin(phi));
+      double e = 0;
+      for (std::size_t f = 0; f < n; ++f) e += skin_fraction[f] * skin_offset[f] * face.dot(right[f]) + (skin_fraction[f] - mean_fraction) * face.dot(towards[f]);
+      score[std::size_t(d)] = e;
+    }
+    const auto top = std::max_element(score.begin(), score.end());
+    best = *top;
+    best_phi = double(top - score.begin()) * std::numbers::pi / 180;
+    for (int d = 0; d < 360; ++d) {
+      const int gap = std::abs(d - int(top - score.begin()));
+      if (std::min(gap, 360 - gap) > 45) second = std::max(second, score[std::size_t(d)]);
+    }
+    how = "towards where skin was seen";
+  }
+  const Eigen::Vector3d face = (std::cos(best_phi) * e1 + std::sin(best_phi) * e2).normalized();
+  const Eigen::Vector3d x_axis = up.cross(face).normalized();
+  Eigen::Matrix3d rotation;  // Model to head: rows are the head's axes.
+  rotation.row(0) = x_axis.transpose();
+  rotation.row(1) = up.transpose();
+  rotation.row(2) = face.transpose();
+  const Eigen::Vector3d head_centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
+  const Similarity s = SimilarityOf(1 / scale, rotation, head_centre - rotation * centre / scale);
+  char note[500];
+  std::snprintf(note, sizeof note,
+                "no face was found in any registered frame: the head frame comes from where the cameras aim, the silhouette's top (taken as %.0f mm "
+                "above the head centre; a bun or high hair makes the head too small) and the face's direction %s%s; the face's direction may be wrong by tens of degrees",
+                options.silhouette_head_top * 1000, how.c_str(),
+                best > -1e300 ? (second > 0.8 * best ? ", with a close second direction" : ", clearly ahead of others") : "");
+  out.warning = note;
+  return s;
+}
 }  // namespace
+
+const char* HeadFrameSourceName(HeadFrameSource source) {
+  switch (source) {
+    case HeadFrameSource::kTriangulated: return "triangulated landmarks";
+    case HeadFrameSource::kReprojected: return "landmarks of few frames";
+    case HeadFrameSource::kSilhouette: return "silhouette and cameras";
+  }
+  return "?";
+}
 
 void HeadAlignmentOptions::Check() const {
   if (min_views < 2) throw ValueError("head frame: a landmark needs at least 2 views");
   if (!(min_ray_angle >= 0 && min_ray_angle < 90)) throw ValueError("head frame: min_ray_angle must be in [0, 90) degrees");
   if (!(max_reprojection_error > 0)) throw ValueError("head frame: max_reprojection_error must be positive");
   if (min_landmarks < 3) throw ValueError("head frame: at least 3 landmarks are needed");
+  if (!(far_side_yaw >= 0 && far_side_yaw < 90)) throw ValueError("head frame: far_side_yaw must be in [0, 90) degrees");
+  if (!(max_aim_offset > 0)) throw ValueError("head frame: max_aim_offset must be positive (metres)");
+  if (!(max_pnp_error > 0)) throw ValueError("head frame: max_pnp_error must be positive (face-box widths)");
+  if (!(silhouette_head_top > 0.05 && silhouette_head_top < 0.5)) throw ValueError("head frame: silhouette_head_top must be in (0.05, 0.5) metres");
 }
 
 std::array<double, 3> Similarity::Apply(const std::array<double, 3>& p) const {
@@ -172,7 +653,7 @@ double ViewConfidence(const std::array<double, 4>& ranges, double gamma) {
 }
 
 HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic,
-                          const HeadAlignmentOptions& options) {
+                          const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence) {
   options.Check();
   if (faces.size() != rig.frames.size()) throw ValueError("head frame: one face entry per registered camera is needed");
   std::vector<Eigen::Matrix<double, 3, 4>> projections;
@@ -185,151 +666,177 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
   for (const auto& face : faces) frames_with_face += face ? 1 : 0;
   std::vector<Vec3> model_points, generic_points;
   std::vector<int> ids;
-  for (const Landmark& target : generic) {
-    // The jaw contour (0 to 16) is a silhouette, not a fixed point of the face: left out.
-    if (target.dlib_index < 17 || target.dlib_index > 67) continue;
-    std::vector<std::size_t> views;
-    for (std::size_t f = 0; f < faces.size(); ++f) {
-      if (faces[f]) views.push_back(f);
-    }
-    if (int(views.size()) < options.min_views) continue;
-    const auto k = std::size_t(target.dlib_index);
-    // RANSAC over pairs of views: a wrong detection in some frames (a face found in the hair, a
-    // landmark model thrown by a turned head) must not drag the point. The pair whose point most
-    // views agree with wins; the point is then triangulated from all of them.
-    auto inliers_of = [&](const Vec3& point) {
-      std::vector<std::size_t> in;
-      for (std::size_t f : views) {
-        if (ReprojectionError(projections[f], point, faces[f]->landmarks[k]) <= options.max_reprojection_error) in.push_back(f);
+  // Every landmark seen in enough frames, triangulated; `seen` says whether a frame's detection
+  // of a landmark counts.
+  const auto triangulate = [&](const std::function<bool(std::size_t, const Landmark&)>& seen) {
+    model_points.clear(), generic_points.clear(), ids.clear();
+    for (const Landmark& target : generic) {
+      // The jaw contour (0 to 16) is a silhouette, not a fixed point of the face: left out.
+      if (target.dlib_index < 17 || target.dlib_index > 67) continue;
+      std::vector<std::size_t> views;
+      for (std::size_t f = 0; f < faces.size(); ++f) {
+        if (faces[f] && seen(f, target)) views.push_back(f);
       }
-      return in;
-    };
-    auto widest_angle = [&](const std::vector<std::size_t>& in, const Vec3& point) {
-      double widest = 0;
-      for (std::size_t a : in) {
-        for (std::size_t b : in) {
-          const Vec3 ra{centres[a][0] - point[0], centres[a][1] - point[1], centres[a][2] - point[2]};
-          const Vec3 rb{centres[b][0] - point[0], centres[b][1] - point[1], centres[b][2] - point[2]};
-          widest = std::max(widest, AngleBetween(ra, rb));
+      if (int(views.size()) < options.min_views) continue;
+      const auto k = std::size_t(target.dlib_index);
+      // RANSAC over pairs of views: a wrong detection in some frames (a face found in the hair, a
+      // landmark model thrown by a turned head) must not drag the point. The pair whose point most
+      // views agree with wins; the point is then triangulated from all of them.
+      auto inliers_of = [&](const Vec3& point) {
+        std::vector<std::size_t> in;
+        for (std::size_t f : views) {
+          if (ReprojectionError(projections[f], point, faces[f]->landmarks[k]) <= options.max_reprojection_error) in.push_back(f);
+        }
+        return in;
+      };
+      auto widest_angle = [&](const std::vector<std::size_t>& in, const Vec3& point) {
+        double widest = 0;
+        for (std::size_t a : in) {
+          for (std::size_t b : in) {
+            const Vec3 ra{centres[a][0] - point[0], centres[a][1] - point[1], centres[a][2] - point[2]};
+            const Vec3 rb{centres[b][0] - point[0], centres[b][1] - point[1], centres[b][2] - point[2]};
+            widest = std::max(widest, AngleBetween(ra, rb));
+          }
+        }
+        return widest * 180 / std::numbers::pi;
+      };
+      std::vector<std::size_t> best;
+      // Every pair when there are few views, otherwise a fixed sample of pairs (deterministic).
+      const std::size_t n = views.size(), pairs = n * (n - 1) / 2, step = std::max<std::size_t>(1, pairs / 600);
+      std::size_t pair = 0;
+      for (std::size_t a = 0; a < n; ++a) {
+        for (std::size_t b = a + 1; b < n; ++b, ++pair) {
+          if (pair % step != 0) continue;
+          const Vec3 point = Triangulate({projections[views[a]], projections[views[b]]}, {faces[views[a]]->landmarks[k], faces[views[b]]->landmarks[k]});
+          if (widest_angle({views[a], views[b]}, point) < options.min_ray_angle) continue;
+          std::vector<std::size_t> in = inliers_of(point);
+          if (in.size() > best.size()) best = std::move(in);
         }
       }
-      return widest * 180 / std::numbers::pi;
-    };
-    std::vector<std::size_t> best;
-    // Every pair when there are few views, otherwise a fixed sample of pairs (deterministic).
-    const std::size_t n = views.size(), pairs = n * (n - 1) / 2, step = std::max<std::size_t>(1, pairs / 600);
-    std::size_t pair = 0;
-    for (std::size_t a = 0; a < n; ++a) {
-      for (std::size_t b = a + 1; b < n; ++b, ++pair) {
-        if (pair % step != 0) continue;
-        const Vec3 point = Triangulate({projections[views[a]], projections[views[b]]}, {faces[views[a]]->landmarks[k], faces[views[b]]->landmarks[k]});
-        if (widest_angle({views[a], views[b]}, point) < options.min_ray_angle) continue;
-        std::vector<std::size_t> in = inliers_of(point);
-        if (in.size() > best.size()) best = std::move(in);
+      if (int(best.size()) < options.min_views) continue;
+      std::vector<Eigen::Matrix<double, 3, 4>> p;
+      std::vector<cv::Point2f> x;
+      for (std::size_t f : best) p.push_back(projections[f]), x.push_back(faces[f]->landmarks[k]);
+      const Vec3 point = Triangulate(p, x);
+      const std::vector<std::size_t> in = inliers_of(point);
+      if (int(in.size()) < options.min_views || widest_angle(in, point) < options.min_ray_angle) continue;
+      model_points.push_back(point);
+      generic_points.push_back({target.position[0], target.position[1], target.position[2]});
+      ids.push_back(target.dlib_index);
+      }
+  };
+  triangulate([](std::size_t, const Landmark&) { return true; });
+  HeadAlignment out;
+  if (int(model_points.size()) < options.min_landmarks) {
+    const std::string shortfall = "only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
+                                  std::to_string(options.min_landmarks) + " are needed); the face was found in " + std::to_string(frames_with_face) + " of " +
+                                  std::to_string(faces.size()) + " registered frames";
+    if (!options.few_faces) throw ValueError("head frame: " + shortfall + ". Film the face from the front and both sides, well lit");
+    // Issue 21: a head frame from what there is, with a warning that says what it rests on.
+    std::optional<Similarity> few;
+    if (frames_with_face > 0) few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
+    if (few) {
+      out.source = HeadFrameSource::kReprojected;
+    } else {
+      const std::string rejected = out.warning;
+      out = HeadAlignment();
+      try {
+        few = SilhouetteHeadFrame(rig, options, evidence, out);
+        if (!rejected.empty()) out.warning = rejected + "; " + out.warning;
+      } catch (const ValueError& e) {
+        throw ValueError(std::string(e.what()) + " (" + shortfall + ")");
+      }
+      out.source = HeadFrameSource::kSilhouette;
+    }
+    Similarity s = *few;
+    if (options.level_with_camera_arc) {
+      if (const auto level = ArcLevelling(rig, s, options)) {
+        // Turned about the head centre, which stays where it was.
+        const Eigen::Vector3d centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
+        const Eigen::Matrix3d rotation = level->first * RotationOf(s);
+        const Eigen::Vector3d centre_model = ToEigen(s.Inverse().Apply(kHeadCentre));
+        s = SimilarityOf(s.scale, rotation, centre - s.scale * rotation * centre_model);
+        out.levelling_degrees = level->second;
       }
     }
-    if (int(best.size()) < options.min_views) continue;
-    std::vector<Eigen::Matrix<double, 3, 4>> p;
-    std::vector<cv::Point2f> x;
-    for (std::size_t f : best) p.push_back(projections[f]), x.push_back(faces[f]->landmarks[k]);
-    const Vec3 point = Triangulate(p, x);
-    const std::vector<std::size_t> in = inliers_of(point);
-    if (int(in.size()) < options.min_views || widest_angle(in, point) < options.min_ray_angle) continue;
-    model_points.push_back(point);
-    generic_points.push_back({target.position[0], target.position[1], target.position[2]});
-    ids.push_back(target.dlib_index);
-  }
-  if (int(model_points.size()) < options.min_landmarks) {
-    throw ValueError("head frame: only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
-                     std::to_string(options.min_landmarks) + " are needed); the face was found in " + std::to_string(frames_with_face) + " of " +
-                     std::to_string(faces.size()) + " registered frames. Film the face from the front and both sides, well lit");
-  }
-  // Similarity, refitted without the landmarks it fits worst (a misplaced landmark in a few frames).
-  Similarity s = FitSimilarity(model_points, generic_points);
-  std::vector<double> residual(model_points.size());
-  for (int round = 0; round < 2; ++round) {
+    out.model_to_head = s;
+    out.cameras = s.Apply(rig);
+  } else {
+    // Similarity, refitted without the landmarks it fits worst (a misplaced landmark in a few frames).
+    const auto fit = [&] {
+      Similarity s = FitSimilarity(model_points, generic_points);
+      std::vector<double> residual(model_points.size());
+      for (int round = 0; round < 2; ++round) {
+        for (std::size_t i = 0; i < model_points.size(); ++i) {
+          const Vec3 q = s.Apply(model_points[i]);
+          residual[i] = std::hypot(q[0] - generic_points[i][0], q[1] - generic_points[i][1], q[2] - generic_points[i][2]);
+        }
+        std::vector<double> sorted = residual;
+        std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+        const double cut = std::max(0.004, 2.5 * sorted[sorted.size() / 2]);
+        std::vector<Vec3> a, b;
+        std::vector<int> kept_ids;
+        for (std::size_t i = 0; i < model_points.size(); ++i) {
+          if (residual[i] <= cut) a.push_back(model_points[i]), b.push_back(generic_points[i]), kept_ids.push_back(ids[i]);
+        }
+        if (int(a.size()) < options.min_landmarks || a.size() == model_points.size()) break;
+        model_points = a, generic_points = b, ids = kept_ids;
+        s = FitSimilarity(model_points, generic_points);
+      }
+    return s;
+    };
+    Similarity s = fit();
+    if (options.far_side_yaw > 0) {
+      // A frame turned beyond far_side_yaw hides the far side of the face behind the nose; dlib's
+      // shape model still places those landmarks, pulled towards a frontal face, which turns the
+      // head frame towards the camera. They are left out, and the frame found again.
+      std::vector<double> yaw(rig.frames.size());
+      for (std::size_t f = 0; f < rig.frames.size(); ++f) yaw[f] = HeadAzimuth(s.Apply(CameraCentre(rig.frames[f])));
+      const double limit = options.far_side_yaw * std::numbers::pi / 180;
+      const std::vector<Vec3> all_points = model_points, all_generic = generic_points;
+      const std::vector<int> all_ids = ids;
+      triangulate([&](std::size_t f, const Landmark& l) { return std::abs(yaw[f]) <= limit || (yaw[f] > 0 ? l.position[0] : -l.position[0]) > -0.01; });
+      if (int(model_points.size()) >= options.min_landmarks) {
+        s = fit();
+      } else {
+        model_points = all_points, generic_points = all_generic, ids = all_ids;
+      }
+    }
+    double levelling = 0;
+    if (options.level_with_camera_arc) {
+      if (const auto level = ArcLevelling(rig, s, options)) {
+        // The levelling applied after the fit, about the origin; then scale and translation
+        // refitted with the rotation fixed.
+        const Eigen::Matrix3d rotation = level->first * RotationOf(s);
+        Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
+        for (std::size_t i = 0; i < model_points.size(); ++i) {
+          mean_from += Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]);
+          mean_to += Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]);
+        }
+        mean_from /= double(model_points.size()), mean_to /= double(model_points.size());
+        double numerator = 0, denominator = 0;
+        for (std::size_t i = 0; i < model_points.size(); ++i) {
+          const Eigen::Vector3d a = rotation * (Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]) - mean_from);
+          const Eigen::Vector3d b = Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]) - mean_to;
+          numerator += a.dot(b), denominator += a.dot(a);
+        }
+        s = SimilarityOf(numerator / denominator, rotation, mean_to - numerator / denominator * rotation * mean_from);
+        levelling = level->second;
+      }
+    }
+    out.levelling_degrees = levelling;
+    out.model_to_head = s;
+    out.cameras = s.Apply(rig);
+    out.landmark_ids = ids;
+    double sum = 0;
     for (std::size_t i = 0; i < model_points.size(); ++i) {
       const Vec3 q = s.Apply(model_points[i]);
-      residual[i] = std::hypot(q[0] - generic_points[i][0], q[1] - generic_points[i][1], q[2] - generic_points[i][2]);
+      out.landmarks.push_back(q);
+      sum += std::pow(q[0] - generic_points[i][0], 2) + std::pow(q[1] - generic_points[i][1], 2) + std::pow(q[2] - generic_points[i][2], 2);
     }
-    std::vector<double> sorted = residual;
-    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
-    const double cut = std::max(0.004, 2.5 * sorted[sorted.size() / 2]);
-    std::vector<Vec3> a, b;
-    std::vector<int> kept_ids;
-    for (std::size_t i = 0; i < model_points.size(); ++i) {
-      if (residual[i] <= cut) a.push_back(model_points[i]), b.push_back(generic_points[i]), kept_ids.push_back(ids[i]);
-    }
-    if (int(a.size()) < options.min_landmarks || a.size() == model_points.size()) break;
-    model_points = a, generic_points = b, ids = kept_ids;
-    s = FitSimilarity(model_points, generic_points);
+    out.landmark_rms = std::sqrt(sum / double(model_points.size()));
+    out.frames_with_landmarks = frames_with_face;
   }
-  double levelling = 0;
-  if (options.level_with_camera_arc) {
-    // Camera centres in the head frame and their azimuth span.
-    std::vector<Vec3> c;
-    double lo = 1e9, hi = -1e9;
-    for (const CameraFrame& f : rig.frames) {
-      c.push_back(s.Apply(CameraCentre(f)));
-      const double g = HeadAzimuth(c.back());
-      lo = std::min(lo, g), hi = std::max(hi, g);
-    }
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const Vec3& p : c) mean += Eigen::Vector3d(p[0], p[1], p[2]);
-    mean /= double(c.size());
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (const Vec3& p : c) {
-      const Eigen::Vector3d d = Eigen::Vector3d(p[0], p[1], p[2]) - mean;
-      scatter += d * d.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);  // Ascending eigenvalues.
-    Eigen::Vector3d normal = eigen.eigenvectors().col(0);
-    if (normal.y() < 0) normal = -normal;
-    const double tilt = std::acos(std::clamp(normal.y(), -1.0, 1.0)) * 180 / std::numbers::pi;
-    // Planar: the thinnest spread well below the others.
-    const bool planar = eigen.eigenvalues()[0] < 0.3 * eigen.eigenvalues()[1];
-    if ((hi - lo) * 180 / std::numbers::pi >= options.level_min_span && planar && tilt <= options.level_max_tilt && tilt > 0) {
-      // The smallest rotation taking the normal to +y, applied after the fit, about the origin;
-      // then scale and translation refitted with the rotation fixed.
-      const Eigen::Matrix3d level = Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitY()).toRotationMatrix();
-      Eigen::Matrix3d rotation;
-      for (int r = 0; r < 3; ++r) {
-        for (int k = 0; k < 3; ++k) rotation(r, k) = s.rotation[std::size_t(3 * r + k)];
-      }
-      rotation = level * rotation;
-      Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
-      for (std::size_t i = 0; i < model_points.size(); ++i) {
-        mean_from += Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]);
-        mean_to += Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]);
-      }
-      mean_from /= double(model_points.size()), mean_to /= double(model_points.size());
-      double numerator = 0, denominator = 0;
-      for (std::size_t i = 0; i < model_points.size(); ++i) {
-        const Eigen::Vector3d a = rotation * (Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]) - mean_from);
-        const Eigen::Vector3d b = Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]) - mean_to;
-        numerator += a.dot(b), denominator += a.dot(a);
-      }
-      s.scale = numerator / denominator;
-      const Eigen::Vector3d t = mean_to - s.scale * rotation * mean_from;
-      for (int r = 0; r < 3; ++r) {
-        for (int k = 0; k < 3; ++k) s.rotation[std::size_t(3 * r + k)] = rotation(r, k);
-        s.translation[std::size_t(r)] = t[r];
-      }
-      levelling = tilt;
-    }
-  }
-  HeadAlignment out;
-  out.levelling_degrees = levelling;
-  out.model_to_head = s;
-  out.cameras = s.Apply(rig);
-  out.landmark_ids = ids;
-  double sum = 0;
-  for (std::size_t i = 0; i < model_points.size(); ++i) {
-    const Vec3 q = s.Apply(model_points[i]);
-    out.landmarks.push_back(q);
-    sum += std::pow(q[0] - generic_points[i][0], 2) + std::pow(q[1] - generic_points[i][1], 2) + std::pow(q[2] - generic_points[i][2], 2);
-  }
-  out.landmark_rms = std::sqrt(sum / double(model_points.size()));
   out.azimuth_min = 1e9, out.azimuth_max = -1e9;
   for (const CameraFrame& f : out.cameras.frames) {
     const double gamma = HeadAzimuth(CameraCentre(f));

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "formats/cameras.h"
@@ -27,20 +28,63 @@ struct HeadAlignmentOptions {
   double max_reprojection_error = 6;
   /// At least this many landmarks are needed for the transform.
   int min_landmarks = 8;
+  /// Beyond this yaw of a frame (degrees, from a first fit), its landmarks on the far side of the
+  /// face are left out: hidden behind the nose, they are guessed by dlib's frontal shape model
+  /// (0: every landmark counts).
+  double far_side_yaw = 20;
   /// Levels the head frame with the cameras' arc: a head turning left and right (or a camera
-  /// carried around it) moves the camera centres in a plane normal to the head's vertical axis.
-  /// When the centres span at least `level_min_span` degrees of azimuth and lie close to a plane,
-  /// the landmark fit's rotation is corrected so that the plane's normal is vertical (the fit's
-  /// yaw is kept; scale and translation are refitted to the landmarks). Landmark detectors place
+  /// carried around it) moves the camera centres in a plane normal to the head's vertical axis,
+  /// and keeps each camera's x axis level. When the centres span at least `level_min_span`
+  /// degrees of azimuth, the landmark fit's rotation is corrected so that that normal is vertical
+  /// (the fit's yaw is kept; scale and translation are refitted to the landmarks). Landmark detectors place
   /// points on a face with biases of several millimetres, which tilts a fit over a 10 cm face by
   /// several degrees; the arc spans tens of centimetres.
   bool level_with_camera_arc = true;
   double level_min_span = 40;
   /// Largest tilt the levelling may correct, degrees (beyond it the arc is not horizontal).
   double level_max_tilt = 20;
+  /// Level with the cameras' x axes, not the plane of their centres: a camera held upright keeps
+  /// its x axis level however it pitches, and a head that nods before a fixed camera turns about
+  /// that axis, while a selfie's centres at a varying distance and a constant elevation lie on a
+  /// cone, not a plane. On the 12 benchmark scenes the head frame's tilt fell from 0.6-6.3 degrees
+  /// to 0.0-1.4 (benchmarks/RESULTS.md, "Faces seen little").
+  bool level_by_camera_axes = true;
+  /// When too few landmarks triangulate (the face seen in few frames, or none), the head frame
+  /// is found another way instead of stopping (issue 21): from the frames with landmarks by
+  /// perspective-n-point against the generic head, or, with no landmarks at all, from where the
+  /// cameras aim, the person's silhouette and where skin is seen. Off: the error as before.
+  bool few_faces = true;
+  /// A frame's landmarks count in the few-faces fit when the generic head reprojects onto them
+  /// within this many face-box widths (RMS); a frontal model thrown by a turned face does not.
+  double max_pnp_error = 0.06;
+  /// ...and when the head they place lies within this of where the cameras' optical axes meet,
+  /// metres (a video of a head keeps it in view).
+  double max_aim_offset = 0.06;
+  /// Without landmarks, the scale comes from how far the silhouette's top lies above the head
+  /// centre, taken to be this far, metres: the median top of the default database's hair (0.179 m
+  /// above the centre, 0.172 to 0.202 from the 10th to the 90th percentile), seen from 0.6 m
+  /// (3.5% further out). Hair lies thinner on the crown than at the sides (the silhouette's width
+  /// at the centre was 0.33 m on a shoulder-length style, against the head's 0.23 m with its
+  /// ears); a bun or an afro makes the head frame too small by their height.
+  double silhouette_head_top = 0.185;
 
   void Check() const;
 };
+
+/// What the head frame may also be found from when the face is seen too little (issue 21).
+struct HeadFrameEvidence {
+  const std::vector<std::array<double, 3>>* sparse_points = nullptr;  // COLMAP's points, model frame (scale of a single view).
+  const std::vector<cv::Mat>* masks = nullptr;   // Person masks (CV_8U) per camera of the rig (silhouette scale).
+  const std::vector<cv::Mat>* images = nullptr;  // BGR frames per camera of the rig (skin, for the face's direction).
+};
+
+/// How a head frame was found, surest first.
+enum class HeadFrameSource {
+  kTriangulated,  // Landmarks triangulated from several frames, fitted to the generic head's.
+  kReprojected,   // The generic head's landmarks fitted to a few frames' detections (PnP, Ceres).
+  kSilhouette,    // No landmarks: the cameras' aim, the silhouette's width, skin for the face's direction.
+};
+const char* HeadFrameSourceName(HeadFrameSource source);
 
 /// A similarity x' = scale * rotation * x + translation.
 struct Similarity {
@@ -69,6 +113,11 @@ Similarity Compose(const Similarity& outer, const Similarity& inner);
 Similarity FitSimilarity(const std::vector<std::array<double, 3>>& from, const std::vector<std::array<double, 3>>& to);
 
 struct HeadAlignment {
+  HeadFrameSource source = HeadFrameSource::kTriangulated;
+  /// Empty for a triangulated frame; otherwise what it rests on and how sure it is, for the user.
+  std::string warning;
+  int frames_with_landmarks = 0;        // Registered frames whose landmarks were used.
+  double reprojection_rms = 0;          // kReprojected: the generic head's landmarks against the detections, pixels.
   Similarity model_to_head;             // Structure-from-motion frame to head frame.
   CameraRig cameras;                    // In the head frame.
   std::vector<int> landmark_ids;        // dlib numbers of the landmarks used.
@@ -81,10 +130,12 @@ struct HeadAlignment {
   std::array<double, 4> confident_ranges{};
 };
 
-/// `faces` per camera of `rig` (same order). Throws ValueError naming the shortfall when too few
-/// landmarks triangulate ("the face was found in N frames ...").
+/// `faces` per camera of `rig` (same order). When too few landmarks triangulate and
+/// `options.few_faces` is on, the frame is found from `evidence` instead (HeadAlignment::source
+/// and ::warning say how); `landmarks` is then empty. Throws ValueError naming the shortfall when
+/// that too is impossible ("the face was found in N frames ...").
 HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic_landmarks,
-                          const HeadAlignmentOptions& options);
+                          const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence = {});
 
 /// The paper's view confidence of a point at azimuth `gamma` (radians): 1 inside the confident
 /// ranges, falling as a Gaussian of sigma pi/18 with the angle to the nearest range outside them.

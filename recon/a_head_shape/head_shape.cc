@@ -98,15 +98,16 @@ FrameTable FrameTableFromJson(const json& j) {
 json OptionsJson(const HeadShapeOptions& o) {
   return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width}}},
           {"faces", {{"landmark_model", o.faces.landmark_model}, {"min_score", o.faces.min_score}}},
-          {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}}},
+          {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}, {"seed_without_face", o.masks.seed_without_face}}},
           {"colmap", {{"binary", o.colmap.binary}, {"max_features", o.colmap.max_features}, {"sequential_overlap", o.colmap.sequential_overlap},
                       {"max_image_size", o.colmap.max_image_size}, {"use_masks", o.colmap.use_masks}, {"peak_threshold", o.colmap.peak_threshold},
                       {"init_min_inliers", o.colmap.init_min_inliers}, {"init_min_tri_angle", o.colmap.init_min_tri_angle},
                       {"reproducible", o.colmap.reproducible}, {"random_seed", o.colmap.random_seed}, {"focal_length", o.colmap.focal_length}}},
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
-                         {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks},
+                         {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"far_side_yaw", o.alignment.far_side_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
-                         {"level_max_tilt", o.alignment.level_max_tilt}}},
+                         {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"max_aim_offset", o.alignment.max_aim_offset},
+                         {"silhouette_head_top", o.alignment.silhouette_head_top}}},
           {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
                     {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
           {"depth", {{"enabled", o.depth_maps}, {"band", o.depth.band}, {"steps", o.depth.steps}, {"patch_radius", o.depth.patch_radius},
@@ -289,7 +290,14 @@ class HeadShapeStages {
               std::vector<std::optional<FaceDetection>> camera_faces;
               for (std::size_t c : r_.camera_frame) camera_faces.push_back(r_.faces[c]);
               static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
-              r_.alignment = AlignToHead(r_.sfm.rig, camera_faces, generic, options_.alignment);
+              const std::vector<cv::Mat> camera_masks = CameraMasks();
+              std::vector<cv::Mat> camera_images;
+              for (std::size_t c : r_.camera_frame) camera_images.push_back(r_.images[c]);
+              HeadFrameEvidence evidence;
+              evidence.sparse_points = &r_.sfm.points;
+              evidence.masks = &camera_masks;
+              evidence.images = &camera_images;
+              r_.alignment = AlignToHead(r_.sfm.rig, camera_faces, generic, options_.alignment, evidence);
               // cameras.json: frame files, video frame numbers and times.
               for (CameraFrame& f : r_.alignment.cameras.frames) {
                 const FrameRecord* record = kept_[std::size_t(f.index)];
@@ -375,6 +383,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     }
     runner.Run(stages.FacesAndPersonMasks());
     run["frames_with_face"] = std::count_if(r.faces.begin(), r.faces.end(), [](const auto& f) { return f.has_value(); });
+    if (run["frames_with_face"] == 0) runner.Warn("no face was found in any frame: the person masks are cut from the middle frame's centre outwards");
 
     runner.Run(stages.CamerasByColmap());
     r.registered = r.sfm.registered;
@@ -390,6 +399,9 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     }
 
     runner.Run(stages.HeadFrame());
+    if (!r.alignment.warning.empty()) runner.Warn(r.alignment.warning);
+    run["head_frame_source"] = HeadFrameSourceName(r.alignment.source);
+    run["frames_with_landmarks_used"] = r.alignment.frames_with_landmarks;
     char span[160];
     std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,
                   r.alignment.azimuth_max * 180 / std::numbers::pi);

@@ -25,6 +25,7 @@
 #include "recon/a_head_shape/visual_hull.h"
 #include "scenes/camera_path.h"
 #include "scenes/render.h"
+#include "synth/procedural_head.h"
 
 namespace hair {
 namespace {
@@ -316,6 +317,179 @@ TEST(VideoFrames, AppliesRotationMetadata) {
   fs::remove_all(dir);
 }
 
+
+// A head seen by a camera arc, in a structure-from-motion frame of its own: the truth is
+// `model_to_head`. Each camera's landmarks are the generic head's projected exactly, plus a
+// deterministic wobble of up to a pixel.
+struct FewFacesScene {
+  CameraRig rig;  // Model frame.
+  std::vector<std::optional<FaceDetection>> faces;
+  std::vector<Landmark> generic;
+  std::vector<std::array<double, 3>> sparse_points;  // Model frame: the landmarks, as COLMAP's points on the face.
+  Similarity model_to_head;
+};
+
+FewFacesScene MakeFewFacesScene(const std::vector<double>& azimuths, const std::vector<bool>& with_face) {
+  FewFacesScene s;
+  s.generic = ProceduralHeadLandmarks(HeadShape());
+  s.model_to_head.scale = 2.5;  // Model units are 0.4 m.
+  // A turn of 0.5 radians about an oblique axis (Rodrigues' formula).
+  const double a = 0.5, n = std::hypot(0.3, 1.0, -0.2), u[3] = {0.3 / n, 1.0 / n, -0.2 / n};
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const double cross = i == k ? 0 : ((k - i + 3) % 3 == 1 ? -1.0 : 1.0) * u[3 - i - k];
+      s.model_to_head.rotation[std::size_t(3 * i + k)] = (i == k ? std::cos(a) : 0.0) + (1 - std::cos(a)) * u[i] * u[k] + std::sin(a) * cross;
+    }
+  }
+  s.model_to_head.translation = {0.2, -0.4, 0.7};
+  const Similarity head_to_model = s.model_to_head.Inverse();
+  CameraRig head_rig;
+  head_rig.intrinsics = Intrinsics(480, 360, 494.5);
+  for (double azimuth : azimuths) {
+    const double g = azimuth * std::numbers::pi / 180;
+    CameraFrame f;
+    f.world_to_camera = LookAt({0.6 * std::sin(g), 1.72 + 0.05, 0.6 * std::cos(g)}, {0, 1.72, 0});
+    head_rig.frames.push_back(f);
+  }
+  s.rig = head_to_model.Apply(head_rig);
+  for (std::size_t c = 0; c < azimuths.size(); ++c) {
+    if (!with_face[c]) {
+      s.faces.push_back(std::nullopt);
+      continue;
+    }
+    FaceDetection face;
+    const auto& m = head_rig.frames[c].world_to_camera;
+    cv::Rect2f box(1e9f, 1e9f, 0, 0);
+    float right = -1e9f, bottom = -1e9f;
+    for (const Landmark& l : s.generic) {
+      const double x = l.position[0], y = l.position[1], z = l.position[2];
+      const double cx = m[0] * x + m[1] * y + m[2] * z + m[3], cy = m[4] * x + m[5] * y + m[6] * z + m[7], cz = m[8] * x + m[9] * y + m[10] * z + m[11];
+      const double wobble = std::sin(17.0 * l.dlib_index + 3.0 * double(c));
+      face.landmarks[std::size_t(l.dlib_index)] = cv::Point2f(float(494.5 * cx / cz + 239.5 + wobble), float(494.5 * cy / cz + 179.5 - wobble));
+      const cv::Point2f& p = face.landmarks[std::size_t(l.dlib_index)];
+      box.x = std::min(box.x, p.x), box.y = std::min(box.y, p.y), right = std::max(right, p.x), bottom = std::max(bottom, p.y);
+    }
+    face.box = cv::Rect(int(box.x), int(box.y), int(right - box.x), int(bottom - box.y));
+    s.faces.push_back(face);
+  }
+  for (const Landmark& l : s.generic) s.sparse_points.push_back(head_to_model.Apply(std::array<double, 3>{l.position[0], l.position[1], l.position[2]}));
+  return s;
+}
+
+// The estimated head frame against the truth: rotation (degrees), scale ratio, head centre (mm).
+struct FrameError {
+  double degrees, scale, centre_mm;
+};
+FrameError CompareHeadFrames(const Similarity& estimate, const Similarity& truth) {
+  const Similarity error = Compose(estimate, truth.Inverse());  // Head to head.
+  const std::array<double, 3> c = error.Apply(kHeadCentre);
+  return {error.RotationDegrees(), error.scale, 1000 * std::hypot(c[0] - kHeadCentre[0], c[1] - kHeadCentre[1], c[2] - kHeadCentre[2])};
+}
+
+TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
+  std::vector<double> azimuths;
+  for (int a = -40; a <= 40; a += 10) azimuths.push_back(a);
+  const FewFacesScene s = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), true));
+  const HeadAlignment h = AlignToHead(s.rig, s.faces, s.generic, HeadAlignmentOptions());
+  EXPECT_EQ(h.source, HeadFrameSource::kTriangulated);
+  EXPECT_TRUE(h.warning.empty());
+  const FrameError e = CompareHeadFrames(h.model_to_head, s.model_to_head);
+  EXPECT_LT(e.degrees, 1.0);
+  EXPECT_NEAR(e.scale, 1.0, 0.02);
+  EXPECT_LT(e.centre_mm, 3.0);
+}
+
+TEST(HeadFrame, FromAFewFramesLandmarksWhenTooFewTriangulate) {
+  // A face in two frames of twelve (20 and 30 degrees of yaw), the rest the side and back.
+  std::vector<double> azimuths;
+  std::vector<bool> with_face;
+  for (int a = 20; a <= 130; a += 10) azimuths.push_back(a), with_face.push_back(a <= 30);
+  FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  HeadAlignmentOptions options;
+  options.level_with_camera_arc = false;  // The arc's own levelling is tested by the runs.
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  const HeadAlignment two = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(two.source, HeadFrameSource::kReprojected);
+  EXPECT_EQ(two.frames_with_landmarks, 2);
+  EXPECT_NE(two.warning.find("2 registered frames"), std::string::npos) << two.warning;
+  EXPECT_LT(two.reprojection_rms, 1.5);  // The wobble.
+  EXPECT_TRUE(two.landmarks.empty());
+  FrameError e = CompareHeadFrames(two.model_to_head, s.model_to_head);
+  EXPECT_LT(e.degrees, 1.5);
+  EXPECT_NEAR(e.scale, 1.0, 0.03);
+  EXPECT_LT(e.centre_mm, 5.0);
+  // One frame: the scale from the sparse points on the face. (The points are the landmarks,
+  // slightly nearer than the face's surface is on average, hence the wider bound.)
+  s.faces[1].reset();
+  const HeadAlignment one = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(one.source, HeadFrameSource::kReprojected);
+  EXPECT_EQ(one.frames_with_landmarks, 1);
+  e = CompareHeadFrames(one.model_to_head, s.model_to_head);
+  EXPECT_LT(e.degrees, 2.0);
+  EXPECT_NEAR(e.scale, 1.0, 0.05);
+  EXPECT_LT(e.centre_mm, 10.0);
+  // One frame and no sparse points fix no scale; without person masks there is nothing else.
+  try {
+    AlignToHead(s.rig, s.faces, s.generic, options);
+    ADD_FAILURE() << "expected a ValueError";
+  } catch (const ValueError& error) {
+    EXPECT_NE(std::string(error.what()).find("person masks"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("the face was found in 1 of 12"), std::string::npos) << error.what();
+  }
+  // As before issue 21 when asked.
+  options.few_faces = false;
+  EXPECT_THROW(AlignToHead(s.rig, s.faces, s.generic, options, evidence), ValueError);
+}
+
+TEST(HeadFrame, WithoutAFaceFromTheCamerasAimAndTheSilhouette) {
+  // The back of a "head": a ball of 0.17 m radius seen from 120 to 240 degrees at 0.6 m, in a
+  // model frame of its own. No skin in the images (none given): the face is taken to be where no
+  // camera was, which here is right.
+  std::vector<double> azimuths;
+  for (int a = 120; a <= 240; a += 10) azimuths.push_back(a);
+  FewFacesScene s = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), false));
+  const double radius = 0.17;
+  std::vector<cv::Mat> masks;
+  const Similarity head_to_model = s.model_to_head.Inverse();
+  const std::array<double, 3> centre = head_to_model.Apply(kHeadCentre);
+  for (const CameraFrame& f : s.rig.frames) {
+    cv::Mat mask = cv::Mat::zeros(360, 480, CV_8U);
+    for (int y = 0; y < 360; ++y) {
+      for (int x = 0; x < 480; ++x) {
+        const auto ray = PixelRay(s.rig.intrinsics, f.world_to_camera, x, y);
+        const double oc[3] = {ray[0] - centre[0], ray[1] - centre[1], ray[2] - centre[2]};
+        const double b = oc[0] * ray[3] + oc[1] * ray[4] + oc[2] * ray[5];
+        const double r = radius / s.model_to_head.scale;
+        if (b * b - (oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - r * r) >= 0) mask.at<unsigned char>(y, x) = 255;
+      }
+    }
+    masks.push_back(mask);
+  }
+  HeadAlignmentOptions options;
+  options.level_with_camera_arc = false;
+  options.silhouette_head_top = radius;
+  HeadFrameEvidence evidence;
+  evidence.masks = &masks;
+  const HeadAlignment h = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(h.source, HeadFrameSource::kSilhouette);
+  EXPECT_NE(h.warning.find("no face was found"), std::string::npos) << h.warning;
+  EXPECT_NE(h.warning.find("opposite the cameras"), std::string::npos) << h.warning;
+  const FrameError e = CompareHeadFrames(h.model_to_head, s.model_to_head);
+  EXPECT_LT(e.degrees, 2.0);
+  EXPECT_NEAR(e.scale, 1.0, 0.06);  // A ball's outline lies 4% beyond its radius seen from 0.6 m.
+  EXPECT_LT(e.centre_mm, 3.0);
+  // Cameras that all look the same way (a camera sliding sideways) cannot place the head.
+  CameraRig sliding = s.rig;
+  for (std::size_t i = 0; i < sliding.frames.size(); ++i) sliding.frames[i] = s.rig.frames[0], sliding.frames[i].world_to_camera[3] += 0.01 * double(i);
+  try {
+    AlignToHead(sliding, s.faces, s.generic, options, evidence);
+    ADD_FAILURE() << "expected a ValueError";
+  } catch (const ValueError& error) {
+    EXPECT_NE(std::string(error.what()).find("do not turn around the head"), std::string::npos) << error.what();
+  }
+}
+
 TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
   // A textured grey background and a "person": a skin-coloured head with dark hair above it, a
   // neck and a shirt below.
@@ -336,7 +510,13 @@ TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
   ASSERT_EQ(masks.size(), 2u);
   EXPECT_GT(MaskIoU(masks[0], truth), 0.9);
   EXPECT_GT(MaskIoU(masks[1], truth), 0.9);  // From its neighbour.
-  EXPECT_THROW(ComputePersonMasks({image}, {std::nullopt}, PersonMaskOptions()), ValueError);
+  // No face in any frame: the middle frame's centre seeds the cut (issue 21), or an error.
+  const auto faceless = ComputePersonMasks({image, image, image}, {std::nullopt, std::nullopt, std::nullopt}, PersonMaskOptions());
+  ASSERT_EQ(faceless.size(), 3u);
+  for (const cv::Mat& m : faceless) EXPECT_GT(MaskIoU(m, truth), 0.85);
+  PersonMaskOptions required;
+  required.seed_without_face = false;
+  EXPECT_THROW(ComputePersonMasks({image}, {std::nullopt}, required), ValueError);
 }
 
 TEST(PersonMask, AGraphCutIsTheSameWhateverTheThreadAndWhateverRanBeforeIt) {

@@ -116,10 +116,12 @@ std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, cons
   options.Check();
   if (faces.size() != images.size()) throw ValueError("masks: one face entry per image is needed");
   if (!options.network.empty()) return NetworkMasks(images, options);
-  if (std::none_of(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); })) {
+  const bool no_face = std::none_of(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); });
+  if (no_face && !options.seed_without_face) {
     throw ValueError("masks: no face was found in any frame, so nothing seeds the person masks (film the face, with the head filling a good part of the frame)");
   }
   const std::size_t n = images.size();
+  if (n == 0) return {};
   std::vector<cv::Mat> small(n), work(n);
   double scale = 1;
   for (std::size_t i = 0; i < n; ++i) {
@@ -130,7 +132,7 @@ std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, cons
   // outwards in time from there, with its own face (when found) as sure person. Measured on the
   // benchmark scenes, a neighbour's mask is a better prior than a box around a face: hair that
   // reaches the shoulders leaves the box.
-  std::size_t seed = 0;
+  std::size_t seed = no_face ? n / 2 : 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (faces[i] && (!faces[seed] || faces[i]->score > faces[seed]->score)) seed = i;
   }
@@ -138,7 +140,11 @@ std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, cons
     const cv::Rect& b = faces[i]->box;
     return cv::Rect(int(b.x * scale), int(b.y * scale), std::max(4, int(b.width * scale)), std::max(4, int(b.height * scale)));
   };
-  work[seed] = Cut(small[seed], SeedsFromFace(small[seed].size(), face_at_work_scale(seed)), options.iterations);
+  // Without a face, the middle frame's centre stands in for one: a video of a head keeps it there.
+  const cv::Size seed_size = small[seed].size();
+  const int side = std::max(4, seed_size.height / 4);
+  const cv::Rect seed_box = no_face ? cv::Rect(seed_size.width / 2 - side / 2, seed_size.height / 2 - side / 2, side, side) : face_at_work_scale(seed);
+  work[seed] = Cut(small[seed], SeedsFromFace(seed_size, seed_box), options.iterations);
   std::size_t done = 1;
   if (progress) progress(done, n);
   const int band = std::max(2, int(std::lround(options.propagation_band * small[0].cols)));

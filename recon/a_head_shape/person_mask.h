@@ -32,12 +32,15 @@ struct PersonMaskOptions {
   std::string network;
   int person_class = 15;  // PASCAL VOC's "person", the usual class set of such models.
   int network_input = 513;
+  /// When no frame has a face, the middle frame's cut is seeded by a box at its centre, a quarter
+  /// of its height wide (a video of a head keeps it in view); off: an error, as before issue 21.
+  bool seed_without_face = true;
 
   void Check() const;
 };
 
 /// One CV_8U mask (255 person) per image, of the image's size. Throws ValueError when no image
-/// has a face (nothing to seed the cut with), IoError when the network cannot be read.
+/// has a face and `seed_without_face` is off, IoError when the network cannot be read.
 std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, const std::vector<std::optional<FaceDetection>>& faces,
                                         const PersonMaskOptions& options, const ProgressCallback& progress = {});
 
