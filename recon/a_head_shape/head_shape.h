@@ -84,7 +84,9 @@ struct HeadShapeResult {
 
 /// Runs part A on `video` with `runner` (its folder is the output folder; run.json's top level).
 /// Throws IoError (unreadable video, COLMAP missing or failing), FormatError (no frames),
-/// ValueError (no face, too few frames or registrations, views too narrow), each naming the reason
+/// ValueError (too few frames or registrations, views too narrow; no face only when
+/// `alignment.few_faces` is off or not even the cameras and silhouette place the head; a head
+/// frame found without triangulated landmarks is a warning), each naming the reason
 /// and what would fix it; run.json is then written with the error and nothing is presented as a
 /// result (cameras.json and the hull are written last).
 HeadShapeResult RunRoughHeadShape(const std::filesystem::path& video, const HeadShapeOptions& options, StageRunner& runner);
