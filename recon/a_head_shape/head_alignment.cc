@@ -93,6 +93,19 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The direction normal to every camera's x axis (turned by `to_frame`), or none when the axes do
+// not span a plane: a camera held upright keeps its x axis level however it pitches or how far it is.
+std::optional<Eigen::Vector3d> NormalToCameraAxes(const CameraRig& rig, const Eigen::Matrix3d& to_frame) {
+  Eigen::Matrix3d rights = Eigen::Matrix3d::Zero();
+  for (const CameraFrame& f : rig.frames) {
+    const Eigen::Vector3d x = to_frame * RotationOf(f).row(0).transpose();
+    rights += x * x.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(rights);  // Ascending eigenvalues.
+  if (!(axes.eigenvalues()[1] > 0.05 * double(rig.frames.size()))) return std::nullopt;
+  return Eigen::Vector3d(axes.eigenvectors().col(0));
+}
+
 // The rotation that levels a head frame with the cameras' arc (HeadAlignmentOptions), or none.
 std::optional<std::pair<Eigen::Matrix3d, double>> ArcLevelling(const CameraRig& rig, const Similarity& s, const HeadAlignmentOptions& options) {
   std::vector<Vec3> c;
@@ -115,17 +128,10 @@ std::optional<std::pair<Eigen::Matrix3d, double>> ArcLevelling(const CameraRig& 
   // Planar: the thinnest spread well below the others.
   bool planar = eigen.eigenvalues()[0] < 0.3 * eigen.eigenvalues()[1];
   if (options.level_by_camera_axes) {
-    // Up is normal to every camera's x axis (in the head frame): level in upright footage
-    // however the camera pitches or its distance varies.
-    const Eigen::Matrix3d to_head = RotationOf(s);
-    Eigen::Matrix3d rights = Eigen::Matrix3d::Zero();
-    for (const CameraFrame& f : rig.frames) {
-      const Eigen::Vector3d x = to_head * RotationOf(f).row(0).transpose();
-      rights += x * x.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(rights);
-    normal = axes.eigenvectors().col(0);
-    planar = axes.eigenvalues()[1] > 0.05 * double(rig.frames.size());
+    // Up is normal to every camera's x axis (in the head frame).
+    const std::optional<Eigen::Vector3d> axes_normal = NormalToCameraAxes(rig, RotationOf(s));
+    planar = axes_normal.has_value();
+    if (axes_normal) normal = *axes_normal;
   }
   if (normal.y() < 0) normal = -normal;
   const double tilt = std::acos(std::clamp(normal.y(), -1.0, 1.0)) * 180 / std::numbers::pi;
@@ -208,7 +214,6 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   struct View {
     std::size_t camera;
     std::vector<cv::Point2f> image;  // Per landmark of `object`.
-    std::vector<std::size_t> used;   // The landmarks the pose rests on.
     double rms = 0;
     Eigen::Matrix3d rotation;     // Head to camera.
     Eigen::Vector3d translation;  // Metres.
@@ -222,29 +227,20 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
     for (int id : ids) v.image.push_back(faces[f]->landmarks[std::size_t(id)]);
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[f]);
     const cv::Matx33d camera_matrix(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-    // PnP on the landmarks in `v.used`; false when it fails.
-    const auto pose = [&](View& view) {
-      std::vector<cv::Point3f> o;
-      std::vector<cv::Point2f> x;
-      for (std::size_t i : view.used) o.push_back(object[i]), x.push_back(view.image[i]);
-      cv::Mat rvec, tvec;
-      if (!cv::solvePnP(o, x, camera_matrix, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP)) return false;
-      cv::solvePnP(o, x, camera_matrix, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-      std::vector<cv::Point2f> projected;
-      cv::projectPoints(o, rvec, tvec, camera_matrix, cv::noArray(), projected);
-      double sum = 0;
-      for (std::size_t i = 0; i < projected.size(); ++i) sum += std::pow(cv::norm(projected[i] - x[i]), 2);
-      view.rms = std::sqrt(sum / double(projected.size()));
-      cv::Matx33d r;
-      cv::Rodrigues(rvec, r);
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) view.rotation(i, j) = r(i, j);
-        view.translation[i] = tvec.at<double>(i);
-      }
-      return true;
-    };
-    for (std::size_t i = 0; i < object.size(); ++i) v.used.push_back(i);
-    if (!pose(v)) continue;
+    cv::Mat rvec, tvec;
+    if (!cv::solvePnP(object, v.image, camera_matrix, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP)) continue;
+    cv::solvePnP(object, v.image, camera_matrix, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+    std::vector<cv::Point2f> projected;
+    cv::projectPoints(object, rvec, tvec, camera_matrix, cv::noArray(), projected);
+    double squares = 0;
+    for (std::size_t i = 0; i < projected.size(); ++i) squares += std::pow(cv::norm(projected[i] - v.image[i]), 2);
+    v.rms = std::sqrt(squares / double(projected.size()));
+    cv::Matx33d r;
+    cv::Rodrigues(rvec, r);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) v.rotation(i, j) = r(i, j);
+      v.translation[i] = tvec.at<double>(i);
+    }
     // The far side of a turned face is kept here (unlike in the triangulation): one view's pose
     // on the near half alone turned the head frame further, 19 degrees against 6 on the profile
     // set's side scene.
@@ -289,7 +285,7 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   std::size_t observations = 0;
   for (const View& v : views) {
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
-    for (std::size_t i : v.used) {
+    for (std::size_t i = 0; i < object.size(); ++i) {
       const Vec3 head{object[i].x, object[i].y, object[i].z};
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LandmarkReprojection, 2, 3, 3, 1>(new LandmarkReprojection(rig.frames[v.camera], k, head, v.image[i])),
                                new ceres::HuberLoss(3.0), angle_axis, translation, &log_scale);
@@ -310,7 +306,7 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   double sum = 0;
   for (const View& v : views) {
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
-    for (std::size_t i : v.used) {
+    for (std::size_t i = 0; i < object.size(); ++i) {
       const LandmarkReprojection r(rig.frames[v.camera], k, Vec3{object[i].x, object[i].y, object[i].z}, v.image[i]);
       double residual[2] = {1e3, 1e3};
       r(angle_axis, translation, &log_scale, residual);
@@ -363,15 +359,10 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
   Eigen::Vector3d up = Eigen::Vector3d::Zero();
   for (const CameraFrame& f : rig.frames) up -= RotationOf(f).row(1).transpose();
   up.normalize();
-  // A camera held upright keeps its x axis level however it pitches, so up is the direction
-  // normal to every camera's x axis once they span the horizontal (their mean up leans back by
-  // the cameras' pitch).
-  Eigen::Matrix3d rights = Eigen::Matrix3d::Zero();
-  for (const CameraFrame& f : rig.frames) rights += RotationOf(f).row(0).transpose() * RotationOf(f).row(0);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> level(rights);
-  if (level.eigenvalues()[1] > 0.05 * double(n)) {
-    const Eigen::Vector3d normal = level.eigenvectors().col(0);
-    up = normal.dot(up) >= 0 ? normal : Eigen::Vector3d(-normal);
+  // Up is normal to every camera's x axis once they span the horizontal (the cameras' mean up
+  // leans back by their pitch); the mean up only picks its sign.
+  if (const std::optional<Eigen::Vector3d> normal = NormalToCameraAxes(rig, Eigen::Matrix3d::Identity())) {
+    up = normal->dot(up) >= 0 ? *normal : Eigen::Vector3d(-*normal);
   }
   const std::optional<Eigen::Vector3d> aim = AimPoint(rig);
   if (!aim) {
@@ -771,9 +762,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
           const Vec3 q = s.Apply(model_points[i]);
           residual[i] = std::hypot(q[0] - generic_points[i][0], q[1] - generic_points[i][1], q[2] - generic_points[i][2]);
         }
-        std::vector<double> sorted = residual;
-        std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
-        const double cut = std::max(0.004, 2.5 * sorted[sorted.size() / 2]);
+        const double cut = std::max(0.004, 2.5 * Median(residual));
         std::vector<Vec3> a, b;
         std::vector<int> kept_ids;
         for (std::size_t i = 0; i < model_points.size(); ++i) {
