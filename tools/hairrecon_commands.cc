@@ -133,6 +133,7 @@ int RunRender(int argc, char** argv) {
   app.add_option("--head", head_path, "Head mesh (.obj .ply .off) in the model's frame (default: the procedural head)");
   app.add_option("--path", path, "interview, selfie, turntable, or a cameras.json to follow")->capture_default_str();
   app.add_option("--frames", options.path.frames, "Frames")->capture_default_str();
+  app.add_option("--fps", options.path.fps, "Frames per second of the video and of the frame times")->capture_default_str();
   app.add_option("--width", options.path.width, "Pixels")->capture_default_str();
   app.add_option("--height", options.path.height, "Pixels")->capture_default_str();
   app.add_option("--azimuth-min", options.path.azimuth_min, "Degrees (0: the face's direction)")->capture_default_str();
@@ -214,7 +215,10 @@ int RunRun(int argc, char** argv) {
   app.add_option("--index", index, "Hairstyle index to retrieve from (hairindex build)");
   app.add_option("-o,--output", output, "Output folder")->required();
   app.add_option("--fps", options.frames.fps, "Frames per second taken from the video")->capture_default_str();
-  app.add_option("--max-frames", options.frames.max_frames, "At most this many frames, spread over the video (0: all)")->capture_default_str();
+  app.add_option("--max-frames", options.frames.max_frames, "At most this many frames, spread over the motion the video shows (0: all)")->capture_default_str();
+  bool frames_by_time = false;
+  app.add_flag("--frames-by-time", frames_by_time, "Spread the frames over the video's time, still stretches included (default: over its motion)");
+  app.add_option("--max-width", options.frames.max_width, "Frames wider than this are scaled down to it, pixels (0: full size)")->capture_default_str();
   app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
   app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
   app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
@@ -297,6 +301,7 @@ int RunRun(int argc, char** argv) {
   run_options.face.refine_head_frame = !stage_a_frame;
   options.depth_maps = !no_depth;
   options.alignment.few_faces = !frontal_faces;
+  options.frames.spread_by_motion = !frames_by_time;
   if (level_by_plane) options.alignment.level_by_camera_axes = false;
   options.masks.seed_without_face = !frontal_faces;
   if (graph_cut) images_options.segmentation.network.clear();

@@ -76,7 +76,9 @@ std::optional<FaceDetection> FaceFromJson(const json& j) {
 json FrameTableJson(const FrameTable& t) {
   json frames = json::array();
   for (const FrameRecord& f : t.frames) frames.push_back({{"index", f.index}, {"time", f.time}, {"sharpness", f.sharpness}, {"blurred", f.blurred}, {"file", f.file}});
-  return {{"video", t.video}, {"video_fps", t.video_fps}, {"video_frames", t.video_frames}, {"width", t.width}, {"height", t.height}, {"frames", frames}};
+  return {{"video", t.video}, {"video_fps", t.video_fps}, {"video_frames", t.video_frames}, {"duration", t.duration},
+          {"timestamps_from_video", t.timestamps_from_video}, {"sample_step", t.sample_step}, {"samples", t.samples},
+          {"most_samples_held", t.most_samples_held}, {"width", t.width}, {"height", t.height}, {"frames", frames}};
 }
 
 FrameTable FrameTableFromJson(const json& j) {
@@ -85,6 +87,8 @@ FrameTable FrameTableFromJson(const json& j) {
   t.video_fps = j.at("video_fps").get<double>();
   t.video_frames = j.at("video_frames").get<int>();
   t.width = j.at("width").get<int>(), t.height = j.at("height").get<int>();
+  t.duration = j.value("duration", 0.0), t.timestamps_from_video = j.value("timestamps_from_video", false);
+  t.sample_step = j.value("sample_step", 0.0), t.samples = j.value("samples", 0), t.most_samples_held = j.value("most_samples_held", 0);
   for (const json& f : j.at("frames")) {
     FrameRecord r;
     r.index = f.at("index").get<int>(), r.time = f.at("time").get<double>(), r.sharpness = f.at("sharpness").get<double>();
@@ -96,7 +100,8 @@ FrameTable FrameTableFromJson(const json& j) {
 
 
 json OptionsJson(const HeadShapeOptions& o) {
-  return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width}}},
+  return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width},
+                      {"spread_by_motion", o.frames.spread_by_motion}, {"still_fraction", o.frames.still_fraction}}},
           {"faces", {{"landmark_model", o.faces.landmark_model}, {"min_score", o.faces.min_score}}},
           {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}, {"seed_without_face", o.masks.seed_without_face}}},
           {"colmap", {{"binary", o.colmap.binary}, {"max_features", o.colmap.max_features}, {"sequential_overlap", o.colmap.sequential_overlap},

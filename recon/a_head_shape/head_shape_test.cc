@@ -1,6 +1,7 @@
 // Unit tests of stage A's parts: similarity and camera transfer, view confidence, visual hull,
 // COLMAP's text model, frame extraction, person masks, depth files.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <opencv2/imgproc.hpp>
@@ -283,7 +284,11 @@ TEST(VideoFrames, SamplesTheRateDropsBlurredFramesAndRefusesBadFiles) {
   const FrameTable few = ExtractFrames(video, options, dir / "few");
   ASSERT_EQ(few.frames.size(), 5u);
   EXPECT_EQ(few.frames.front().index, 0);
-  EXPECT_EQ(few.frames.back().index, 57);
+  // The grid is as coarse as twice the budget allows (10 samples over 2 s: every sixth frame),
+  // and the last sample is kept.
+  EXPECT_EQ(few.samples, 10);
+  EXPECT_EQ(few.frames.back().index, 54);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "few"), fs::directory_iterator()), std::ptrdiff_t(few.Kept().size()));  // No candidates left.
 
   std::ofstream(dir / "notes.mp4") << "not a video at all";
   EXPECT_THROW(ExtractFrames(dir / "notes.mp4", options, dir / "bad"), IoError);
@@ -314,6 +319,107 @@ TEST(VideoFrames, AppliesRotationMetadata) {
   const FrameTable table = ExtractFrames(dir / "portrait.mp4", FrameSamplingOptions(), dir / "frames");
   EXPECT_EQ(table.width, 240);
   EXPECT_EQ(table.height, 320);
+  fs::remove_all(dir);
+}
+
+
+// The grey pattern of WriteVideo moved by `shift` pixels.
+cv::Mat ShiftedPattern(const cv::Mat& pattern, double shift) {
+  cv::Mat frame;
+  const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, shift, 0, 1, 0);
+  cv::warpAffine(pattern, frame, m, pattern.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return frame;
+}
+
+cv::Mat RandomPattern() {
+  cv::Mat pattern(240, 320, CV_8UC3);
+  cv::randu(pattern, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::GaussianBlur(pattern, pattern, cv::Size(9, 9), 0);
+  return pattern;
+}
+
+TEST(VideoFrames, SpreadsALongClipOverItsMotionNotOverItsStillStretches) {
+  // 4 s at 30 fps: a pan for 1 s, 2 s where nothing moves, a pan for 1 s.
+  const fs::path dir = TestFolder("still");
+  const fs::path video = dir / "still.avi";
+  {
+    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(320, 240));
+    ASSERT_TRUE(writer.isOpened());
+    const cv::Mat pattern = RandomPattern();
+    double shift = 0;
+    for (int i = 0; i < 120; ++i) {
+      if (i < 30 || i >= 90) shift += 2;
+      writer.write(ShiftedPattern(pattern, shift));
+    }
+  }
+  FrameSamplingOptions options;
+  options.fps = 30, options.max_frames = 20;
+  const auto in_still_stretch = [](const FrameTable& t) {
+    int n = 0;
+    for (const FrameRecord& f : t.frames) n += f.index > 32 && f.index < 90;
+    return n;
+  };
+  const FrameTable by_motion = ExtractFrames(video, options, dir / "motion");
+  ASSERT_EQ(by_motion.frames.size(), 20u);
+  EXPECT_EQ(by_motion.samples, 40);  // Twice the budget: every third frame.
+  EXPECT_LE(in_still_stretch(by_motion), 2);
+  EXPECT_EQ(by_motion.frames.front().index, 0);
+  EXPECT_GE(by_motion.frames.back().index, 114);
+  options.spread_by_motion = false;
+  const FrameTable by_time = ExtractFrames(video, options, dir / "time");
+  ASSERT_EQ(by_time.frames.size(), 20u);
+  EXPECT_GE(in_still_stretch(by_time), 8);  // Half the clip, half the frames.
+  fs::remove_all(dir);
+}
+
+TEST(VideoFrames, VariableRatePhoneFootageIsSampledByItsTimestamps) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh installs it)";
+  const fs::path dir = TestFolder("vfr");
+  const fs::path video = WriteVideo(dir, 60, -1);
+  // 30 frames over the first 2 s, 30 over the last 1 s, as a phone writes when the light changes.
+  const std::string command = "ffmpeg -loglevel error -y -i '" + video.string() +
+                              "' -vf \"setpts='if(lt(N,30),N/15,2+(N-30)/30)/TB'\" -vsync vfr -c:v libx264 -pix_fmt yuv420p '" +
+                              (dir / "vfr.mp4").string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  FrameSamplingOptions options;
+  options.fps = 10, options.max_frames = 0;
+  const FrameTable table = ExtractFrames(dir / "vfr.mp4", options, dir / "frames");
+  EXPECT_TRUE(table.timestamps_from_video);
+  EXPECT_NEAR(table.duration, 2 + 29.0 / 30, 0.02);
+  int first_part = 0;
+  for (const FrameRecord& f : table.frames) first_part += f.time < 1.999;
+  // On a grid of 0.1 s: 20 samples in the first 2 s, 10 in the last; frame numbers over the
+  // average rate would give 15 and 15.
+  EXPECT_EQ(first_part, 20);
+  EXPECT_EQ(table.frames.size(), 30u);
+  for (std::size_t i = 1; i < table.frames.size(); ++i) EXPECT_GT(table.frames[i].time, table.frames[i - 1].time);
+  fs::remove_all(dir);
+}
+
+TEST(VideoFrames, A4KClipIsReadAtBoundedMemory) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh installs it)";
+  const fs::path dir = TestFolder("4k");
+  const fs::path video = dir / "4k.mp4";
+  // 2 s of 3840 x 2160 at 60 fps: 120 frames, 3 GB as decoded 8-bit BGR.
+  const std::string command = "ffmpeg -loglevel error -y -f lavfi -i testsrc2=size=3840x2160:rate=60 -t 2 -c:v libx264 -preset ultrafast -pix_fmt yuv420p '" +
+                              video.string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  FrameSamplingOptions options;
+  options.fps = 60, options.max_frames = 8;
+  const FrameTable table = ExtractFrames(video, options, dir / "frames");
+  EXPECT_EQ(table.video_frames, 120);
+  EXPECT_EQ(table.width, 960);
+  EXPECT_EQ(table.height, 540);
+  EXPECT_EQ(table.frames.size(), 8u);
+  EXPECT_LE(table.most_samples_held, 2 * options.max_frames + 1);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "frames"), fs::directory_iterator()), std::ptrdiff_t(table.Kept().size()));
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  // This test runs in a process of its own (gtest_discover_tests): its peak memory is the
+  // decoder's few frames, not the clip (one 4K frame is 25 MB).
+  rusage usage{};
+  ASSERT_EQ(getrusage(RUSAGE_SELF, &usage), 0);
+  EXPECT_LT(usage.ru_maxrss / 1024, 600) << "MB at peak";
+#endif
   fs::remove_all(dir);
 }
 

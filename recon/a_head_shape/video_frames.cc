@@ -19,6 +19,7 @@ void FrameSamplingOptions::Check() const {
   if (max_frames < 0) throw ValueError("frames: max_frames must not be negative");
   if (!(blur_fraction >= 0 && blur_fraction < 1)) throw ValueError("frames: blur_fraction must be in [0, 1)");
   if (max_width < 0) throw ValueError("frames: max_width must not be negative");
+  if (!(still_fraction >= 0 && still_fraction < 1)) throw ValueError("frames: still_fraction must be in [0, 1)");
 }
 
 std::vector<const FrameRecord*> FrameTable::Kept() const {
@@ -40,6 +41,71 @@ double Sharpness(const cv::Mat& bgr) {
   return deviation[0] * deviation[0];
 }
 
+// A small, slightly blurred grey copy: the motion between two samples is the mean change of it.
+cv::Mat MotionThumbnail(const cv::Mat& bgr) {
+  constexpr int kWidth = 64;
+  cv::Mat grey, small;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  const int height = std::max(1, int(std::lround(double(grey.rows) * kWidth / grey.cols)));
+  cv::resize(grey, small, cv::Size(kWidth, height), 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(small, small, cv::Size(3, 3), 0);
+  return small;
+}
+
+double Motion(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat difference;
+  cv::absdiff(a, b, difference);
+  return cv::mean(difference)[0];
+}
+
+// A sample on the time grid, its pixels on disk until the final choice.
+struct Sample {
+  int index = 0;
+  double time = 0;
+  double sharpness = 0;
+  cv::Mat thumbnail;
+  fs::path file;
+};
+
+// Which `count` of the samples are kept: evenly over the motion they show (each step's motion
+// counted in full from `still_fraction` of the clip's 90th percentile), or over their order when
+// the clip shows no motion at all or `by_motion` is off. The first and last samples are always kept.
+std::vector<std::size_t> ChooseSamples(const std::vector<Sample>& samples, std::size_t count, bool by_motion, double still_fraction) {
+  const std::size_t n = samples.size();
+  std::vector<std::size_t> chosen;
+  if (count >= n) {
+    for (std::size_t i = 0; i < n; ++i) chosen.push_back(i);
+    return chosen;
+  }
+  if (count == 1) return {0};
+  std::vector<double> progress(n, 0);  // Cumulative weight along the clip.
+  for (std::size_t i = 1; i < n; ++i) progress[i] = double(i);
+  if (by_motion && still_fraction > 0) {
+    std::vector<double> motion(n - 1);
+    for (std::size_t i = 1; i < n; ++i) motion[i - 1] = Motion(samples[i - 1].thumbnail, samples[i].thumbnail);
+    std::vector<double> sorted = motion;
+    const auto p90 = sorted.begin() + std::ptrdiff_t(0.9 * double(sorted.size() - 1));
+    std::nth_element(sorted.begin(), p90, sorted.end());
+    const double brisk = *p90;
+    if (brisk > 0) {
+      for (std::size_t i = 1; i < n; ++i) progress[i] = progress[i - 1] + std::min(1.0, motion[i - 1] / (still_fraction * brisk));
+    }
+  }
+  // Greedy in order: the first sample at or past each target, leaving enough samples for the
+  // targets after it, so that the choice is `count` distinct samples in time order.
+  const double total = progress.back();
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const double target = total * double(k) / double(count - 1);
+    std::size_t j = next;
+    while (j + (count - k) < n && progress[j] + 1e-9 < target) ++j;
+    if (k + 1 == count) j = n - 1;
+    chosen.push_back(j);
+    next = j + 1;
+  }
+  return chosen;
+}
+
 }  // namespace
 
 FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& options, const fs::path& output_folder, const ProgressCallback& progress) {
@@ -56,33 +122,91 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
   table.video_fps = capture.get(cv::CAP_PROP_FPS);
   if (!(table.video_fps > 0 && table.video_fps < 1000)) table.video_fps = 30;  // Containers without a rate.
   const double declared = capture.get(cv::CAP_PROP_FRAME_COUNT);
+  std::vector<Sample> samples;
+  // Whatever stops the extraction early leaves no candidate files behind.
+  struct Cleanup {
+    std::vector<Sample>* samples;
+    ~Cleanup() {
+      std::error_code ignored;
+      for (const Sample& s : *samples) fs::remove(s.file, ignored);
+    }
+  } cleanup{&samples};
 
-  // Decode everything once, keeping the frames on the sampling grid (the frame count of many
-  // containers is only an estimate, so the grid is in time).
-  const double step = std::max(1.0, table.video_fps / options.fps);
-  std::vector<cv::Mat> images;
-  std::vector<int> indices;
-  double next = 0;
-  cv::Mat frame;
+  // Samples are written as they are decoded (candidate-*.png, renamed or removed at the end), so
+  // that a long or 4K clip never holds more than one frame in memory. With a frame budget, the
+  // grid starts as coarse as the declared length allows for twice the budget, and when the samples
+  // still reach twice the budget (the declared length is only an estimate) every second one is
+  // dropped and the grid's step doubled. At most 2 max_frames + 1 samples are on disk at once.
+  fs::create_directories(output_folder);
+  for (const auto& entry : fs::directory_iterator(output_folder)) {
+    if (entry.path().filename().string().rfind("candidate-", 0) == 0) fs::remove(entry.path());  // An interrupted run's.
+  }
+  const std::size_t capacity = options.max_frames > 0 ? 2 * std::size_t(options.max_frames) : 0;
+  double step = 1.0 / options.fps;
+  if (capacity > 0 && declared > 1 && declared < 1e8) step = std::max(step, declared / table.video_fps / double(capacity));
+  double next_time = 0, last_time = -1, last_interval = 1.0 / table.video_fps;
+  long written = 0;
+  int timestamped = 0;
+  cv::Mat frame, scaled;
   int n = 0;
   for (;; ++n) {
-    if (!capture.read(frame) || frame.empty()) break;
-    if (n + 1e-9 >= next) {
-      cv::Mat kept = frame;
+    if (!capture.grab()) break;
+    // The frame's own timestamp (variable-rate phone footage); the frame number where the
+    // container has none, or where it does not increase.
+    // (OpenCV 4.6 reports 0 for the last few frames, those the decoder gives out at the end of the
+    // stream: they continue at the last interval seen.)
+    double time = capture.get(cv::CAP_PROP_POS_MSEC) / 1000.0;
+    if (std::isfinite(time) && time > last_time && (n == 0 || time > 0)) {
+      ++timestamped;
+      if (last_time >= 0) last_interval = time - last_time;
+    } else {
+      time = last_time < 0 ? double(n) / table.video_fps : last_time + last_interval;
+    }
+    last_time = time;
+    if (time + 1e-6 >= next_time) {
+      if (!capture.retrieve(frame) || frame.empty()) break;
+      const cv::Mat* kept = &frame;
       if (options.max_width > 0 && frame.cols > options.max_width) {
         const double s = double(options.max_width) / frame.cols;
-        cv::resize(frame, kept, cv::Size(options.max_width, int(std::lround(frame.rows * s))), 0, 0, cv::INTER_AREA);
-      } else {
-        kept = frame.clone();
+        cv::resize(frame, scaled, cv::Size(options.max_width, int(std::lround(frame.rows * s))), 0, 0, cv::INTER_AREA);
+        kept = &scaled;
       }
-      images.push_back(kept);
-      indices.push_back(n);
-      next += step;
+      if (!samples.empty() && (kept->cols != table.width || kept->rows != table.height)) {
+        throw FormatError(video.string() + ": frame " + std::to_string(n) + " is " + std::to_string(kept->cols) + " x " + std::to_string(kept->rows) +
+                          " pixels after scaling, the first was " + std::to_string(table.width) + " x " + std::to_string(table.height) +
+                          " (a stream whose size changes; re-encode it at one size)");
+      }
+      table.width = kept->cols, table.height = kept->rows;
+      Sample sample;
+      sample.index = n, sample.time = time, sample.sharpness = Sharpness(*kept), sample.thumbnail = MotionThumbnail(*kept);
+      sample.file = output_folder / NumberedPngName("candidate", written++);
+      WritePngAtomically(*kept, sample.file);
+      samples.push_back(std::move(sample));
+      table.most_samples_held = std::max(table.most_samples_held, int(samples.size()));
+      next_time += step;
+      if (next_time <= time) next_time = time + step;  // A jump in the timestamps.
+      if (capacity > 0 && samples.size() > capacity) {
+        std::vector<Sample> halved;
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          if (i % 2 == 0) {
+            halved.push_back(std::move(samples[i]));
+          } else {
+            fs::remove(samples[i].file);
+          }
+        }
+        samples.swap(halved);
+        step *= 2;
+        next_time = samples.back().time + step;
+      }
     }
     if (progress && n % 30 == 0 && !progress(std::size_t(n), std::size_t(std::max(declared, double(n + 1))))) break;
   }
   table.video_frames = n;
-  if (images.empty()) {
+  table.duration = std::max(0.0, last_time);
+  table.timestamps_from_video = n > 0 && timestamped >= 0.9 * n;
+  table.sample_step = step;
+  table.samples = int(samples.size());
+  if (samples.empty()) {
     throw FormatError(video.string() + ": no frame could be decoded (the file is empty, truncated at its start or not a video)");
   }
   if (declared > 10 && n < 0.5 * declared) {
@@ -90,36 +214,32 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
     throw FormatError(video.string() + ": decoding stopped at frame " + std::to_string(n) + " of " + std::to_string(int(declared)) +
                       " the container declares (truncated or corrupt video; re-encode or re-download it)");
   }
-  // Evenly thinned to the frame budget.
-  if (options.max_frames > 0 && int(images.size()) > options.max_frames) {
-    std::vector<cv::Mat> thinned_images;
-    std::vector<int> thinned_indices;
-    for (int i = 0; i < options.max_frames; ++i) {
-      const auto j = std::size_t(std::lround(double(i) * (images.size() - 1) / (options.max_frames - 1)));
-      thinned_images.push_back(images[j]);
-      thinned_indices.push_back(indices[j]);
-    }
-    images.swap(thinned_images);
-    indices.swap(thinned_indices);
+  const std::vector<std::size_t> chosen =
+      ChooseSamples(samples, options.max_frames > 0 ? std::size_t(options.max_frames) : samples.size(), options.spread_by_motion, options.still_fraction);
+  std::vector<bool> is_chosen(samples.size(), false);
+  for (std::size_t i : chosen) is_chosen[i] = true;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (!is_chosen[i]) fs::remove(samples[i].file);
   }
-  table.width = images[0].cols, table.height = images[0].rows;
-  std::vector<double> sharpness(images.size());
-  for (std::size_t i = 0; i < images.size(); ++i) sharpness[i] = Sharpness(images[i]);
+  // From here the samples' files are renamed or removed one by one (the cleanup skips missing ones).
 
-  fs::create_directories(output_folder);
-  int written = 0;
-  for (std::size_t i = 0; i < images.size(); ++i) {
+  int kept_count = 0;
+  for (std::size_t c = 0; c < chosen.size(); ++c) {
+    const Sample& sample = samples[chosen[c]];
     FrameRecord record;
-    record.index = indices[i];
-    record.time = indices[i] / table.video_fps;
-    record.sharpness = sharpness[i];
-    const std::size_t lo = i >= 4 ? i - 4 : 0, hi = std::min(images.size(), i + 5);
-    std::vector<double> window(sharpness.begin() + std::ptrdiff_t(lo), sharpness.begin() + std::ptrdiff_t(hi));
+    record.index = sample.index;
+    record.time = sample.time;
+    record.sharpness = sample.sharpness;
+    const std::size_t lo = c >= 4 ? c - 4 : 0, hi = std::min(chosen.size(), c + 5);
+    std::vector<double> window;
+    for (std::size_t w = lo; w < hi; ++w) window.push_back(samples[chosen[w]].sharpness);
     std::nth_element(window.begin(), window.begin() + std::ptrdiff_t(window.size() / 2), window.end());
-    record.blurred = sharpness[i] < options.blur_fraction * window[window.size() / 2];
-    if (!record.blurred) {
-      record.file = NumberedPngName("frame", written++);
-      WritePngAtomically(images[i], output_folder / record.file);
+    record.blurred = sample.sharpness < options.blur_fraction * window[window.size() / 2];
+    if (record.blurred) {
+      fs::remove(sample.file);
+    } else {
+      record.file = NumberedPngName("frame", kept_count++);
+      fs::rename(sample.file, output_folder / record.file);
     }
     table.frames.push_back(record);
   }

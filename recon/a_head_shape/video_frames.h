@@ -1,7 +1,11 @@
 // Stage A, step 1 (the paper, section A): a video becomes a table of sharp frames. Any container
-// OpenCV's FFmpeg backend reads (mp4, avi, mkv, mov), rotation metadata applied; frames sampled at
-// a fixed rate; blurred frames (motion blur in a hand-held video) dropped by the variance of the
-// Laplacian against their neighbours.
+// OpenCV's FFmpeg backend reads (mp4, avi, mkv, mov), rotation metadata applied; frames sampled on
+// a grid in time (the frames' own timestamps, so that 60 fps and variable-rate phone footage give
+// the same grid as 30 fps); a long clip thinned to the frame budget by the motion it shows, so that
+// stretches where nothing moves cost no frames; blurred frames (motion blur in a hand-held video)
+// dropped by the variance of the Laplacian against their neighbours. Memory stays bounded whatever
+// the clip's length or size: only one decoded frame is held at full size, and the sampled ones are
+// kept on disk, at most twice the budget at a time.
 #pragma once
 
 #include <filesystem>
@@ -23,8 +27,15 @@ struct FrameSamplingOptions {
   double blur_fraction = 0.6;
   /// Frames wider than this are scaled down to it, pixels (0: keep the size).
   int max_width = 960;
+  /// When the clip holds more samples than max_frames, they are spread evenly over the motion
+  /// the clip shows rather than over its time (false: over the time).
+  bool spread_by_motion = true;
+  /// A sample's motion (the mean grey change from the sample before, on a 64-pixel-wide
+  /// thumbnail) counts in full from this fraction of the clip's brisk motion (its 90th
+  /// percentile) and proportionally less below it: a still stretch counts for almost nothing.
+  double still_fraction = 0.5;
 
-  void Check() const;  // ValueError unless fps > 0, max_frames >= 0, blur_fraction in [0, 1).
+  void Check() const;  // ValueError unless fps in (0, 240], max_frames >= 0, blur_fraction and still_fraction in [0, 1), max_width >= 0.
 };
 
 struct FrameRecord {
@@ -39,6 +50,11 @@ struct FrameTable {
   std::string video;      // The source, as given.
   double video_fps = 0;   // Native rate.
   int video_frames = 0;   // Frames decoded.
+  double duration = 0;    // Seconds, the last decoded frame's timestamp.
+  bool timestamps_from_video = false;  // Nine in ten frames or more had their own timestamps (else frame number / native rate).
+  double sample_step = 0;  // Seconds between the samples the final choice was made from.
+  int samples = 0;         // Samples on that grid, before the thinning to max_frames.
+  int most_samples_held = 0;  // Most samples on disk at once (at most 2 max_frames when there is a budget).
   int width = 0, height = 0;  // Of the written frames.
   std::vector<FrameRecord> frames;  // Every sampled frame, blurred ones included.
 
