@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -14,11 +15,13 @@
 #include <thread>
 
 #include "base/errors.h"
+#include "formats/cameras.h"
 #include "formats/example_model.h"
 #include "formats/image_files.h"
 #include "formats/vec3.h"
 #include "recon/a_head_shape/colmap_sfm.h"
 #include "recon/a_head_shape/depth_maps.h"
+#include "recon/a_head_shape/face_landmarks.h"
 #include "recon/a_head_shape/head_alignment.h"
 #include "recon/a_head_shape/person_mask.h"
 #include "recon/a_head_shape/segmentation_network.h"
@@ -26,7 +29,10 @@
 #include "recon/a_head_shape/visual_hull.h"
 #include "scenes/camera_path.h"
 #include "scenes/render.h"
+#include "scenes/render_scene.h"
+#include "synth/hairstyle_generator.h"
 #include "synth/procedural_head.h"
+#include "synth/test_head.h"
 
 namespace hair {
 namespace {
@@ -420,6 +426,74 @@ TEST(VideoFrames, A4KClipIsReadAtBoundedMemory) {
   ASSERT_EQ(getrusage(RUSAGE_SELF, &usage), 0);
   EXPECT_LT(usage.ru_maxrss / 1024, 600) << "MB at peak";
 #endif
+  fs::remove_all(dir);
+}
+
+
+TEST(Faces, OnePersonIsFollowedAndBystandersAndStrayDetectionsAreLeftOut) {
+  const cv::Size size(640, 480);
+  const auto box = [](int x, int y, int w) { return cv::Rect(x, y, w, w); };
+  // Frame 0: a bystander alone, surer than the person ever is. Frames 1 to 4: the person near the
+  // centre, moving right, with the bystander in the corner; frame 3 has only a stray detection in
+  // the hair, frame 4 the person again after the gap.
+  std::vector<std::vector<FaceCandidate>> candidates = {
+      {{box(520, 20, 60), 1.5}},
+      {{box(520, 20, 60), 1.5}, {box(270, 180, 100), 0.4}},
+      {{box(300, 185, 104), 0.2}, {box(522, 22, 60), 1.4}},
+      {{box(310, 60, 90), -0.3}},
+      {{box(520, 20, 60), 1.6}, {box(340, 190, 100), -0.2}},
+  };
+  const std::vector<int> chosen = ChooseOnePerson(candidates, size);
+  EXPECT_EQ(chosen, (std::vector<int>{-1, 1, 0, -1, 1}));
+  // No candidates: none chosen; only unsure ones: the most prominent of them anchors.
+  EXPECT_EQ(ChooseOnePerson({{}, {}}, size), (std::vector<int>{-1, -1}));
+  EXPECT_EQ(ChooseOnePerson({{{box(10, 10, 40), -0.4}, {box(290, 200, 80), -0.3}}}, size), (std::vector<int>{1}));
+}
+
+TEST(Faces, AVideoWithABystanderGivesThePersonsFaceInEveryFrame) {
+  // The procedural head with a bob turning from -30 to 30 degrees, and in the corner of every
+  // frame a smaller copy of its frontal view: a second person facing the camera, whom dlib finds
+  // more surely than the turned face.
+  const fs::path dir = TestFolder("bystander"), root = dir / "scene";
+  const ProceduralHead& head = testing::TestHead(3000);
+  HairGrowthOptions growth;
+  growth.vertices_per_strand = 24;
+  const HairModel hair = GrowHairstyle(head, DefaultDatabaseStyle(1, 2), growth);
+  SceneOptions scene;
+  scene.path.frames = 7;
+  scene.path.width = 320, scene.path.height = 240;
+  scene.path.azimuth_min = -30, scene.path.azimuth_max = 30;
+  scene.write_video = false;
+  scene.render.face_landmarks = head.landmarks;
+  RenderScene(hair, head.mesh, scene, root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  ASSERT_EQ(rig.frames.size(), 7u);
+  cv::Mat bystander;
+  cv::resize(ReadImageFile(root / rig.frames[3].file, cv::IMREAD_COLOR), bystander, cv::Size(), 0.6, 0.6, cv::INTER_AREA);
+  const cv::Rect person_area(60, 40, 320, 240), bystander_area(440, 10, bystander.cols, bystander.rows);
+  std::vector<cv::Mat> frames;
+  for (const CameraFrame& f : rig.frames) {
+    cv::Mat canvas(300, 640, CV_8UC3, cv::Scalar(120, 125, 130));
+    ReadImageFile(root / f.file, cv::IMREAD_COLOR).copyTo(canvas(person_area));
+    bystander.copyTo(canvas(bystander_area));
+    frames.push_back(canvas);
+  }
+  // The bystander alone is a face dlib finds.
+  cv::Mat alone(300, 640, CV_8UC3, cv::Scalar(120, 125, 130));
+  bystander.copyTo(alone(bystander_area));
+  const auto lone = DetectFaces({alone}, FaceOptions());
+  ASSERT_TRUE(lone[0].has_value());
+  EXPECT_TRUE(bystander_area.contains((lone[0]->box.tl() + lone[0]->box.br()) / 2));
+
+  const auto faces = DetectFaces(frames, FaceOptions());
+  int found = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!faces[f]) continue;
+    ++found;
+    const cv::Point centre = (faces[f]->box.tl() + faces[f]->box.br()) / 2;
+    EXPECT_TRUE(person_area.contains(centre)) << "frame " << f << ": the face at " << centre << " is not the person's";
+  }
+  EXPECT_GE(found, 3);  // dlib finds this painted face from -10 to 10 degrees; the bystander in all 7.
   fs::remove_all(dir);
 }
 
