@@ -78,7 +78,7 @@ json FrameTableJson(const FrameTable& t) {
   for (const FrameRecord& f : t.frames) frames.push_back({{"index", f.index}, {"time", f.time}, {"sharpness", f.sharpness}, {"blurred", f.blurred}, {"file", f.file}});
   return {{"video", t.video}, {"video_fps", t.video_fps}, {"video_frames", t.video_frames}, {"duration", t.duration},
           {"timestamps_from_video", t.timestamps_from_video}, {"sample_step", t.sample_step}, {"samples", t.samples},
-          {"most_samples_held", t.most_samples_held}, {"width", t.width}, {"height", t.height}, {"frames", frames}};
+          {"width", t.width}, {"height", t.height}, {"frames", frames}};
 }
 
 FrameTable FrameTableFromJson(const json& j) {
@@ -88,7 +88,7 @@ FrameTable FrameTableFromJson(const json& j) {
   t.video_frames = j.at("video_frames").get<int>();
   t.width = j.at("width").get<int>(), t.height = j.at("height").get<int>();
   t.duration = j.value("duration", 0.0), t.timestamps_from_video = j.value("timestamps_from_video", false);
-  t.sample_step = j.value("sample_step", 0.0), t.samples = j.value("samples", 0), t.most_samples_held = j.value("most_samples_held", 0);
+  t.sample_step = j.value("sample_step", 0.0), t.samples = j.value("samples", 0);
   for (const json& f : j.at("frames")) {
     FrameRecord r;
     r.index = f.at("index").get<int>(), r.time = f.at("time").get<double>(), r.sharpness = f.at("sharpness").get<double>();

@@ -1,11 +1,11 @@
 // Stage A, step 1 (the paper, section A): a video becomes a table of sharp frames. Any container
 // OpenCV's FFmpeg backend reads (mp4, avi, mkv, mov), rotation metadata applied; frames sampled on
 // a grid in time (the frames' own timestamps, so that 60 fps and variable-rate phone footage give
-// the same grid as 30 fps); a long clip thinned to the frame budget by the motion it shows, so that
-// stretches where nothing moves cost no frames; blurred frames (motion blur in a hand-held video)
-// dropped by the variance of the Laplacian against their neighbours. Memory stays bounded whatever
-// the clip's length or size: only one decoded frame is held at full size, and the sampled ones are
-// kept on disk, at most twice the budget at a time.
+// the same grid as 30 fps); a clip with more samples than the frame budget thinned to it by the
+// motion it shows, so that stretches where nothing moves cost no frames; blurred frames (motion
+// blur in a hand-held video) dropped by the variance of the Laplacian against their neighbours.
+// Memory stays bounded whatever the clip's length or size: one decoded frame is held at full
+// size, the samples as 64-pixel thumbnails, the chosen frames on disk.
 #pragma once
 
 #include <filesystem>
@@ -27,8 +27,9 @@ struct FrameSamplingOptions {
   double blur_fraction = 0.6;
   /// Frames wider than this are scaled down to it, pixels (0: keep the size).
   int max_width = 960;
-  /// When the clip holds more samples than max_frames, they are spread evenly over the motion
-  /// the clip shows rather than over its time (false: over the time).
+  /// When the clip holds more samples than max_frames, the frames are spread evenly over the
+  /// motion the clip shows rather than over its time, and no more are kept than the motion is
+  /// worth in full steps (false: over the time, max_frames of them).
   bool spread_by_motion = true;
   /// A sample's motion (the mean grey change from the sample before, on a 64-pixel-wide
   /// thumbnail) counts in full from this fraction of the clip's brisk motion (its 90th
@@ -52,9 +53,8 @@ struct FrameTable {
   int video_frames = 0;   // Frames decoded.
   double duration = 0;    // Seconds, the last decoded frame's timestamp.
   bool timestamps_from_video = false;  // Nine in ten frames or more had their own timestamps (else frame number / native rate).
-  double sample_step = 0;  // Seconds between the samples the final choice was made from.
+  double sample_step = 0;  // Seconds between the samples the frames were chosen from (1 / fps, unless the clip is hours long).
   int samples = 0;         // Samples on that grid, before the thinning to max_frames.
-  int most_samples_held = 0;  // Most samples on disk at once (at most 2 max_frames when there is a budget).
   int width = 0, height = 0;  // Of the written frames.
   std::vector<FrameRecord> frames;  // Every sampled frame, blurred ones included.
 
