@@ -4,7 +4,8 @@
 add_library(hair_measures STATIC
   measures/frontend_accuracy.cc measures/frontend_accuracy.h
   measures/hair_accuracy.cc measures/hair_accuracy.h
-  measures/head_accuracy.cc measures/head_accuracy.h)
+  measures/head_accuracy.cc measures/head_accuracy.h
+  measures/landmark_accuracy.cc measures/landmark_accuracy.h)
 target_link_libraries(hair_measures PUBLIC hair_recon PRIVATE nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 if(HAIR_BUILD_TESTS)
   add_executable(hair_measures_tests measures/measures_test.cc)
@@ -40,6 +41,10 @@ target_link_libraries(retrieval_ablation PRIVATE hair_retrieval hair_indexer)
 # Stage A of the reconstruction against a rendered scene's truth: `frontend_measure SCENE RUN` (RESULTS.md).
 add_executable(frontend_measure frontend_measure.cc)
 target_link_libraries(frontend_measure PRIVATE hair_measures nlohmann_json::nlohmann_json)
+
+# dlib's landmarks against the truth by the face's yaw: `landmark_measure SCENE ...` (RESULTS.md).
+add_executable(landmark_measure landmark_measure.cc)
+target_link_libraries(landmark_measure PRIVATE hair_measures)
 
 # Hair segmentation on the real labelled photos: `hair_segmentation_measure [DATA]` (RESULTS.md).
 add_executable(hair_segmentation_measure hair_segmentation_measure.cc)

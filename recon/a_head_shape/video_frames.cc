@@ -82,19 +82,22 @@ std::vector<std::size_t> ChooseSamples(const std::vector<Sample>& samples, std::
     return chosen;
   }
   if (count <= 1) return {0};
+  const auto evenly = [&] {
+    for (std::size_t k = 0; k < count; ++k) chosen.push_back(std::size_t(std::lround(double(k) * double(n - 1) / double(count - 1))));
+    return chosen;
+  };
+  if (!by_motion || still_fraction <= 0) return evenly();
   std::vector<double> progress(n, 0);  // Cumulative weight along the clip.
-  for (std::size_t i = 1; i < n; ++i) progress[i] = double(i);
-  if (by_motion && still_fraction > 0) {
+  {
     std::vector<double> motion(n - 1);
     for (std::size_t i = 1; i < n; ++i) motion[i - 1] = Motion(samples[i - 1].thumbnail, samples[i].thumbnail);
     std::vector<double> sorted = motion;
     const auto p90 = sorted.begin() + std::ptrdiff_t(0.9 * double(sorted.size() - 1));
     std::nth_element(sorted.begin(), p90, sorted.end());
     const double brisk = *p90;
-    if (brisk > 0) {
-      for (std::size_t i = 1; i < n; ++i) progress[i] = progress[i - 1] + std::min(1.0, motion[i - 1] / (still_fraction * brisk));
-      count = std::min(count, std::max<std::size_t>(2, std::size_t(std::ceil(progress.back() - 1e-9)) + 1));
-    }
+    if (brisk <= 0) return evenly();
+    for (std::size_t i = 1; i < n; ++i) progress[i] = progress[i - 1] + std::min(1.0, motion[i - 1] / (still_fraction * brisk));
+    count = std::min(count, std::max<std::size_t>(2, std::size_t(std::ceil(progress.back() - 1e-9)) + 1));
   }
   // Greedy in order: the first sample at or past each target, leaving enough samples for the
   // targets after it, so that the choice is `count` distinct samples in time order.

@@ -1,0 +1,32 @@
+// dlib's landmarks on a rendered scene's frames against the true ones (issue 21: from which yaw
+// the frontal 68-point model stops being trustworthy). The scene's true 3D landmarks
+// (truth/landmarks.json) projected by its true cameras are compared with what DetectFaces finds
+// in each frame, in face-box widths, against the true camera's azimuth about the face.
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "recon/a_head_shape/face_landmarks.h"
+
+namespace hair {
+
+struct LandmarkFrameError {
+  int frame = 0;         // Index in the scene.
+  double yaw_deg = 0;    // The true camera's azimuth about the head centre, 0 in front of the face.
+  bool found = false;    // DetectFaces gave a face.
+  /// Median distance between found and true landmarks over the face-box width: the 51 inner
+  /// points (brows, nose, eyes, mouth) on the side of the face turned towards the camera (and the
+  /// midline), those on the far side, and the 17 of the jaw line.
+  double inner_near = 0, inner_far = 0, jaw = 0;
+  /// The inner points' mean horizontal offset (found - true) over the face-box width, times the
+  /// sign of the yaw: a bias that the sign of the face's turn sets shows as the same sign in every
+  /// frame (a bias of the head frame's yaw follows from it).
+  double inner_shift = 0;
+};
+
+/// Every frame of `scene` (a `hairrecon render` folder with truth/landmarks.json). Throws
+/// IoError or FormatError naming the file when the scene is incomplete.
+std::vector<LandmarkFrameError> MeasureLandmarks(const std::filesystem::path& scene, const FaceOptions& options = FaceOptions());
+
+}  // namespace hair
