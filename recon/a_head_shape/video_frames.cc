@@ -142,7 +142,7 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
   table.video_fps = capture.get(cv::CAP_PROP_FPS);
   if (!(table.video_fps > 0 && table.video_fps < 1000)) table.video_fps = 30;  // Containers without a rate.
   const double declared = capture.get(cv::CAP_PROP_FRAME_COUNT);
-  const std::size_t expected = std::size_t(std::max(1.0, declared));
+  const std::size_t expected = declared >= 1 && declared < 1e9 ? std::size_t(declared) : 1;  // For the progress only.
   std::vector<Sample> samples;
   // Whatever stops the extraction early leaves no candidate files behind.
   struct Cleanup {
@@ -160,7 +160,7 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
   }
 
   // Pass 1: every frame decoded, the samples on the grid kept as thumbnails (2 KB each; past
-  // 20,000 samples, an hour at 5 fps, every second one is dropped and the step doubled). While
+  // 20,000 samples, 33 minutes at 10 fps, every second one is dropped and the step doubled). While
   // the samples fit the frame budget their pixels are written too (candidate-*.png, renamed or
   // removed at the end), so a clip within the budget is decoded once; a longer one is decoded
   // again for the chosen frames alone. Either way one decoded frame is held at full size.

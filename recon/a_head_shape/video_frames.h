@@ -53,7 +53,7 @@ struct FrameTable {
   int video_frames = 0;   // Frames decoded.
   double duration = 0;    // Seconds, the last decoded frame's timestamp.
   bool timestamps_from_video = false;  // Nine in ten frames or more had their own timestamps (else frame number / native rate).
-  double sample_step = 0;  // Seconds between the samples the frames were chosen from (1 / fps, unless the clip is hours long).
+  double sample_step = 0;  // Seconds between the samples the frames were chosen from (1 / fps; doubled each time a clip of over half an hour passes 20,000 samples).
   int samples = 0;         // Samples on that grid, before the thinning to max_frames.
   int width = 0, height = 0;  // Of the written frames.
   std::vector<FrameRecord> frames;  // Every sampled frame, blurred ones included.
