@@ -497,7 +497,7 @@ TEST(Faces, AVideoWithABystanderGivesThePersonsFaceInEveryFrame) {
     const cv::Point centre = (faces[f]->box.tl() + faces[f]->box.br()) / 2;
     EXPECT_TRUE(person_area.contains(centre)) << "frame " << f << ": the face at " << centre << " is not the person's";
   }
-  EXPECT_GE(found, 3);  // dlib finds this painted face from -10 to 10 degrees; the bystander in all 7.
+  EXPECT_GE(found, 3);  // dlib finds this painted face from -10 to 10 degrees; the highest score took the copy in the other 4.
   fs::remove_all(dir);
 }
 
