@@ -79,4 +79,24 @@ std::vector<LandmarkFrameError> MeasureLandmarks(const fs::path& scene, const Fa
   return errors;
 }
 
+std::vector<LandmarkYawBin> BinByYaw(const std::vector<LandmarkFrameError>& errors, const std::vector<double>& edges_deg) {
+  std::vector<LandmarkYawBin> bins;
+  for (std::size_t b = 0; b + 1 < edges_deg.size(); ++b) {
+    LandmarkYawBin bin;
+    bin.yaw_from_deg = edges_deg[b], bin.yaw_to_deg = edges_deg[b + 1];
+    std::vector<double> near, far, jaw, shift;
+    for (const LandmarkFrameError& e : errors) {
+      const double yaw = std::abs(e.yaw_deg);
+      if (yaw < bin.yaw_from_deg || yaw >= bin.yaw_to_deg) continue;
+      ++bin.frames;
+      if (!e.found) continue;
+      ++bin.found;
+      near.push_back(e.inner_near), far.push_back(e.inner_far), jaw.push_back(e.jaw), shift.push_back(e.inner_shift);
+    }
+    bin.inner_near = Median(near), bin.inner_far = Median(far), bin.jaw = Median(jaw), bin.inner_shift = Median(shift);
+    if (bin.frames > 0) bins.push_back(bin);
+  }
+  return bins;
+}
+
 }  // namespace hair

@@ -25,6 +25,16 @@ struct LandmarkFrameError {
   double inner_shift = 0;
 };
 
+/// Frames pooled in a bin of |yaw|: the medians of their errors over the frames with a face.
+struct LandmarkYawBin {
+  double yaw_from_deg = 0, yaw_to_deg = 0;
+  int frames = 0, found = 0;
+  double inner_near = 0, inner_far = 0, jaw = 0, inner_shift = 0;
+};
+
+/// Bins of |yaw| between consecutive `edges_deg` (ascending); bins without frames left out.
+std::vector<LandmarkYawBin> BinByYaw(const std::vector<LandmarkFrameError>& errors, const std::vector<double>& edges_deg);
+
 /// Every frame of `scene` (a `hairrecon render` folder with truth/landmarks.json). Throws
 /// IoError or FormatError naming the file when the scene is incomplete.
 std::vector<LandmarkFrameError> MeasureLandmarks(const std::filesystem::path& scene, const FaceOptions& options = FaceOptions());

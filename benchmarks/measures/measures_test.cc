@@ -11,9 +11,7 @@
 #include "benchmarks/measures/hair_accuracy.h"
 #include "benchmarks/measures/landmark_accuracy.h"
 #include "formats/hair_model.h"
-#include "scenes/render_scene.h"
-#include "synth/hairstyle_generator.h"
-#include "synth/test_head.h"
+#include "scenes/test_scene.h"
 
 namespace hair {
 namespace {
@@ -38,17 +36,10 @@ TEST(LandmarkAccuracy, FindsTheFrontalFaceCloseToTheTruthAndSeesAWrongTruth) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("hair_landmarks_" + std::to_string(::getpid())), scene = dir / "scene";
   fs::remove_all(dir);
-  const ProceduralHead& head = testing::TestHead(2000);
-  HairGrowthOptions growth;
-  growth.vertices_per_strand = 16;
-  const HairModel hair = GrowHairstyle(head, DefaultDatabaseStyle(1, 0), growth);  // A buzz cut.
-  SceneOptions options;
-  options.path.frames = 3;
-  options.path.width = 320, options.path.height = 240;
-  options.path.azimuth_min = -20, options.path.azimuth_max = 20;
-  options.write_video = false;
-  options.render.face_landmarks = head.landmarks;
-  RenderScene(hair, head.mesh, options, scene);
+  testing::TestSceneOptions options;
+  options.style_index = 0;  // A buzz cut.
+  options.frames = 3, options.azimuth_min = -20, options.azimuth_max = 20, options.paint_face = true;
+  testing::RenderTestScene(options, scene);
   const auto errors = MeasureLandmarks(scene);
   ASSERT_EQ(errors.size(), 3u);
   EXPECT_LT(errors[0].yaw_deg, -10);
@@ -56,6 +47,12 @@ TEST(LandmarkAccuracy, FindsTheFrontalFaceCloseToTheTruthAndSeesAWrongTruth) {
   EXPECT_GT(errors[2].yaw_deg, 10);
   ASSERT_TRUE(errors[1].found);
   EXPECT_LT(errors[1].inner_near, 0.06);  // About 3 pixels on a 90-pixel face.
+  const std::vector<LandmarkYawBin> bins = BinByYaw(errors, {0, 10, 90, 180});
+  ASSERT_EQ(bins.size(), 2u);  // The empty bin is left out.
+  EXPECT_EQ(bins[0].frames, 1);
+  EXPECT_EQ(bins[0].found, 1);
+  EXPECT_DOUBLE_EQ(bins[0].inner_near, errors[1].inner_near);
+  EXPECT_EQ(bins[1].frames, 2);
   // The truth moved 2 cm sideways: the same detections are measured as that far off.
   json truth = ReadJsonFile(scene / "truth" / "landmarks.json");
   for (json& l : truth["landmarks"]) l["position"][0] = l["position"][0].get<double>() + 0.02;

@@ -29,10 +29,8 @@
 #include "recon/a_head_shape/visual_hull.h"
 #include "scenes/camera_path.h"
 #include "scenes/render.h"
-#include "scenes/render_scene.h"
-#include "synth/hairstyle_generator.h"
+#include "scenes/test_scene.h"
 #include "synth/procedural_head.h"
-#include "synth/test_head.h"
 
 namespace hair {
 namespace {
@@ -459,17 +457,9 @@ TEST(Faces, AVideoWithABystanderGivesThePersonsFaceInEveryFrame) {
   // frame a smaller copy of its frontal view: a second person facing the camera, whom dlib finds
   // more surely than the turned face.
   const fs::path dir = TestFolder("bystander"), root = dir / "scene";
-  const ProceduralHead& head = testing::TestHead(3000);
-  HairGrowthOptions growth;
-  growth.vertices_per_strand = 24;
-  const HairModel hair = GrowHairstyle(head, DefaultDatabaseStyle(1, 2), growth);
-  SceneOptions scene;
-  scene.path.frames = 7;
-  scene.path.width = 320, scene.path.height = 240;
-  scene.path.azimuth_min = -30, scene.path.azimuth_max = 30;
-  scene.write_video = false;
-  scene.render.face_landmarks = head.landmarks;
-  RenderScene(hair, head.mesh, scene, root);
+  testing::TestSceneOptions scene;
+  scene.frames = 7, scene.azimuth_min = -30, scene.azimuth_max = 30, scene.paint_face = true;
+  testing::RenderTestScene(scene, root);
   const CameraRig rig = ReadCamerasJson(root / "cameras.json");
   ASSERT_EQ(rig.frames.size(), 7u);
   cv::Mat bystander;

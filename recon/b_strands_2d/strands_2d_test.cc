@@ -17,9 +17,7 @@
 #include "recon/b_strands_2d/orientation_map.h"
 #include "recon/b_strands_2d/strands_2d.h"
 #include "formats/image_files.h"
-#include "scenes/render_scene.h"
-#include "synth/hairstyle_generator.h"
-#include "synth/test_head.h"
+#include "scenes/test_scene.h"
 
 namespace hair {
 namespace {
@@ -176,16 +174,7 @@ TEST(HairNetwork, HeadCropFramesTheHeadAndLeavesALargeHeadWhole) {
 TEST(HairNetwork, FindsTheHairOfADrawnHead) {
   const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_network_" + std::to_string(::getpid()));
   std::filesystem::remove_all(root);
-  const ProceduralHead& head = testing::TestHead(3000);
-  HairGrowthOptions growth;
-  growth.vertices_per_strand = 24;
-  const HairModel hair = GrowHairstyle(head, DefaultDatabaseStyle(1, 2), growth);
-  SceneOptions scene;
-  scene.path.frames = 5;
-  scene.path.width = 320, scene.path.height = 240;
-  scene.path.azimuth_min = -120, scene.path.azimuth_max = 120;
-  scene.write_video = false;
-  RenderScene(hair, head.mesh, scene, root);
+  testing::RenderTestScene(testing::TestSceneOptions(), root);  // A bob, 5 views from -120 to 120 degrees.
   const CameraRig rig = ReadCamerasJson(root / "cameras.json");
   double iou = 0;
   for (std::size_t f = 0; f < rig.frames.size(); ++f) {
