@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "base/errors.h"
+#include "benchmarks/measures/statistics.h"
 #include "base/json_file.h"
 #include "formats/camera_summary.h"
 #include "formats/cameras.h"
@@ -28,19 +29,8 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const auto k = std::min(v.size() - 1, std::size_t(q * double(v.size())));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
-}
-
-double Mean(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / double(v.size());
-}
+using measures::Mean;
+using measures::Quantile;
 
 // Angle of R_a R_b^T, degrees.
 double RotationAngle(const std::array<double, 16>& a, const std::array<double, 16>& b) {

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "base/errors.h"
+#include "benchmarks/measures/statistics.h"
 #include "base/json_file.h"
 #include "formats/camera_summary.h"
 #include "formats/image_files.h"
@@ -29,19 +30,9 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
+using measures::Mean;
+using measures::Median;
 
-
-double Mean(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / double(v.size());
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
 
 // A hash grid over oriented points for radius queries.
 class PointGrid {

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "base/errors.h"
+#include "benchmarks/measures/statistics.h"
 #include "base/json_file.h"
 #include "formats/camera_geometry.h"
 #include "formats/cameras.h"
@@ -19,15 +20,7 @@ namespace hair {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
+using measures::Median;
 
 std::vector<LandmarkFrameError> MeasureLandmarks(const fs::path& scene, const FaceOptions& options) {
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");

@@ -170,6 +170,11 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
   double step = 1.0 / options.fps, next_time = 0, last_time = -1, last_interval = 1.0 / table.video_fps;
   int timestamped = 0;
   long written = 0;
+  const auto keep_pixels = [&](Sample& sample, const cv::Mat& image) {
+    sample.sharpness = Sharpness(image);
+    sample.file = output_folder / NumberedPngName("candidate", written++);
+    WritePngAtomically(image, sample.file);
+  };
   cv::Mat frame, scaled;
   int n = 0;
   for (;; ++n) {
@@ -198,9 +203,7 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
       Sample sample;
       sample.index = n, sample.time = time, sample.thumbnail = MotionThumbnail(kept);
       if (pixels_kept && samples.size() < budget) {
-        sample.sharpness = Sharpness(kept);
-        sample.file = output_folder / NumberedPngName("candidate", written++);
-        WritePngAtomically(kept, sample.file);
+        keep_pixels(sample, kept);
       } else if (pixels_kept) {
         pixels_kept = false;  // Outgrew the budget: the chosen frames are decoded again.
         for (Sample& s : samples) fs::remove(s.file), s.file.clear();
@@ -259,10 +262,7 @@ FrameTable ExtractFrames(const fs::path& video, const FrameSamplingOptions& opti
       if (!again.retrieve(frame) || frame.empty()) throw FormatError(video.string() + ": frame " + std::to_string(m) + " did not decode a second time");
       const cv::Mat& kept = Scaled(frame, options.max_width, scaled);
       if (kept.cols != table.width || kept.rows != table.height) throw FormatError(video.string() + ": frame " + std::to_string(m) + " changed size on a second decoding");
-      Sample& sample = samples[chosen[c++]];
-      sample.sharpness = Sharpness(kept);
-      sample.file = output_folder / NumberedPngName("candidate", written++);
-      WritePngAtomically(kept, sample.file);
+      keep_pixels(samples[chosen[c++]], kept);
     }
     chosen.resize(c);  // Fewer only when the progress callback stopped the decoding.
   }
