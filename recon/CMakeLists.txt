@@ -13,6 +13,7 @@ add_library(hair_recon STATIC
   a_head_shape/colmap_sfm.cc a_head_shape/colmap_sfm.h
   a_head_shape/depth_maps.cc a_head_shape/depth_maps.h
   a_head_shape/face_landmarks.cc a_head_shape/face_landmarks.h
+  a_head_shape/face_tracking.cc a_head_shape/face_tracking.h
   a_head_shape/feature_matching.cc a_head_shape/feature_matching.h
   a_head_shape/head_alignment.cc a_head_shape/head_alignment.h
   a_head_shape/head_shape.cc a_head_shape/head_shape.h
@@ -54,7 +55,7 @@ target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE
 set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc
+  add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc a_head_shape/face_tracking_test.cc
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
                  c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc report/run_report_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)

@@ -10,7 +10,9 @@
 #include "base/json_file.h"
 #include "benchmarks/measures/hair_accuracy.h"
 #include "benchmarks/measures/landmark_accuracy.h"
+#include "formats/cameras.h"
 #include "formats/hair_model.h"
+#include "synth/procedural_head.h"
 #include "scenes/test_scene.h"
 
 namespace hair {
@@ -53,6 +55,39 @@ TEST(LandmarkAccuracy, FindsTheFrontalFaceCloseToTheTruthAndSeesAWrongTruth) {
   EXPECT_EQ(bins[0].found, 1);
   EXPECT_DOUBLE_EQ(bins[0].inner_near, errors[1].inner_near);
   EXPECT_EQ(bins[1].frames, 2);
+  {
+    // A run's tracked faces: frame 1 dlib's (here the truth itself, in a 90-pixel box), frame 0
+    // the projection 2 pixels to the right, frame 2 none.
+    const fs::path run = dir / "run";
+    fs::create_directories(run);
+    const CameraRig rig = ReadCamerasJson(scene / "cameras.json");
+    const json truth = ReadJsonFile(scene / "truth" / "landmarks.json");
+    json frames = json::array();
+    for (std::size_t c = 0; c < 3; ++c) {
+      json points = json::array();
+      for (int k = 0; k < 68; ++k) points.push_back({0, 0, 0});
+      for (const json& l : truth["landmarks"]) {
+        const auto p = rig.Project(c, l["position"].get<std::array<double, 3>>());
+        points[l["dlib_index"].get<std::size_t>()] = {p[0] + (c == 0 ? 2 : 0), p[1], 1};
+      }
+      const json face = c == 2 ? json(nullptr) : json{{"source", c == 0 ? "projected" : "detected"}, {"box", {200, 150, 90, 90}}, {"landmarks", points}};
+      frames.push_back({{"index", rig.frames[c].index}, {"face", face}});
+    }
+    WriteJsonFile(run / "faces_tracked.json", json{{"frames", frames}}, 1);
+    const TrackedLandmarks t = MeasureTrackedLandmarks(scene, run);
+    ASSERT_EQ(t.errors.size(), 3u);
+    EXPECT_TRUE(t.projected[0]);
+    EXPECT_FALSE(t.projected[1]);
+    EXPECT_FALSE(t.errors[2].found);
+    EXPECT_LT(t.errors[1].inner_near, 1e-4);
+    // Frame 1's box, 90 pixels, at frame 0's distance from the head.
+    const double width = 90 * rig.Project(1, {kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]})[2] / rig.Project(0, {kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]})[2];
+    EXPECT_NEAR(t.errors[0].inner_near, 2.0 / width, 1e-3);
+    EXPECT_NEAR(t.errors[0].inner_shift, 2.0 / width * (t.errors[0].yaw_deg < 0 ? -1 : 1), 1e-3);
+    frames[0]["index"] = 12345;
+    WriteJsonFile(run / "faces_tracked.json", json{{"frames", frames}}, 1);
+    EXPECT_THROW(MeasureTrackedLandmarks(scene, run), FormatError);
+  }
   // The truth moved 2 cm sideways: the same detections are measured as that far off.
   json truth = ReadJsonFile(scene / "truth" / "landmarks.json");
   for (json& l : truth["landmarks"]) l["position"][0] = l["position"][0].get<double>() + 0.02;

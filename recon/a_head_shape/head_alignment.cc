@@ -333,9 +333,10 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   }
   char note[400];
   std::snprintf(note, sizeof note,
-                "the face's landmarks were found in %d registered frames, too few to triangulate: the head frame is the generic head fitted to them "
-                "(%.1f px RMS; scale %s)",
-                out.frames_with_landmarks, out.reprojection_rms, has_prior ? "from the sparse points on the face" : "from the cameras alone");
+                "the face's landmarks were found in %d registered frames, too few to triangulate (%d or more): the head frame is the generic head "
+                "fitted to them (%.1f px RMS; scale %s)",
+                out.frames_with_landmarks, options.min_triangulation_frames, out.reprojection_rms,
+                has_prior ? "from the sparse points on the face" : "from the cameras alone");
   out.warning = note;
   return head_to_model.Inverse();
 }
@@ -526,6 +527,8 @@ void HeadAlignmentOptions::Check() const {
   if (!(max_reprojection_error > 0)) throw ValueError("head frame: max_reprojection_error must be positive");
   if (min_landmarks < 3) throw ValueError("head frame: at least 3 landmarks are needed");
   if (!(far_side_yaw >= 0 && far_side_yaw < 90)) throw ValueError("head frame: far_side_yaw must be in [0, 90) degrees");
+  if (!(max_landmark_yaw > 0 && max_landmark_yaw <= 90)) throw ValueError("head frame: max_landmark_yaw must be in (0, 90] degrees");
+  if (min_triangulation_frames < 1) throw ValueError("head frame: min_triangulation_frames must be at least 1");
   if (!(max_aim_offset > 0)) throw ValueError("head frame: max_aim_offset must be positive (metres)");
   if (!(max_pnp_error > 0)) throw ValueError("head frame: max_pnp_error must be positive (face-box widths)");
   if (!(silhouette_head_top > 0.05 && silhouette_head_top < 0.5)) throw ValueError("head frame: silhouette_head_top must be in (0.05, 0.5) metres");
@@ -718,14 +721,26 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
   };
   triangulate([](std::size_t, const Landmark&) { return true; });
   HeadAlignment out;
-  if (int(model_points.size()) < options.min_landmarks) {
+  const bool enough_landmarks = int(model_points.size()) >= options.min_landmarks;
+  // Landmarks from few frames triangulate poorly (rays a few degrees apart put a 2D error of a few
+  // pixels centimetres deep); the generic head fitted to their detections directly is surer
+  // there (benchmarks/RESULTS.md, "Few frames with a face"). The triangulation stays where that fit fails.
+  std::optional<Similarity> few;
+  if (options.few_faces && enough_landmarks && frames_with_face < options.min_triangulation_frames) {
+    few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
+    if (few) {
+      out.source = HeadFrameSource::kReprojected;
+    } else {
+      out = HeadAlignment();
+    }
+  }
+  if (!enough_landmarks || few) {
     const std::string shortfall = "only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
                                   std::to_string(options.min_landmarks) + " are needed); the face was found in " + std::to_string(frames_with_face) + " of " +
                                   std::to_string(faces.size()) + " registered frames";
     if (!options.few_faces) throw ValueError("head frame: " + shortfall + ". Film the face from the front and both sides, well lit");
     // Issue 21: a head frame from what there is, with a warning that says what it rests on.
-    std::optional<Similarity> few;
-    if (frames_with_face > 0) few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
+    if (!few && frames_with_face > 0) few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
     if (few) {
       out.source = HeadFrameSource::kReprojected;
     } else {
@@ -775,16 +790,21 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     return s;
     };
     Similarity s = fit();
-    if (options.far_side_yaw > 0) {
+    if (options.far_side_yaw > 0 || options.max_landmark_yaw < 90) {
       // A frame turned beyond far_side_yaw hides the far side of the face behind the nose; dlib's
       // shape model still places those landmarks, pulled towards a frontal face, which turns the
-      // head frame towards the camera. They are left out, and the frame found again.
+      // head frame towards the camera. They are left out, and the frame found again; so is every
+      // landmark of a frame turned beyond max_landmark_yaw.
       std::vector<double> yaw(rig.frames.size());
       for (std::size_t f = 0; f < rig.frames.size(); ++f) yaw[f] = HeadAzimuth(s.Apply(CameraCentre(rig.frames[f])));
-      const double limit = options.far_side_yaw * std::numbers::pi / 180;
+      const double limit = options.far_side_yaw > 0 ? options.far_side_yaw * std::numbers::pi / 180 : 1e9;
+      const double most = options.max_landmark_yaw * std::numbers::pi / 180;
       const std::vector<Vec3> all_points = model_points, all_generic = generic_points;
       const std::vector<int> all_ids = ids;
-      triangulate([&](std::size_t f, const Landmark& l) { return std::abs(yaw[f]) <= limit || (yaw[f] > 0 ? l.position[0] : -l.position[0]) > -0.01; });
+      triangulate([&](std::size_t f, const Landmark& l) {
+        if (std::abs(yaw[f]) > most) return false;
+        return std::abs(yaw[f]) <= limit || (yaw[f] > 0 ? l.position[0] : -l.position[0]) > -0.01;
+      });
       if (int(model_points.size()) >= options.min_landmarks) {
         s = fit();
       } else {

@@ -28,10 +28,21 @@ struct HeadAlignmentOptions {
   double max_reprojection_error = 6;
   /// At least this many landmarks are needed for the transform.
   int min_landmarks = 8;
+  /// With the face found in fewer registered frames than this, the head frame is the generic head
+  /// fitted to their detections by reprojection (as when too few landmarks triangulate) where that
+  /// fit succeeds: on 6 scenes with 3 to 6 such frames it was the surer of the two in 5, 27.96
+  /// degrees off against 4.07 at worst; from about 6 frames on they are even, and with 28 to 66
+  /// (the benchmark) the triangulation is better (benchmarks/RESULTS.md, "Few frames with a face").
+  int min_triangulation_frames = 6;
   /// Beyond this yaw of a frame (degrees, from a first fit), its landmarks on the far side of the
   /// face are left out: hidden behind the nose, they are guessed by dlib's frontal shape model
   /// (0: every landmark counts).
   double far_side_yaw = 20;
+  /// Beyond this yaw (degrees, from a first fit) a frame's landmarks are left out altogether:
+  /// dlib's inner points lie 0.026 to 0.042 face-box widths (median) from the truth up to 45
+  /// degrees and 0.13 to 0.35 beyond (benchmarks/RESULTS.md, "From which yaw dlib's landmarks can
+  /// be trusted"). 90: every frame counts.
+  double max_landmark_yaw = 45;
   /// Levels the head frame with the cameras' arc: a head turning left and right (or a camera
   /// carried around it) moves the camera centres in a plane normal to the head's vertical axis,
   /// and keeps each camera's x axis level. When the centres span at least `level_min_span`

@@ -30,6 +30,7 @@ void HeadShapeOptions::Check() const {
   masks.Check();
   colmap.Check();
   alignment.Check();
+  tracking.Check();
   hull.Check();
   depth.Check();
   if (min_frames < 3) throw ValueError("run: min_frames must be at least 3");
@@ -109,10 +110,11 @@ json OptionsJson(const HeadShapeOptions& o) {
                       {"init_min_inliers", o.colmap.init_min_inliers}, {"init_min_tri_angle", o.colmap.init_min_tri_angle},
                       {"reproducible", o.colmap.reproducible}, {"random_seed", o.colmap.random_seed}, {"focal_length", o.colmap.focal_length}}},
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
-                         {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"far_side_yaw", o.alignment.far_side_yaw},
+                         {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"min_triangulation_frames", o.alignment.min_triangulation_frames}, {"far_side_yaw", o.alignment.far_side_yaw}, {"max_landmark_yaw", o.alignment.max_landmark_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
                          {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"max_aim_offset", o.alignment.max_aim_offset},
                          {"silhouette_head_top", o.alignment.silhouette_head_top}}},
+          {"tracking", {{"trusted_yaw", o.tracking.trusted_yaw}, {"min_facing", o.tracking.min_facing}, {"max_yaw", o.tracking.max_yaw}}},
           {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
                     {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
           {"depth", {{"enabled", o.depth_maps}, {"band", o.depth.band}, {"steps", o.depth.steps}, {"patch_radius", o.depth.patch_radius},
@@ -172,7 +174,7 @@ void WritePreview(const HeadShapeResult& r, const fs::path& path) {
 
 
 // Stage A's results, written last (after every stage) so that a failed run presents none.
-const std::vector<std::string> kHeadShapeResults{"cameras.json", "hull.ply", "hull.vdb", "hull.json", "preview.png"};
+const std::vector<std::string> kHeadShapeResults{"cameras.json", "hull.ply", "hull.vdb", "hull.json", "preview.png", "faces_tracked.json"};
 
 void WriteHeadShapeResults(const HeadShapeResult& r, const fs::path& output) {
   WriteTriangleMesh(r.hull.mesh, output / "hull.ply");
@@ -189,6 +191,19 @@ void WriteHeadShapeResults(const HeadShapeResult& r, const fs::path& output) {
                                            r.alignment.confident_ranges[2] * 180 / std::numbers::pi, r.alignment.confident_ranges[3] * 180 / std::numbers::pi}},
                      {"landmarks", landmarks}, {"vertex_confidence", confidence}});
   WritePreview(r, output / "preview.png");
+  json tracked = json::array();
+  for (std::size_t c = 0; c < r.tracked_faces.size(); ++c) {
+    json entry = TrackedFaceJson(r.tracked_faces[c]);
+    const CameraFrame& frame = r.alignment.cameras.frames[c];
+    tracked.push_back({{"frame", frame.file}, {"index", frame.index}, {"face", entry}});
+  }
+  WriteJsonFile(output / "faces_tracked.json",
+                json{{"format", "hair-toolkit tracked faces"},
+                     {"about", "per registered frame (cameras.json's order): the face detected by dlib where its landmarks are trusted, else the "
+                               "generic head's landmarks projected by the head frame; landmarks as x, y, visible"},
+                     {"head_frame_source", HeadFrameSourceName(r.alignment.source)},
+                     {"frames", tracked}},
+                1);
   WriteCamerasJson(r.alignment.cameras, output / "cameras.json");
 }
 
@@ -311,6 +326,8 @@ class HeadShapeStages {
                 f.time = record->time;
               }
               r_.coverage_degrees = (r_.alignment.azimuth_max - r_.alignment.azimuth_min) * 180 / std::numbers::pi;
+              // The face in every registered frame, by the head frame (face_tracking.h).
+              r_.tracked_faces = TrackFaces(r_.alignment.cameras, camera_faces, HeadShape(), options_.tracking);
             },
             kAlwaysCompute};
   }
@@ -406,6 +423,11 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     runner.Run(stages.HeadFrame());
     if (!r.alignment.warning.empty()) runner.Warn(r.alignment.warning);
     run["head_frame_source"] = HeadFrameSourceName(r.alignment.source);
+    {
+      int detected = 0, projected = 0;
+      for (const auto& face : r.tracked_faces) detected += face && face->source == FaceSource::kDetected, projected += face && face->source == FaceSource::kProjected;
+      run["faces_tracked"] = {{"detected", detected}, {"projected", projected}, {"none", int(r.tracked_faces.size()) - detected - projected}};
+    }
     run["frames_with_landmarks_used"] = r.alignment.frames_with_landmarks;
     char span[160];
     std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,

@@ -29,6 +29,7 @@
 #include "recon/a_head_shape/colmap_sfm.h"
 #include "recon/a_head_shape/depth_maps.h"
 #include "recon/a_head_shape/face_landmarks.h"
+#include "recon/a_head_shape/face_tracking.h"
 #include "recon/a_head_shape/head_alignment.h"
 #include "recon/a_head_shape/person_mask.h"
 #include "recon/a_head_shape/video_frames.h"
@@ -44,6 +45,7 @@ struct HeadShapeOptions {
   PersonMaskOptions masks;
   ColmapOptions colmap;
   HeadAlignmentOptions alignment;
+  FaceTrackingOptions tracking;
   VisualHullOptions hull;
   DepthOptions depth;
   /// COLMAP's features are taken inside the person mask above the chin and at least this many
@@ -77,6 +79,7 @@ struct HeadShapeResult {
   ColmapResult sfm;                                  // Model frame.
   HeadAlignment alignment;                           // Cameras in the head frame.
   std::vector<std::size_t> camera_frame;             // Per camera: its kept frame.
+  std::vector<std::optional<TrackedFace>> tracked_faces;  // Per camera: the face placed by the head frame (faces_tracked.json).
   VisualHull hull;
   std::vector<cv::Mat> depths;                       // Per camera (empty when not computed).
   double coverage_degrees = 0;

@@ -573,6 +573,32 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   EXPECT_LT(e.centre_mm, 3.0);
 }
 
+TEST(HeadFrame, FromFewFramesByReprojectionEvenWhereTheirLandmarksWouldTriangulate) {
+  // A face in four frames 5 degrees apart, the rest the side: enough landmarks triangulate, but
+  // from rays this close a pixel of the detector's wobble is centimetres of depth.
+  std::vector<double> azimuths;
+  std::vector<bool> with_face;
+  for (int a = 20; a <= 130; a += 5) azimuths.push_back(a), with_face.push_back(a <= 35);
+  FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  HeadAlignmentOptions options;
+  options.level_with_camera_arc = false;
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  const HeadAlignment reprojected = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(reprojected.source, HeadFrameSource::kReprojected);
+  EXPECT_NE(reprojected.warning.find("4 registered frames, too few to triangulate (6 or more)"), std::string::npos) << reprojected.warning;
+  options.min_triangulation_frames = 4;
+  const HeadAlignment triangulated = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(triangulated.source, HeadFrameSource::kTriangulated);
+  const FrameError by_reprojection = CompareHeadFrames(reprojected.model_to_head, s.model_to_head);
+  const FrameError by_triangulation = CompareHeadFrames(triangulated.model_to_head, s.model_to_head);
+  std::printf("four frames: reprojected %.2f deg %.1f mm, triangulated %.2f deg %.1f mm\n", by_reprojection.degrees, by_reprojection.centre_mm,
+              by_triangulation.degrees, by_triangulation.centre_mm);
+  EXPECT_LT(by_reprojection.degrees, 0.5);  // 0.07 measured, against 0.69 triangulated.
+  EXPECT_LT(by_reprojection.centre_mm, 2.0);
+  EXPECT_LT(by_reprojection.degrees, by_triangulation.degrees);
+}
+
 TEST(HeadFrame, FromAFewFramesLandmarksWhenTooFewTriangulate) {
   // A face in two frames of twelve (20 and 30 degrees of yaw), the rest the side and back.
   std::vector<double> azimuths;

@@ -23,7 +23,8 @@ void FaceModelOptions::Check() const {
 }
 
 json FaceModelOptions::ToJson() const {
-  return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit", fit.ToJson()}, {"texture", texture.ToJson()}};
+  return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit_reprojected_frame", fit_reprojected_frame}, {"fit", fit.ToJson()},
+          {"texture", texture.ToJson()}};
 }
 
 FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult& strands_2d, const FaceModelOptions& options, StageRunner& runner) {
@@ -58,7 +59,21 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
       r.fit->seconds_build = clock.Seconds();
       report_fit(*r.fit);
     };
-  runner.Run({"head fit", {options.fit.ToJson(), alignment.landmark_ids, alignment.landmarks}, {"head_fit.json"}, [&] {
+  // The landmarks the fit starts from: stage A's triangulated ones; or, where stage A's frame is
+  // the generic head fitted to a few frames' landmarks by reprojection, the generic head's own
+  // where that fit put them (the head frame's origin): they say nothing of the face's shape, and
+  // hold the pose about where it was while the skin refits it.
+  std::vector<int> ids = alignment.landmark_ids;
+  std::vector<std::array<double, 3>> start_landmarks = alignment.landmarks;
+  if (start_landmarks.empty() && alignment.source == HeadFrameSource::kReprojected && options.fit_reprojected_frame) {
+    static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
+    for (const Landmark& l : generic) {
+      if (l.dlib_index < 17 || l.dlib_index > 67) continue;  // The inner points, as stage A's fits use.
+      ids.push_back(l.dlib_index);
+      start_landmarks.push_back({l.position[0], l.position[1], l.position[2]});
+    }
+  }
+  runner.Run({"head fit", {options.fit.ToJson(), ids, start_landmarks}, {"head_fit.json"}, [&] {
                 SkinObservations skin;
                 skin.rig = &rig;
                 skin.depths = &head.depths;
@@ -66,7 +81,7 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
                 skin.person = &person;
                 skin.hull = &head.hull.mesh;
                 try {
-                  r.fit = FitHead(alignment.landmark_ids, alignment.landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
+                  r.fit = FitHead(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
                 } catch (const ValueError& e) {
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");
                   return;

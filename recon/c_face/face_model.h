@@ -38,6 +38,11 @@ struct FaceModelOptions {
   /// styles then sit on the person's face), its files moved back into stage A's frame, that of
   /// cameras.json; false (`--stage-a-frame`): part D works in stage A's head frame.
   bool refine_head_frame = true;
+  /// When stage A's head frame rests on a few frames' landmarks fitted by reprojection (no
+  /// triangulated landmarks, issue 21), the fit starts from the generic head's landmarks where
+  /// that frame put them, and the skin the depth maps see refits the pose. false: no fit then
+  /// (the generic head stands in, as before).
+  bool fit_reprojected_frame = true;
   HeadFitOptions fit;
   HeadTextureOptions texture;
 
