@@ -20,6 +20,7 @@
 #include "base/json_file.h"
 #include "benchmarks/measures/frontend_accuracy.h"
 #include "benchmarks/measures/hair_accuracy.h"
+#include "benchmarks/measures/head_accuracy.h"
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
 #include "formats/mesh.h"
@@ -332,29 +333,40 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
 }
 
 TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRestsOn) {
-  // Issue 21. The head's right side only, 30 to 110 degrees from the face, with a crop: dlib finds
-  // the face in a frame or two at most, too few to triangulate. Then the back only, with hair to
+  // Issue 21. The head's right side, 14 to 100 degrees from the face, with a crop: dlib finds the
+  // face in 4 frames, too few to triangulate well, so the head frame is the generic head fitted to
+  // their detections, and part C's fit to the skin refines it. Then the back only, with hair to
   // the shoulders: no face at all. (The crop's back, a sparse spiky style, gave COLMAP too few
   // features once its masks were cut without a face; lit from the front, the back is in shadow and
   // COLMAP registered 16 of 40 frames.)
   const std::string crop = (root_ / "db" / "styles" / "style-000001.hair").string();
-  const std::string side = Render("side", "--frames 24 --width 480 --height 360 --azimuth-min -110 --azimuth-max -30", crop);
+  const std::string side = Render("side", "--frames 24 --width 480 --height 360 --azimuth-min -100 --azimuth-max -14", crop);
   const fs::path side_run = root_ / "side_run";
   Result r = Hairrecon("run " + side + "/video.mp4 --no-index -o " + side_run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   json run = ReadJson(side_run / "run.json");
   const std::string source = run.value("head_frame_source", std::string());
-  EXPECT_NE(source, "triangulated landmarks");
+  EXPECT_EQ(source, "landmarks of few frames");
   EXPECT_NE(r.output.find("warning: "), std::string::npos) << r.output;
-  EXPECT_NE(run["warnings"].dump().find(source == "landmarks of few frames" ? "too few to triangulate" : "no face was found in any registered frame"), std::string::npos)
-      << run["warnings"].dump();
+  EXPECT_NE(run["warnings"].dump().find("too few to triangulate"), std::string::npos) << run["warnings"].dump();
+  // The face in every registered frame: dlib's in the four, the head frame's projection elsewhere.
+  const json tracked = ReadJson(side_run / "faces_tracked.json");
+  EXPECT_EQ(tracked["frames"].size(), run["registered"].get<std::size_t>());
+  EXPECT_GE(run["faces_tracked"]["detected"].get<int>(), 3);
+  EXPECT_GE(run["faces_tracked"]["projected"].get<int>(), 15);
   FrontEndAccuracy a = MeasureFrontEnd(side, side_run);
   std::printf("side: %s, %d frames with a face; head frame %.2f deg (yaw %+.2f, tilt %.2f), centre %.1f mm, scale %.4f\n", source.c_str(),
               a.frames_with_face, a.frame_rotation_deg, a.frame_yaw_deg, a.frame_tilt_deg, a.frame_centre_mm, a.alignment_scale);
   EXPECT_LT(a.frame_tilt_deg, 8);
   EXPECT_LT(a.frame_centre_mm, 50);
   EXPECT_NEAR(a.alignment_scale, 1.0, 0.15);
-  for (const char* name : {"cameras.json", "hull.ply", "hull.json", "hair_masks"}) EXPECT_TRUE(fs::exists(side_run / name)) << name;
+  for (const char* name : {"cameras.json", "hull.ply", "hull.json", "hair_masks", "head.ply"}) EXPECT_TRUE(fs::exists(side_run / name)) << name;
+  // Part C refits that frame to the skin the depth maps see (4.50 -> 2.03 degrees measured).
+  const HeadAccuracy head = MeasureHead(side, side_run);
+  std::printf("side: the fitted head's frame %.2f deg, %.1f mm\n", head.fitted_rotation_deg, head.fitted_position_mm);
+  EXPECT_TRUE(head.fitted);
+  EXPECT_LT(head.fitted_rotation_deg, 5.0);
+  EXPECT_LT(head.fitted_position_mm, 50);
 
   const std::string back = Render("back", "--frames 40 --width 480 --height 360 --azimuth-min 120 --azimuth-max 240 --light 0.3 0.75 -0.6",
                                   (root_ / "db" / "styles" / "style-000003.hair").string());
