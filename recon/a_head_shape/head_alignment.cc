@@ -349,38 +349,19 @@ bool IsSkin(const cv::Vec3b& bgr) {
   return y > 40 && cr >= 133 && cr <= 173 && cb >= 77 && cb <= 127;
 }
 
-// The no-face head frame (issue 21): the head centre where the cameras' optical axes meet (a
-// video of a head keeps it in view), up from the cameras' level x axes (footage is filmed upright), the
-// scale from the silhouette's top above the centre, and the face towards where skin is
-// seen: each frame's skin to one side of the head says the face turns that way, and frames that
-// see more skin look at it more from the front.
-Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
-  const std::size_t n = rig.frames.size();
-  if (!evidence.masks || evidence.masks->size() != n) throw ValueError("head frame: no face was found and no person masks were given to place the head without one");
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  for (const CameraFrame& f : rig.frames) up -= RotationOf(f).row(1).transpose();
-  up.normalize();
-  // Up is normal to every camera's x axis once they span the horizontal (the cameras' mean up
-  // leans back by their pitch); the mean up only picks its sign.
-  if (const std::optional<Eigen::Vector3d> normal = NormalToCameraAxes(rig, Eigen::Matrix3d::Identity())) {
-    up = normal->dot(up) >= 0 ? *normal : Eigen::Vector3d(-*normal);
-  }
-  const std::optional<Eigen::Vector3d> aim = AimPoint(rig);
-  if (!aim) {
-    throw ValueError("head frame: no face was found in any registered frame, and the cameras do not turn around the head enough to place it without one (" +
-                     std::to_string(n) + " frames). Film the face in a few frames");
-  }
-  const Eigen::Vector3d centre = *aim;
-  // Scale: the silhouette's height above the projected centre.
-  std::vector<double> scales;
-  std::vector<double> skin_fraction(n, 0), skin_offset(n, 0);
-  struct HeadInView {
-    std::size_t camera;
-    int px, py, left, right, top;  // The projected centre and the silhouette's extent, pixels.
-  };
+struct HeadInView {
+  std::size_t camera;
+  int px, py, left, right, top;  // The projected centre and the silhouette's extent, pixels.
+};
+
+// Where the head stands in each frame whose mask holds the projected `centre`, its silhouette
+// whole across it; with `scales`, each such frame's scale (model units per metre) from how far
+// the silhouette's top lies above the centre, taken to be `head_top` metres.
+std::vector<HeadInView> HeadsInView(const CameraRig& rig, const Eigen::Vector3d& centre, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>* images,
+                                    double head_top, std::vector<double>* scales) {
   std::vector<HeadInView> heads;
-  for (std::size_t f = 0; f < n; ++f) {
-    const cv::Mat& mask = (*evidence.masks)[f];
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    const cv::Mat& mask = masks[f];
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[f]);
     const Eigen::Vector3d c = RotationOf(rig.frames[f]) * centre + TranslationOf(rig.frames[f]);
     if (mask.empty() || mask.type() != CV_8U || c.z() <= 0) continue;
@@ -402,21 +383,41 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
         }
       }
     }
-    if (top > 0) scales.push_back((py - top) * c.z() / k.fy / options.silhouette_head_top);  // 0: cut by the frame's edge.
-    if (evidence.images && evidence.images->size() == n && (*evidence.images)[f].type() == CV_8UC3 && (*evidence.images)[f].size() == mask.size())
+    if (scales && top > 0) scales->push_back((py - top) * c.z() / k.fy / head_top);  // 0: cut by the frame's edge.
+    if (images && images->size() == rig.frames.size() && (*images)[f].type() == CV_8UC3 && (*images)[f].size() == mask.size())
       heads.push_back({f, px, py, left, right, top});
   }
-  // Skin, and not the hair's colour: hair of a light brown or blond falls in the skin's box, so
-  // the crown (the silhouette's top tenth, hair on nearly every head) gives the hair's colours
-  // (per Lab channel, the median and a robust deviation over every frame), and a pixel within 3
-  // of those deviations is not skin. On a bald head the crown is skin, nothing counts, and the
-  // face is taken to be where no camera was. Hair lighter at its tips than at the crown still
-  // passes for skin: the warning says how clear the direction was.
+  return heads;
+}
+
+struct SkinDirection {
+  double phi = 0;  // The face's direction: cos(phi) e1 + sin(phi) e2.
+  bool from_skin = false;
+  double best = -1e300, second = -1e300;  // The direction's score, and the best more than 45 degrees from it.
+};
+
+// The face towards where skin is seen (no face found): each frame's skin to one side of the head
+// says the face turns that way, and frames that see more skin look at it more from the front; with
+// no skin, the face looks away from every camera. `e1`, `e2`: the plane normal to up. Skin is the
+// YCrCb box and not hair: with `hair` (the network's probability per camera), not above 0.3 there;
+// without, not the crown's colours.
+SkinDirection DirectionFromSkin(const CameraRig& rig, const Eigen::Vector3d& centre, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2,
+                                const std::vector<HeadInView>& heads, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& images,
+                                const std::vector<cv::Mat>* hair) {
+  const std::size_t n = rig.frames.size();
+  std::vector<double> skin_fraction(n, 0), skin_offset(n, 0);
+  // Without the network: hair of a light brown or blond falls in the skin's box, so the crown
+  // (the silhouette's top tenth, hair on nearly every head) gives the hair's colours (per Lab
+  // channel, the median and a robust deviation over every frame), and a pixel within 3 of those
+  // deviations is not skin. On a bald head the crown is skin, nothing counts, and the face is
+  // taken to be where no camera was. Hair lighter at its tips than at the crown still passes for
+  // skin: the warning says how clear the direction was.
   std::vector<cv::Mat> lab(n);
   std::array<std::vector<double>, 3> crown_colours;
   for (const HeadInView& h : heads) {
-    cv::cvtColor((*evidence.images)[h.camera], lab[h.camera], cv::COLOR_BGR2Lab);
-    const cv::Mat& mask = (*evidence.masks)[h.camera];
+    if (hair) continue;
+    cv::cvtColor(images[h.camera], lab[h.camera], cv::COLOR_BGR2Lab);
+    const cv::Mat& mask = masks[h.camera];
     const int half_width = (h.right - h.left) / 4;
     for (int y = h.top; y <= h.top + (h.py - h.top) / 10; ++y) {
       for (int x = std::max(0, h.px - half_width); x <= std::min(mask.cols - 1, h.px + half_width); ++x) {
@@ -435,8 +436,10 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
     hair_deviation[c] = std::max(2.0, 1.4826 * Median(deviation));
   }
   for (const HeadInView& h : heads) {
-    const cv::Mat& mask = (*evidence.masks)[h.camera];
-    const cv::Mat& image = (*evidence.images)[h.camera];
+    const cv::Mat& mask = masks[h.camera];
+    const cv::Mat& image = images[h.camera];
+    const cv::Mat* probability = hair && (*hair)[h.camera].type() == CV_32F && (*hair)[h.camera].size() == mask.size() ? &(*hair)[h.camera] : nullptr;
+    if (hair && !probability) continue;
     const double width = h.right - h.left + 1;
     const int half = int(width / 2);
     double count = 0, skin = 0, skin_x = 0;
@@ -445,7 +448,9 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
         if (!mask.at<std::uint8_t>(y, x)) continue;
         ++count;
         if (!IsSkin(image.at<cv::Vec3b>(y, x))) continue;
-        if (hair_model) {
+        if (probability) {
+          if (probability->at<float>(y, x) > 0.3f) continue;
+        } else if (hair_model) {
           const cv::Vec3b v = lab[h.camera].at<cv::Vec3b>(y, x);
           double d2 = 0;
           for (std::size_t c = 0; c < 3; ++c) d2 += std::pow((v[int(c)] - hair_median[c]) / hair_deviation[c], 2);
@@ -459,10 +464,6 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
       skin_offset[h.camera] = (skin_x / skin - 0.5 * (h.left + h.right)) / (0.5 * width);
     }
   }
-  if (scales.empty()) throw ValueError("head frame: no face was found, and the top of the person's head is out of every registered frame");
-  const double scale = Median(scales);  // Model units per metre.
-  // The face's direction, in the plane normal to up.
-  const Eigen::Vector3d e1 = (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ()).cross(up).normalized(), e2 = up.cross(e1);
   auto horizontal = [&](const Eigen::Vector3d& v) { return Eigen::Vector2d(v.dot(e1), v.dot(e2)).normalized(); };
   double mean_fraction = 0;
   for (double s : skin_fraction) mean_fraction += s / double(n);
@@ -473,8 +474,8 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
     right[f] = horizontal(RotationOf(rig.frames[f]).row(0).transpose());
     away -= towards[f];
   }
-  double best = -1e300, second = -1e300, best_phi = std::atan2(away.y(), away.x());
-  std::string how = "opposite the cameras (no skin was seen)";
+  SkinDirection out;
+  out.phi = std::atan2(away.y(), away.x());
   if (mean_fraction > 0.01) {
     std::vector<double> score(360);
     for (int d = 0; d < 360; ++d) {
@@ -485,15 +486,48 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
       score[std::size_t(d)] = e;
     }
     const auto top = std::max_element(score.begin(), score.end());
-    best = *top;
-    best_phi = double(top - score.begin()) * std::numbers::pi / 180;
+    out.best = *top;
+    out.phi = double(top - score.begin()) * std::numbers::pi / 180;
     for (int d = 0; d < 360; ++d) {
       const int gap = std::abs(d - int(top - score.begin()));
-      if (std::min(gap, 360 - gap) > 45) second = std::max(second, score[std::size_t(d)]);
+      if (std::min(gap, 360 - gap) > 45) out.second = std::max(out.second, score[std::size_t(d)]);
     }
-    how = "towards where skin was seen";
+    out.from_skin = true;
   }
-  const Eigen::Vector3d face = (std::cos(best_phi) * e1 + std::sin(best_phi) * e2).normalized();
+  return out;
+}
+
+// The no-face head frame (issue 21): the head centre where the cameras' optical axes meet (a
+// video of a head keeps it in view), up from the cameras' level x axes (footage is filmed upright), the
+// scale from the silhouette's top above the centre, and the face towards where skin is seen.
+Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
+  const std::size_t n = rig.frames.size();
+  if (!evidence.masks || evidence.masks->size() != n) throw ValueError("head frame: no face was found and no person masks were given to place the head without one");
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  for (const CameraFrame& f : rig.frames) up -= RotationOf(f).row(1).transpose();
+  up.normalize();
+  // Up is normal to every camera's x axis once they span the horizontal (the cameras' mean up
+  // leans back by their pitch); the mean up only picks its sign.
+  if (const std::optional<Eigen::Vector3d> normal = NormalToCameraAxes(rig, Eigen::Matrix3d::Identity())) {
+    up = normal->dot(up) >= 0 ? *normal : Eigen::Vector3d(-*normal);
+  }
+  const std::optional<Eigen::Vector3d> aim = AimPoint(rig);
+  if (!aim) {
+    throw ValueError("head frame: no face was found in any registered frame, and the cameras do not turn around the head enough to place it without one (" +
+                     std::to_string(n) + " frames). Film the face in a few frames");
+  }
+  const Eigen::Vector3d centre = *aim;
+  // Scale: the silhouette's height above the projected centre.
+  std::vector<double> scales;
+  const std::vector<HeadInView> heads = HeadsInView(rig, centre, *evidence.masks, evidence.images, options.silhouette_head_top, &scales);
+  if (scales.empty()) throw ValueError("head frame: no face was found, and the top of the person's head is out of every registered frame");
+  const double scale = Median(scales);  // Model units per metre.
+  // The face's direction, in the plane normal to up.
+  const Eigen::Vector3d e1 = (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ()).cross(up).normalized(), e2 = up.cross(e1);
+  // Without images no frame is in `heads`, and the face looks away from every camera.
+  static const std::vector<cv::Mat> no_images;
+  const SkinDirection direction = DirectionFromSkin(rig, centre, e1, e2, heads, *evidence.masks, evidence.images ? *evidence.images : no_images, nullptr);
+  const Eigen::Vector3d face = (std::cos(direction.phi) * e1 + std::sin(direction.phi) * e2).normalized();
   const Eigen::Vector3d x_axis = up.cross(face).normalized();
   Eigen::Matrix3d rotation;  // Model to head: rows are the head's axes.
   rotation.row(0) = x_axis.transpose();
@@ -505,8 +539,8 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
   std::snprintf(note, sizeof note,
                 "no face was found in any registered frame: the head frame comes from where the cameras aim, the silhouette's top (taken as %.0f mm "
                 "above the head centre; a bun or high hair makes the head too small) and the face's direction %s%s; the face's direction may be wrong by tens of degrees",
-                options.silhouette_head_top * 1000, how.c_str(),
-                best > -1e300 ? (second > 0.8 * best ? ", with a close second direction" : ", clearly ahead of others") : "");
+                options.silhouette_head_top * 1000, direction.from_skin ? "towards where skin was seen" : "opposite the cameras (no skin was seen)",
+                direction.from_skin ? (direction.second > 0.8 * direction.best ? ", with a close second direction" : ", clearly ahead of others") : "");
   out.warning = note;
   return s;
 }
@@ -632,6 +666,22 @@ Similarity FitSimilarity(const std::vector<std::array<double, 3>>& from, const s
 }
 
 double HeadAzimuth(const std::array<double, 3>& p) { return std::atan2(p[0] - kHeadCentre[0], p[2] - kHeadCentre[2]); }
+
+FaceDirection FaceDirectionFromSkin(const CameraRig& cameras, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& images,
+                                    const std::vector<cv::Mat>& hair) {
+  const std::size_t n = cameras.frames.size();
+  if (masks.size() != n || images.size() != n || hair.size() != n) throw ValueError("head frame: one mask, image and hair probability per camera is needed");
+  const Eigen::Vector3d centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
+  const std::vector<HeadInView> heads = HeadsInView(cameras, centre, masks, &images, 1, nullptr);
+  // In the head frame: up is +y, and cos(phi) e1 + sin(phi) e2 = (sin phi, 0, cos phi), so phi is
+  // the azimuth as HeadAzimuth measures it.
+  const SkinDirection d = DirectionFromSkin(cameras, centre, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), heads, masks, images, &hair);
+  FaceDirection out;
+  out.azimuth = std::remainder(d.phi, 2 * std::numbers::pi);
+  out.from_skin = d.from_skin;
+  out.clear = d.from_skin && !(d.second > 0.8 * d.best);
+  return out;
+}
 
 double ViewConfidence(const std::array<double, 4>& ranges, double gamma) {
   auto wrap = [](double a) { return std::remainder(a, 2 * std::numbers::pi); };

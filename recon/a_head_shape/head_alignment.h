@@ -155,4 +155,18 @@ double ViewConfidence(const std::array<double, 4>& confident_ranges, double gamm
 /// Azimuth about the head centre, radians: 0 in front (+z), positive towards +x.
 double HeadAzimuth(const std::array<double, 3>& p);
 
+/// Where the face points when no face was found, from where skin is seen about the head centre
+/// (the no-face head frame's rule), in the head frame of `cameras`: `azimuth` as HeadAzimuth
+/// measures it (0: the head frame's own +z). Skin is the YCrCb box on the person (`masks`, CV_8U
+/// per camera) where the hair network's probability (`hair`, CV_32F per camera) is at most 0.3:
+/// the network tells light tips from skin, which the crown's colours that stage A has to go by do
+/// not. `from_skin` false: no skin was seen (the face away from every camera); `clear`: no
+/// direction more than 45 degrees away scores within 80% of it.
+struct FaceDirection {
+  double azimuth = 0;
+  bool from_skin = false, clear = false;
+};
+FaceDirection FaceDirectionFromSkin(const CameraRig& cameras, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& images,
+                                    const std::vector<cv::Mat>& hair);
+
 }  // namespace hair

@@ -679,6 +679,26 @@ TEST(HeadFrame, WithoutAFaceFromTheCamerasAimAndTheSilhouette) {
   EXPECT_LT(e.degrees, 2.0);
   EXPECT_NEAR(e.scale, 1.0, 0.06);  // A ball's outline lies 4% beyond its radius seen from 0.6 m.
   EXPECT_LT(e.centre_mm, 3.0);
+  // Hair in the skin's colours (light tips): where the hair network calls the whole ball hair, no
+  // skin is left and the face looks away from every camera, the head frame's +z here; where it
+  // calls nothing hair, skin is seen.
+  {
+    std::vector<cv::Mat> images, hair, none;
+    for (const cv::Mat& mask : masks) {
+      cv::Mat image(mask.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+      image.setTo(cv::Scalar(140, 170, 220), mask);  // BGR in the YCrCb skin box.
+      images.push_back(image);
+      cv::Mat probability;
+      mask.convertTo(probability, CV_32F, 1.0 / 255);
+      hair.push_back(probability);
+      none.push_back(cv::Mat::zeros(mask.size(), CV_32F));
+    }
+    const FaceDirection away = FaceDirectionFromSkin(h.cameras, masks, images, hair);
+    EXPECT_FALSE(away.from_skin);
+    EXPECT_LT(std::abs(away.azimuth) * 180 / std::numbers::pi, 3.0);
+    EXPECT_TRUE(FaceDirectionFromSkin(h.cameras, masks, images, none).from_skin);
+    EXPECT_THROW(FaceDirectionFromSkin(h.cameras, masks, images, {}), ValueError);
+  }
   // Cameras that all look the same way (a camera sliding sideways) cannot place the head.
   CameraRig sliding = s.rig;
   for (std::size_t i = 0; i < sliding.frames.size(); ++i) sliding.frames[i] = s.rig.frames[0], sliding.frames[i].world_to_camera[3] += 0.01 * double(i);

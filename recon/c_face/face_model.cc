@@ -1,6 +1,9 @@
 #include "recon/c_face/face_model.h"
 
+#include <cmath>
+#include <cstdio>
 #include <functional>
+#include <numbers>
 
 #include <nlohmann/json.hpp>
 
@@ -18,12 +21,14 @@ using json = nlohmann::json;
 const std::vector<std::string> kFaceModelResults{"head.obj", "head.mtl", "head_texture.png", "head.ply", "landmarks.json", "scalp_roots.ply"};
 
 void FaceModelOptions::Check() const {
+  if (!(min_face_turn >= 0 && min_face_turn <= 180)) throw ValueError("face model: min_face_turn must be in [0, 180] degrees");
   fit.Check();
   texture.Check();
 }
 
 json FaceModelOptions::ToJson() const {
-  return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit_reprojected_frame", fit_reprojected_frame}, {"fit", fit.ToJson()},
+  return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit_reprojected_frame", fit_reprojected_frame},
+          {"fit_silhouette_frame", fit_silhouette_frame}, {"min_face_turn", min_face_turn}, {"fit", fit.ToJson()},
           {"texture", texture.ToJson()}};
 }
 
@@ -65,23 +70,57 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   // hold the pose about where it was while the skin refits it.
   std::vector<int> ids = alignment.landmark_ids;
   std::vector<std::array<double, 3>> start_landmarks = alignment.landmarks;
-  if (start_landmarks.empty() && alignment.source == HeadFrameSource::kReprojected && options.fit_reprojected_frame) {
-    static const std::vector<Landmark> generic = BuildProceduralHead(ProceduralHeadOptions()).landmarks;
+  // Without a face at all, stage A took the face to look where skin was seen, by its colour,
+  // and light hair passes for skin; the hair network tells them apart, so the direction is found
+  // again from skin it does not call hair. Both are rough (profile-3 of the profile set: 2 and 9
+  // degrees off), so only a disagreement of more than `min_face_turn` counts, as one of them gone
+  // wrong: then the network's direction, not as clear as that, stands, and the generic head
+  // turned to it starts the fit (the back of the profile set: stage A 103 degrees off, the
+  // network 2).
+  double turn = 0;  // Radians about the head frame's vertical through the head centre.
+  bool start_from_generic = alignment.source == HeadFrameSource::kReprojected && options.fit_reprojected_frame;
+  if (start_landmarks.empty() && alignment.source == HeadFrameSource::kSilhouette && options.fit_silhouette_frame && strands_2d.hair.size() == rig.frames.size()) {
+    std::vector<cv::Mat> images(rig.frames.size());
+    for (std::size_t c = 0; c < images.size(); ++c) images[c] = head.images[head.camera_frame[c]];
+    const FaceDirection direction = FaceDirectionFromSkin(rig, person, images, strands_2d.hair);
+    report["face_direction"] = {{"azimuth_deg", direction.azimuth * 180 / std::numbers::pi}, {"from_skin", direction.from_skin}, {"clear", direction.clear}};
+    if ((!direction.from_skin || direction.clear) && std::abs(direction.azimuth) > options.min_face_turn * std::numbers::pi / 180) {
+      turn = direction.azimuth;
+      start_from_generic = true;
+      char note[240];
+      std::snprintf(note, sizeof note, "the hair network's masks put the face %.0f degrees from where stage A took it to look (%s); the head is turned to it",
+                    turn * 180 / std::numbers::pi, direction.from_skin ? "towards the skin it does not call hair" : "away from every camera: it sees no skin");
+      runner.Warn(note);
+    }
+  }
+  if (start_landmarks.empty() && start_from_generic) {
+    static const std::vector<Landmark> generic = ProceduralHeadLandmarks(ProceduralHeadOptions().shape);
     for (const Landmark& l : generic) {
       if (l.dlib_index < 17 || l.dlib_index > 67) continue;  // The inner points, as stage A's fits use.
       ids.push_back(l.dlib_index);
       start_landmarks.push_back({l.position[0], l.position[1], l.position[2]});
     }
   }
-  runner.Run({"head fit", {options.fit.ToJson(), ids, start_landmarks}, {"head_fit.json"}, [&] {
+  // The fit keeps the landmarks' rotation until the skin refits it, so a turned face is fitted in
+  // a frame turned with it (the face there at +z) and moved back: `into_turned` turns the head
+  // frame by -turn about the vertical through the head centre.
+  Similarity into_turned;
+  into_turned.rotation = {std::cos(turn), 0, -std::sin(turn), 0, 1, 0, std::sin(turn), 0, std::cos(turn)};
+  into_turned.translation = {kHeadCentre[0] - (into_turned.rotation[0] * kHeadCentre[0] + into_turned.rotation[2] * kHeadCentre[2]), 0,
+                             kHeadCentre[2] - (into_turned.rotation[6] * kHeadCentre[0] + into_turned.rotation[8] * kHeadCentre[2])};
+  const CameraRig turned_rig = into_turned.Apply(rig);
+  TriangleMesh turned_hull = head.hull.mesh;
+  into_turned.ApplyTo(turned_hull);
+  runner.Run({"head fit", {options.fit.ToJson(), ids, start_landmarks, turn}, {"head_fit.json"}, [&] {
                 SkinObservations skin;
-                skin.rig = &rig;
+                skin.rig = &turned_rig;
                 skin.depths = &head.depths;
                 skin.hair = &strands_2d.hair;
                 skin.person = &person;
-                skin.hull = &head.hull.mesh;
+                skin.hull = &turned_hull;
                 try {
                   r.fit = FitHead(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
+                  if (turn != 0) r.fit = MovedHeadFit(*r.fit, into_turned.Inverse());
                 } catch (const ValueError& e) {
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");
                   return;

@@ -43,6 +43,13 @@ struct FaceModelOptions {
   /// that frame put them, and the skin the depth maps see refits the pose. false: no fit then
   /// (the generic head stands in, as before).
   bool fit_reprojected_frame = true;
+  /// When stage A found no face at all (its frame from the cameras and the silhouette, the face's
+  /// direction from skin colours), the face's direction is found again from the skin that the
+  /// hair network does not call hair (FaceDirectionFromSkin). Where the two differ by more than
+  /// `min_face_turn` degrees, the network's stands and the fit starts from the generic head's
+  /// landmarks turned to it; otherwise, or when false, there is no fit (the generic head stands in).
+  bool fit_silhouette_frame = true;
+  double min_face_turn = 45;
   HeadFitOptions fit;
   HeadTextureOptions texture;
 
