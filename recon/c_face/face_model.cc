@@ -74,9 +74,9 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   // and light hair passes for skin; the hair network tells them apart, so the direction is found
   // again from skin it does not call hair. Both are rough (profile-3 of the profile set: 2 and 9
   // degrees off), so only a disagreement of more than `min_face_turn` counts, as one of them gone
-  // wrong: then the network's direction, not as clear as that, stands, and the generic head
-  // turned to it starts the fit (the back of the profile set: stage A 103 degrees off, the
-  // network 2).
+  // wrong: then the network's direction stands (when no direction 45 degrees from it scores
+  // close), and the generic head turned to it starts the fit (the back of the profile set: stage
+  // A 103 degrees off, the network 2).
   double turn = 0;  // Radians about the head frame's vertical through the head centre.
   bool start_from_generic = alignment.source == HeadFrameSource::kReprojected && options.fit_reprojected_frame;
   if (start_landmarks.empty() && alignment.source == HeadFrameSource::kSilhouette && options.fit_silhouette_frame && strands_2d.hair.size() == rig.frames.size()) {
@@ -108,16 +108,20 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   into_turned.rotation = {std::cos(turn), 0, -std::sin(turn), 0, 1, 0, std::sin(turn), 0, std::cos(turn)};
   into_turned.translation = {kHeadCentre[0] - (into_turned.rotation[0] * kHeadCentre[0] + into_turned.rotation[2] * kHeadCentre[2]), 0,
                              kHeadCentre[2] - (into_turned.rotation[6] * kHeadCentre[0] + into_turned.rotation[8] * kHeadCentre[2])};
-  const CameraRig turned_rig = into_turned.Apply(rig);
-  TriangleMesh turned_hull = head.hull.mesh;
-  into_turned.ApplyTo(turned_hull);
+  std::optional<CameraRig> turned_rig;
+  std::optional<TriangleMesh> turned_hull;
+  if (turn != 0) {
+    turned_rig = into_turned.Apply(rig);
+    turned_hull = head.hull.mesh;
+    into_turned.ApplyTo(*turned_hull);
+  }
   runner.Run({"head fit", {options.fit.ToJson(), ids, start_landmarks, turn}, {"head_fit.json"}, [&] {
                 SkinObservations skin;
-                skin.rig = &turned_rig;
+                skin.rig = turned_rig ? &*turned_rig : &rig;
                 skin.depths = &head.depths;
                 skin.hair = &strands_2d.hair;
                 skin.person = &person;
-                skin.hull = &turned_hull;
+                skin.hull = turned_hull ? &*turned_hull : &head.hull.mesh;
                 try {
                   r.fit = FitHead(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
                   if (turn != 0) r.fit = MovedHeadFit(*r.fit, into_turned.Inverse());
