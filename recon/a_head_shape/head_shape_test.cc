@@ -573,13 +573,18 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   EXPECT_LT(e.centre_mm, 3.0);
 }
 
+// Cameras from 20 to 130 degrees of azimuth every `step`, a face detected up to `last_face`.
+FewFacesScene SideScene(int step, int last_face) {
+  std::vector<double> azimuths;
+  std::vector<bool> with_face;
+  for (int a = 20; a <= 130; a += step) azimuths.push_back(a), with_face.push_back(a <= last_face);
+  return MakeFewFacesScene(azimuths, with_face);
+}
+
 TEST(HeadFrame, FromFewFramesByReprojectionEvenWhereTheirLandmarksWouldTriangulate) {
   // A face in four frames 5 degrees apart, the rest the side: enough landmarks triangulate, but
   // from rays this close a pixel of the detector's wobble is centimetres of depth.
-  std::vector<double> azimuths;
-  std::vector<bool> with_face;
-  for (int a = 20; a <= 130; a += 5) azimuths.push_back(a), with_face.push_back(a <= 35);
-  FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  FewFacesScene s = SideScene(5, 35);
   HeadAlignmentOptions options;
   options.level_with_camera_arc = false;
   HeadFrameEvidence evidence;
@@ -601,10 +606,7 @@ TEST(HeadFrame, FromFewFramesByReprojectionEvenWhereTheirLandmarksWouldTriangula
 
 TEST(HeadFrame, FromAFewFramesLandmarksWhenTooFewTriangulate) {
   // A face in two frames of twelve (20 and 30 degrees of yaw), the rest the side and back.
-  std::vector<double> azimuths;
-  std::vector<bool> with_face;
-  for (int a = 20; a <= 130; a += 10) azimuths.push_back(a), with_face.push_back(a <= 30);
-  FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  FewFacesScene s = SideScene(10, 30);
   HeadAlignmentOptions options;
   options.level_with_camera_arc = false;  // The arc's own levelling is tested by the runs.
   HeadFrameEvidence evidence;
