@@ -33,6 +33,7 @@ add_library(hair_recon STATIC
   d_hair_strands/hair_colour.cc d_hair_strands/hair_colour.h
   d_hair_strands/hair_deformation.cc d_hair_strands/hair_deformation.h
   d_hair_strands/hair_hull.cc d_hair_strands/hair_hull.h
+  d_hair_strands/hair_silhouette.cc d_hair_strands/hair_silhouette.h
   d_hair_strands/hair_strands.cc d_hair_strands/hair_strands.h
   d_hair_strands/orientation_field.cc d_hair_strands/orientation_field.h
   d_hair_strands/query_strands.cc d_hair_strands/query_strands.h
@@ -57,7 +58,8 @@ set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.
 if(HAIR_BUILD_TESTS)
   add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc a_head_shape/face_tracking_test.cc
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
-                 c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc report/run_report_test.cc)
+                 c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc d_hair_strands/hair_silhouette_test.cc
+                 report/run_report_test.cc)
   target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

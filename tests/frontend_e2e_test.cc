@@ -201,14 +201,25 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(output_hair.strand_offsets[1], 50u);
   EXPECT_TRUE(fs::exists(fs::path(out) / "orientation_field.vdb"));
   EXPECT_LT(run["hair"]["regrowth"]["field"]["relative_residual"].get<double>(), 1e-4);
-  // The output is never farther from the query strands than retrieval's best: each style competes
-  // deformed and undeformed.
-  const double first_retrieved = [&] {
-    for (const json& s : deformation["ranked"])
-      if (s["retrieval_rank"].get<int>() == 1) return s["mean_distance_m"]["retrieved"].get<double>();
-    return 1.0;
-  }();
-  EXPECT_LE(deformation["ranked"][0]["ranked_by_m"].get<double>(), first_retrieved);
+  // The output style goes on deformed or as retrieved by which of the two agrees better with the
+  // run's hair masks (its lines in front of the head); deformation.json has both agreements, and
+  // the distance the output is ranked by is the chosen one's.
+  ASSERT_EQ(deformation["chosen_by"].get<std::string>(), "hair masks");
+  const double agree_undeformed = deformation["mask_agreement"]["undeformed"].get<double>();
+  const double agree_deformed = deformation["mask_agreement"]["deformed"].get<double>();
+  EXPECT_EQ(deformation["output_deformed"].get<bool>(), agree_deformed > agree_undeformed);
+  const json& output_style = deformation["ranked"][0];
+  EXPECT_DOUBLE_EQ(output_style["ranked_by_m"].get<double>(),
+                   output_style["mean_distance_m"][agree_deformed > agree_undeformed ? "corrected" : "retrieved"].get<double>());
+  // Measured on this scene (seed 1): agreement 0.731 deformed against 0.730 undeformed (9
+  // frames), so the output is the deformed style; Table 1 with the run's head hiding the lines
+  // behind it 0.721 retrieved, 0.738 output (the true strands 0.902 with the true cameras). The
+  // bounds hold the judge to seeing the hair where the masks put it and the output to not losing
+  // the outline retrieval had.
+  EXPECT_GT(std::max(agree_undeformed, agree_deformed), 0.6);
+  EXPECT_GT(h.steps[5].table1_behind_head_iou_mean, h.steps[0].table1_behind_head_iou_mean - 0.03);
+  EXPECT_GT(h.truth_table1_behind_head_iou, 0.85);
+  EXPECT_GT(h.truth_table1_behind_head_iou, h.truth_table1_iou_true_cameras + 0.1);
   // Hair colour from the frames: every output vertex has one, about a third seen (measured 42,385
   // of 150,000), and the formats that carry colour carry it.
   EXPECT_EQ(ReadHairModel(fs::path(out) / "hair.hair").colors.size(), 3 * ReadHairModel(fs::path(out) / "hair.hair").num_points());

@@ -267,6 +267,9 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--no-colour", no_colour, "Keep the style's own colours (no hair colour from the frames)");
   bool paper_reranking = false;
   app.add_flag("--deformed-only", paper_reranking, "Styles go on deformed even where undeformed was closer to the query strands (the paper)");
+  bool deform_by_distance = false;
+  app.add_flag("--deform-by-distance", deform_by_distance,
+               "Choose between the output style deformed and as retrieved by Eq. 1 against the query strands; default: by the hair masks");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_regrow = false;
   app.add_flag("--no-regrow", no_regrow, "No local deformation: the deformed strands are the output (not regrown from the scalp)");
@@ -309,6 +312,7 @@ int RunRun(int argc, char** argv) {
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
+  hair_options.deformation.choose_by_hair_masks = !deform_by_distance;
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
   hair_options.deformation.rerank = rerank;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <unordered_map>
@@ -16,11 +17,14 @@
 #include "base/json_file.h"
 #include "formats/camera_summary.h"
 #include "formats/image_files.h"
+#include "formats/mesh.h"
 #include "formats/oriented_points.h"
 #include "formats/strand_formats.h"
 #include "recon/a_head_shape/depth_maps.h"
 #include "recon/a_head_shape/head_alignment.h"
+#include "recon/a_head_shape/person_mask.h"
 #include "recon/b_strands_2d/strands_2d.h"
+#include "recon/d_hair_strands/hair_silhouette.h"
 #include "recon/d_hair_strands/query_strands.h"
 #include "synth/procedural_head.h"
 
@@ -84,26 +88,6 @@ HairModel Transformed(const HairModel& model, const Similarity& s) {
   return out;
 }
 
-// The strands drawn as 1-pixel lines into camera `c`.
-cv::Mat DrawStrands(const HairModel& model, const CameraRig& rig, std::size_t c) {
-  const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames[c]);
-  cv::Mat mask = cv::Mat::zeros(in.height, in.width, CV_8U);
-  for (std::size_t s = 0; s < model.num_strands(); ++s) {
-    std::vector<cv::Point> line;
-    for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
-      const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
-      if (p[2] <= 0) continue;
-      line.push_back(cv::Point(int(std::lround(p[0])), int(std::lround(p[1]))));
-    }
-    if (line.size() >= 2) cv::polylines(mask, line, false, cv::Scalar(255), 1, cv::LINE_8);
-  }
-  return mask;
-}
-
-double IoU(const cv::Mat& a, const cv::Mat& b) {
-  const double inter = cv::countNonZero((a > 0) & (b > 0)), uni = cv::countNonZero((a > 0) | (b > 0));
-  return uni == 0 ? 1 : inter / uni;
-}
 
 }  // namespace
 
@@ -139,7 +123,7 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     const cv::Mat estimate_mask = ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE);
     const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
     const cv::Mat e = estimate_mask > 127, t = true_mask > 127;
-    iou.push_back(IoU(e, t));
+    iou.push_back(MaskIoU(e, t));
     accuracy.push_back(1 - double(cv::countNonZero(e != t)) / double(t.total()));
   }
   a.mask_iou = iou;
@@ -190,6 +174,14 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   for (const CameraFrame& f : estimate.frames) from.push_back(CameraCentre(f)), to.push_back(CameraCentre(truth.frames[truth_of_index.at(f.index)]));
   const Similarity align = FitSimilarity(from, to);
   const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
+  // The run's head (head.ply, in the run's frame) hides the hair behind it in the second Table 1.
+  const std::vector<cv::Mat> run_head_depth = fs::exists(run / "head.ply") ? HeadDepths(estimate, ReadTriangleMesh(run / "head.ply")) : std::vector<cv::Mat>();
+  std::vector<cv::Mat> run_masks;
+  std::vector<std::size_t> all_cameras;
+  for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+    run_masks.push_back(ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE));
+    all_cameras.push_back(c);
+  }
   for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
            {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
            {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"output", "hair.hair"}}) {
@@ -198,11 +190,28 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     HairAccuracy::StepScore score;
     score.step = step;
     // Table 1: the output hair's lines against the true masks, with the estimated cameras.
-    std::vector<double> table;
+    std::vector<double> table, drawn_on_hair, hair_drawn, occluded, shown_on_hair, hair_shown;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
-      table.push_back(IoU(DrawStrands(output, estimate, c), true_mask > 127));
+      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127;
+      const cv::Mat drawn = DrawStrandLines(output, estimate, c);
+      table.push_back(MaskIoU(drawn, true_mask));
+      if (!run_head_depth.empty()) {
+        const cv::Mat in_front = DrawStrandLines(output, estimate, c, run_head_depth[c]);
+        occluded.push_back(MaskIoU(in_front, true_mask));
+        const double shown = cv::countNonZero(in_front & true_mask);
+        shown_on_hair.push_back(shown / std::max(1, cv::countNonZero(in_front)));
+        hair_shown.push_back(shown / std::max(1, cv::countNonZero(true_mask)));
+      }
+      const double both = cv::countNonZero(drawn & true_mask);
+      drawn_on_hair.push_back(both / std::max(1, cv::countNonZero(drawn)));
+      hair_drawn.push_back(both / std::max(1, cv::countNonZero(true_mask)));
     }
+    score.table1_precision = Mean(drawn_on_hair), score.table1_recall = Mean(hair_drawn);
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    score.table1_behind_head_iou_mean = occluded.empty() ? none : Mean(occluded);
+    score.table1_behind_head_precision = occluded.empty() ? none : Mean(shown_on_hair);
+    score.table1_behind_head_recall = occluded.empty() ? none : Mean(hair_shown);
+    score.run_masks_behind_head_iou = run_head_depth.empty() ? none : HairMaskAgreement(output, estimate, run_masks, run_head_depth, all_cameras);
     score.table1_iou_mean = Mean(table);
     double variance = 0;
     for (double v : table) variance += (v - score.table1_iou_mean) * (v - score.table1_iou_mean);
@@ -218,6 +227,28 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     score.inside_head_fraction = tested ? double(inside) / double(tested) : 0;
     if (step == "output") a.table1_iou_mean = score.table1_iou_mean, a.table1_iou_sd = score.table1_iou_sd, a.strands = score.strands;
     a.steps.push_back(std::move(score));
+  }
+  // The measure's own ceiling: the true strands drawn as lines with the true cameras (what a
+  // perfect reconstruction scores: lines leave gaps between strands and show the hair the head
+  // hides), and moved into the run's frame, with the run's cameras (what the run's cameras allow).
+  {
+    const Similarity into_run = align.Inverse();
+    HairModel true_in_run = true_strands;
+    into_run.ApplyTo(true_in_run);
+    const TriangleMesh true_head = ReadTriangleMesh(scene / "truth" / "head.ply");
+    TriangleMesh true_head_in_run = true_head;
+    into_run.ApplyTo(true_head_in_run);
+    std::vector<double> with_true, with_run, behind_head, behind_head_run;
+    for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127;
+      const std::size_t t = truth_of_index.at(estimate.frames[c].index);
+      with_true.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t), true_mask));
+      with_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c), true_mask));
+      behind_head.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t, RenderMeshDepth(truth, t, true_head)), true_mask));
+      behind_head_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c, RenderMeshDepth(estimate, c, true_head_in_run)), true_mask));
+    }
+    a.truth_table1_iou_true_cameras = Mean(with_true), a.truth_table1_iou_run_cameras = Mean(with_run);
+    a.truth_table1_behind_head_iou = Mean(behind_head), a.truth_table1_behind_head_iou_run_cameras = Mean(behind_head_run);
   }
   // The lift, with the truth's depth and cameras and with the run's.
   {

@@ -31,6 +31,12 @@ struct HairAccuracy {
   /// The paper's Table 1: the output hair drawn as lines into each registered frame with the
   /// estimated cameras, IoU against the true hair mask; mean and deviation over frames.
   double table1_iou_mean = 0, table1_iou_sd = 0;
+  /// The ceiling of Table 1 on this scene: the true strands drawn the same way, with the true
+  /// cameras, and moved into the run's frame by the camera-centre similarity, with the run's.
+  double truth_table1_iou_true_cameras = 0, truth_table1_iou_run_cameras = 0;
+  /// And the true strands behind the true head, with the true cameras and (both moved by the
+  /// similarity) with the run's: the ceiling of the head-hidden Table 1.
+  double truth_table1_behind_head_iou = 0, truth_table1_behind_head_iou_run_cameras = 0;
   /// Rank of the true style in retrieval.json (1 = first; 0: not in the top K or unknown).
   int true_style_rank = 0;
   /// Oriented points of the output hair against the true strands, after the similarity that
@@ -44,6 +50,14 @@ struct HairAccuracy {
   struct StepScore {
     std::string step;
     double table1_iou_mean = 0, table1_iou_sd = 0;
+    /// Where Table 1 loses: the fraction of the drawn pixels that are true hair, and of the true
+    /// hair's pixels that are drawn (means over frames).
+    double table1_precision = 0, table1_recall = 0;
+    /// Table 1 with the run's head (head.ply) hiding the lines behind it, as a render of the
+    /// head and its hair shows them, and its precision and recall (NaN without head.ply).
+    double table1_behind_head_iou_mean = 0, table1_behind_head_precision = 0, table1_behind_head_recall = 0;
+    /// The same against the run's own hair masks: what the run can see of its fit, no truth used.
+    double run_masks_behind_head_iou = 0;
     std::vector<PrecisionRecall> strands;
     /// Vertices more than 2 mm inside the scene's head (the default procedural head), after the
     /// camera-centre similarity into the truth's frame.

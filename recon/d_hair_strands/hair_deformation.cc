@@ -31,6 +31,7 @@ void HairDeformationOptions::Check() const {
   if (!(point_cap > 0 && point_cap < 1)) throw ValueError("deformation: the point cap must be in (0, 1) metres");
   if (!(head_clearance < 0.05)) throw ValueError("deformation: the head clearance must be below 0.05 metres");
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
+  if (judge_every_frames < 1) throw ValueError("deformation: the judge's frame step must be at least 1");
 }
 
 json HairDeformationOptions::ToJson() const {
@@ -46,6 +47,8 @@ json HairDeformationOptions::ToJson() const {
           {"rerank", rerank},
           {"head_clearance_m", head_clearance},
           {"keep_undeformed", keep_undeformed},
+          {"choose_by_hair_masks", choose_by_hair_masks},
+          {"judge_every_frames", judge_every_frames},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
 }
@@ -96,7 +99,7 @@ std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, 
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head,
-                                            const ProgressCallback& progress) {
+                                            const ProgressCallback& progress, const HairMaskJudge& judge) {
   options.Check();
   const Stopwatch clock;
   const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
@@ -226,10 +229,17 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   const StyleDeformation& best = deformed[order[0]];
   out.hair_undeformed = order[0] == 0 ? out.retrieved : strands_of(best);
   out.hair_shift = best.shift;
-  if (!best.measures.deformed)
-    out.hair = out.hair_undeformed;
-  else
-    out.hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, out.hair_undeformed);
+  bool use_deformed = best.measures.deformed;
+  HairModel deformed_hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, out.hair_undeformed);
+  if (judge && options.keep_undeformed && options.choose_by_hair_masks) {
+    out.chosen_by = "hair masks";
+    out.mask_agreement_undeformed = judge(out.hair_undeformed);
+    out.mask_agreement_deformed = judge(deformed_hair);
+    use_deformed = out.mask_agreement_deformed > out.mask_agreement_undeformed;
+    out.styles[0].deformed = use_deformed;
+    out.styles[0].distance_ranked = use_deformed ? out.styles[0].distance_corrected : out.styles[0].distance_retrieved;
+  }
+  out.hair = use_deformed ? std::move(deformed_hair) : out.hair_undeformed;
   out.rough = best.rough;
   out.registered = best.registered;
   out.corrected = best.corrected;

@@ -10,11 +10,14 @@
 // transferred in full: the output hair. X_h is only as good as the hair masks
 // (on the CI scene their IoU is 0.51 and X_h is narrower than the hair), so a deformation can
 // take a style away from the query strands; with `keep_undeformed` each style also competes
-// undeformed, and the output is deformed only when that brings it closer to the query.
+// undeformed. The output style goes on deformed where that agrees better with the hair masks
+// (its lines in front of the head, `choose_by_hair_masks` with a judge), or by Eq. 1 without one.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -67,6 +70,15 @@ struct HairDeformationOptions {
   /// Rank each style undeformed as well as deformed (see above); false: the paper's re-ranking
   /// of the deformed styles alone.
   bool keep_undeformed = true;
+  /// With keep_undeformed and a judge given to DeformRetrievedStyles: the output style goes on
+  /// deformed or as retrieved by which agrees better with the run's hair masks (the judge), not by
+  /// Eq. 1. The 100 query strands rank the styles, but once each lies within a few millimetres of
+  /// them Eq. 1 no longer tells whether the deformation brought the outline closer: on the 12
+  /// benchmark scenes the masks chose better (benchmarks/RESULTS.md, "The hair as the frames see
+  /// it"). false: by Eq. 1.
+  bool choose_by_hair_masks = true;
+  /// The judge looks at every n-th registered frame the hair masks were used in (4: 20 of 80).
+  int judge_every_frames = 4;
 
   void Check() const;
   nlohmann::json ToJson() const;
@@ -81,10 +93,11 @@ struct DeformedStyle {
   double distance_retrieved = 0, distance_global = 0, distance_corrected = 0;
   double registration_rms_before = 0, registration_rms_after = 0, matched_fraction = 0;
   double invalid_fraction = 0;  // Vertices of M_i' with confidence below 1.
-  /// Whether the style goes on deformed (false: undeformed was closer, with keep_undeformed).
+  /// Whether the style goes on deformed (false: undeformed was closer, with keep_undeformed; for
+  /// the output style, undeformed agreed better with the hair masks, where they chose).
   bool deformed = true;
   /// The distance the re-ranking ordered by: distance_corrected, or distance_retrieved when the
-  /// style goes on undeformed.
+  /// style goes on undeformed (for the output style, as the hair masks chose, where they did).
   double distance_ranked = 0;
   double seconds_registration = 0, seconds_correction = 0, seconds_transfer = 0;
   /// Of the style's strand samples after the strand transfer, the fraction pushed out of the head.
@@ -103,19 +116,28 @@ struct HairDeformationResult {
   Vec3 hair_shift{};
   /// Retrieval's best style, undeformed, globally deformed, and view-corrected (the steps).
   HairModel retrieved, retrieved_global, retrieved_corrected;
+  /// What chose between the output style deformed and as retrieved ("query distance" or "hair
+  /// masks"), and with the masks, the judge's agreement for each (NaN otherwise).
+  std::string chosen_by = "query distance";
+  double mask_agreement_undeformed = std::numeric_limits<double>::quiet_NaN(), mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
   double seconds = 0;
 };
+
+/// How well a hair in the head frame agrees with the run's hair masks (higher is better):
+/// HairMaskAgreement with the run's cameras and head.
+using HairMaskJudge = std::function<double(const HairModel&)>;
 
 /// Deforms `retrieval`'s top styles of `index` (style files under `database`) towards
 /// `hair_hull` (X_h, with faces) and ranks them again against `query` (the head frame's query
 /// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). `retrieved`:
 /// retrieval's best style, already placed in the head frame (its file is not read again). `head` (may be
-/// null): the head the deformed strands must stay out of. Deterministic.
+/// null): the head the deformed strands must stay out of. `judge` (may be empty): chooses between
+/// the output style deformed and undeformed (options.choose_by_hair_masks). Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head = nullptr,
-                                            const ProgressCallback& progress = {});
+                                            const ProgressCallback& progress = {}, const HairMaskJudge& judge = {});
 
 /// Moves every point of `points` (x y z interleaved) that lies less than `clearance` above `head`
 /// (negative distance: inside) out along the head's normal to `clearance`; returns how many moved.

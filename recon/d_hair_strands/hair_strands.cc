@@ -9,7 +9,9 @@
 #include "formats/oriented_points.h"
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
+#include "recon/a_head_shape/depth_maps.h"
 #include "recon/d_hair_strands/hair_hull.h"
+#include "recon/d_hair_strands/hair_silhouette.h"
 #include "recon/d_hair_strands/surface_queries.h"
 #include "recon/stage_runner.h"
 
@@ -65,7 +67,9 @@ json DeformationJson(const HairDeformationResult& d) {
                       {"ranked_by_m", s.distance_ranked}});
   }
   // Its timing is in run.json: this file depends on the inputs only.
-  return {{"ranked", styles}, {"output_deformed", d.styles[0].deformed}};
+  json out = {{"ranked", styles}, {"output_deformed", d.styles[0].deformed}, {"chosen_by", d.chosen_by}};
+  if (d.chosen_by == "hair masks") out["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}};
+  return out;
 }
 
 void WriteHairFiles(const HairModel& hair, const fs::path& output, const std::string& stem) {
@@ -150,8 +154,27 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     } else {
       runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
+                    // The judge between the output style deformed and as retrieved: its lines in
+                    // front of the run's head (part C's, or the generic one where the style grew)
+                    // against the hair masks, on every n-th frame the masks were used in.
+                    std::vector<std::size_t> judged;
+                    for (std::size_t c = 0, used = 0; c < rig.frames.size(); ++c)
+                      if (strands_2d.used[c] && used++ % std::size_t(options.deformation.judge_every_frames) == 0) judged.push_back(c);
+                    std::vector<cv::Mat> head_depths;
+                    const HairMaskJudge judge = [&](const HairModel& hair) {
+                      if (head_depths.empty()) {
+                        TriangleMesh judge_head = fitted_head ? fitted_head->mesh : generic().mesh;
+                        if (!fitted_head)
+                          for (std::size_t v = 0; v < judge_head.num_vertices(); ++v)
+                            for (std::size_t k = 0; k < 3; ++k) judge_head.vertices[3 * v + k] += float(r.head_shift[k]);
+                        head_depths.assign(rig.frames.size(), cv::Mat());
+                        for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, judge_head);
+                      }
+                      return HairMaskAgreement(hair, rig, strands_2d.hair, head_depths, judged);
+                    };
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
-                                                          options.deformation.head_clearance >= 0 ? generic().distance.get() : nullptr, runner.callbacks().progress);
+                                                          options.deformation.head_clearance >= 0 ? generic().distance.get() : nullptr, runner.callbacks().progress,
+                                                          judged.empty() ? HairMaskJudge() : judge);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     r.head_shift = d.hair_shift;
@@ -159,7 +182,10 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     const DeformedStyle& best = d.styles[0];
                     report["deformation"] = {{"styles", d.styles.size()}, {"best_style_id", best.style_id}, {"best_retrieval_rank", best.retrieval_rank},
                                              {"best_mean_distance_m", {{"retrieved", best.distance_retrieved}, {"global", best.distance_global}, {"corrected", best.distance_corrected}}},
-                                             {"best_invalid_fraction", best.invalid_fraction}, {"output_deformed", best.deformed}, {"seconds", d.seconds}};
+                                             {"best_invalid_fraction", best.invalid_fraction}, {"output_deformed", best.deformed}, {"chosen_by", d.chosen_by},
+                                             {"seconds", d.seconds}};
+                    if (d.chosen_by == "hair masks")
+                      report["deformation"]["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}, {"frames", judged.size()}};
                     double registration = 0, correction = 0, transfer = 0;
                     for (const DeformedStyle& s : d.styles) registration += s.seconds_registration, correction += s.seconds_correction, transfer += s.seconds_transfer;
                     report["deformation"]["seconds_summed_over_styles"] = {{"registration", registration}, {"view_correction", correction}, {"transfer_and_distance", transfer}};
