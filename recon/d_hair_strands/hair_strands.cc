@@ -72,6 +72,12 @@ json DeformationJson(const HairDeformationResult& d) {
   return out;
 }
 
+TriangleMesh Moved(TriangleMesh mesh, const Vec3& by) {
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v)
+    for (std::size_t k = 0; k < 3; ++k) mesh.vertices[3 * v + k] += float(by[k]);
+  return mesh;
+}
+
 void WriteHairFiles(const HairModel& hair, const fs::path& output, const std::string& stem) {
   WriteHairModel(hair, output / (stem + ".hair"), StrandFormat::kCemYukselHair);
   WriteHairModel(hair, output / (stem + ".data"), StrandFormat::kUscData);
@@ -153,7 +159,6 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       runner.Warn("X_h is empty: the retrieved style is written undeformed");
     } else {
       runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
-                    // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     // The judge between the output style deformed and as retrieved: its lines in
                     // front of the run's head (part C's, or the generic one where the style grew)
                     // against the hair masks, on every n-th frame the masks were used in.
@@ -163,15 +168,13 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     std::vector<cv::Mat> head_depths;
                     const HairMaskJudge judge = [&](const HairModel& hair) {
                       if (head_depths.empty()) {
-                        TriangleMesh judge_head = fitted_head ? fitted_head->mesh : generic().mesh;
-                        if (!fitted_head)
-                          for (std::size_t v = 0; v < judge_head.num_vertices(); ++v)
-                            for (std::size_t k = 0; k < 3; ++k) judge_head.vertices[3 * v + k] += float(r.head_shift[k]);
+                        const TriangleMesh judge_head = fitted_head ? fitted_head->mesh : Moved(generic().mesh, r.head_shift);
                         head_depths.assign(rig.frames.size(), cv::Mat());
                         for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, judge_head);
                       }
                       return HairMaskAgreement(hair, rig, strands_2d.hair, head_depths, judged);
                     };
+                    // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
                                                           options.deformation.head_clearance >= 0 ? generic().distance.get() : nullptr, runner.callbacks().progress,
                                                           judged.empty() ? HairMaskJudge() : judge);
@@ -294,9 +297,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
   if (!r.best.points.empty() && options.write_generic_head) {
     // The generic head the output hair grew on, where it sits, when part C did not fit the
     // person's: what the hair is drawn on in the report and in Blender.
-    TriangleMesh placed = generic().mesh;
-    for (std::size_t v = 0; v < placed.num_vertices(); ++v)
-      for (std::size_t k = 0; k < 3; ++k) placed.vertices[3 * v + k] += float(r.head_shift[k]);
+    const TriangleMesh placed = Moved(generic().mesh, r.head_shift);
     WriteTriangleMesh(placed, output / "head.obj");
     WriteTriangleMesh(placed, output / "head.ply");
     report["head"] = {{"kind", "generic"}, {"shift_m", r.head_shift}, {"vertices", placed.num_vertices()}};
