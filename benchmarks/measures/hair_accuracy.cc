@@ -79,15 +79,21 @@ double MatchedFraction(const OrientedPoints& from, const PointGrid& to, double d
   return double(matched) / double(total);
 }
 
-HairModel Transformed(const HairModel& model, const Similarity& s) {
-  HairModel out = model;
-  for (std::size_t i = 0; i < model.num_points(); ++i) {
-    const auto p = s.Apply(std::array<double, 3>{model.points[3 * i], model.points[3 * i + 1], model.points[3 * i + 2]});
-    for (int k = 0; k < 3; ++k) out.points[3 * i + std::size_t(k)] = float(p[std::size_t(k)]);
-  }
-  return out;
+// A copy of `model` moved by `s`.
+HairModel Transformed(HairModel model, const Similarity& s) {
+  s.ApplyTo(model);
+  return model;
 }
 
+// A drawing against a mask (both non-zero inside): IoU, the fraction of the drawing on the mask
+// (precision) and of the mask drawn (recall).
+struct Overlap {
+  double iou = 0, precision = 0, recall = 0;
+};
+Overlap OverlapOf(const cv::Mat& drawn, const cv::Mat& mask) {
+  const double both = cv::countNonZero((drawn > 0) & (mask > 0));
+  return {MaskIoU(drawn, mask), both / std::max(1, cv::countNonZero(drawn)), both / std::max(1, cv::countNonZero(mask))};
+}
 
 }  // namespace
 
@@ -117,12 +123,13 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     if (!truth_of_index.count(f.index)) throw FormatError((run / "cameras.json").string() + ": frame " + std::to_string(f.index) + " is not in the scene");
   }
 
-  // Hair masks.
+  // Hair masks, the run's and the truth's, read once for every measure below.
+  std::vector<cv::Mat> run_masks, true_masks;
   std::vector<double> iou, accuracy;
   for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-    const cv::Mat estimate_mask = ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE);
-    const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE);
-    const cv::Mat e = estimate_mask > 127, t = true_mask > 127;
+    run_masks.push_back(ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE) > 127);
+    true_masks.push_back(ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127);
+    const cv::Mat &e = run_masks.back(), &t = true_masks.back();
     iou.push_back(MaskIoU(e, t));
     accuracy.push_back(1 - double(cv::countNonZero(e != t)) / double(t.total()));
   }
@@ -138,13 +145,13 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     const int index = estimate.frames.at(c).index;
     const cv::Mat image = ReadImageFile(run / estimate.frames[c].file, cv::IMREAD_COLOR);
     const cv::Mat true_theta = ReadImageFile(scene / "truth" / NumberedPngName("orientation", index), cv::IMREAD_UNCHANGED);
-    const cv::Mat estimate_mask = ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE);
+    const cv::Mat& estimate_mask = run_masks.at(c);
     if (true_theta.type() != CV_16U || true_theta.size() != image.size()) throw FormatError(scene.string() + ": truth orientation " + std::to_string(index) + " is not uint16 of the frame's size");
     const OrientationMap map = ComputeOrientationMap(image, orientation);
     for (int y = 0; y < image.rows; ++y) {
       for (int x = 0; x < image.cols; ++x) {
         const std::uint16_t t = true_theta.at<std::uint16_t>(y, x);
-        if (t == 0 || estimate_mask.at<std::uint8_t>(y, x) <= 127) continue;
+        if (t == 0 || estimate_mask.at<std::uint8_t>(y, x) == 0) continue;
         const double true_angle = double(t - 1) / 65534.0 * std::numbers::pi;
         const double error = OrientationDifference(map.theta.at<float>(y, x), true_angle) * 180 / std::numbers::pi;
         errors.push_back(error);
@@ -176,12 +183,6 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
   // The run's head (head.ply, in the run's frame) hides the hair behind it in the second Table 1.
   const std::vector<cv::Mat> run_head_depth = fs::exists(run / "head.ply") ? HeadDepths(estimate, ReadTriangleMesh(run / "head.ply")) : std::vector<cv::Mat>();
-  std::vector<cv::Mat> run_masks;
-  std::vector<std::size_t> all_cameras;
-  for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-    run_masks.push_back(ReadImageFile(run / "hair_masks" / NumberedPngName("hair", long(c)), cv::IMREAD_GRAYSCALE));
-    all_cameras.push_back(c);
-  }
   for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
            {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
            {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"output", "hair.hair"}}) {
@@ -190,28 +191,23 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     HairAccuracy::StepScore score;
     score.step = step;
     // Table 1: the output hair's lines against the true masks, with the estimated cameras.
-    std::vector<double> table, drawn_on_hair, hair_drawn, occluded, shown_on_hair, hair_shown;
+    std::vector<double> table, precision, recall, behind, behind_precision, behind_recall, behind_run;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127;
-      const cv::Mat drawn = DrawStrandLines(output, estimate, c);
-      table.push_back(MaskIoU(drawn, true_mask));
+      const Overlap lines = OverlapOf(DrawStrandLines(output, estimate, c), true_masks[c]);
+      table.push_back(lines.iou), precision.push_back(lines.precision), recall.push_back(lines.recall);
       if (!run_head_depth.empty()) {
         const cv::Mat in_front = DrawStrandLines(output, estimate, c, run_head_depth[c]);
-        occluded.push_back(MaskIoU(in_front, true_mask));
-        const double shown = cv::countNonZero(in_front & true_mask);
-        shown_on_hair.push_back(shown / std::max(1, cv::countNonZero(in_front)));
-        hair_shown.push_back(shown / std::max(1, cv::countNonZero(true_mask)));
+        const Overlap shown = OverlapOf(in_front, true_masks[c]);
+        behind.push_back(shown.iou), behind_precision.push_back(shown.precision), behind_recall.push_back(shown.recall);
+        behind_run.push_back(MaskIoU(in_front, run_masks[c]));  // As part D's judge sees it.
       }
-      const double both = cv::countNonZero(drawn & true_mask);
-      drawn_on_hair.push_back(both / std::max(1, cv::countNonZero(drawn)));
-      hair_drawn.push_back(both / std::max(1, cv::countNonZero(true_mask)));
     }
-    score.table1_precision = Mean(drawn_on_hair), score.table1_recall = Mean(hair_drawn);
+    score.table1_precision = Mean(precision), score.table1_recall = Mean(recall);
     const double none = std::numeric_limits<double>::quiet_NaN();
-    score.table1_behind_head_iou_mean = occluded.empty() ? none : Mean(occluded);
-    score.table1_behind_head_precision = occluded.empty() ? none : Mean(shown_on_hair);
-    score.table1_behind_head_recall = occluded.empty() ? none : Mean(hair_shown);
-    score.run_masks_behind_head_iou = run_head_depth.empty() ? none : HairMaskAgreement(output, estimate, run_masks, run_head_depth, all_cameras);
+    score.table1_behind_head_iou_mean = behind.empty() ? none : Mean(behind);
+    score.table1_behind_head_precision = behind.empty() ? none : Mean(behind_precision);
+    score.table1_behind_head_recall = behind.empty() ? none : Mean(behind_recall);
+    score.run_masks_behind_head_iou = behind.empty() ? none : Mean(behind_run);
     score.table1_iou_mean = Mean(table);
     double variance = 0;
     for (double v : table) variance += (v - score.table1_iou_mean) * (v - score.table1_iou_mean);
@@ -240,7 +236,7 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     into_run.ApplyTo(true_head_in_run);
     std::vector<double> with_true, with_run, behind_head, behind_head_run;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-      const cv::Mat true_mask = ReadImageFile(scene / "truth" / NumberedPngName("hair", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127;
+      const cv::Mat& true_mask = true_masks[c];
       const std::size_t t = truth_of_index.at(estimate.frames[c].index);
       with_true.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t), true_mask));
       with_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c), true_mask));
