@@ -22,6 +22,7 @@ add_library(hair_recon STATIC
   a_head_shape/video_frames.cc a_head_shape/video_frames.h
   a_head_shape/visual_hull.cc a_head_shape/visual_hull.h
   b_strands_2d/hair_segmentation.cc b_strands_2d/hair_segmentation.h
+  b_strands_2d/hair_training_crops.cc b_strands_2d/hair_training_crops.h
   b_strands_2d/images_to_strands_2d.cc b_strands_2d/images_to_strands_2d.h
   b_strands_2d/orientation_map.cc b_strands_2d/orientation_map.h
   b_strands_2d/segment_images.cc b_strands_2d/segment_images.h

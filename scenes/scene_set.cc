@@ -2,9 +2,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 #include "base/errors.h"
 #include "base/file_io.h"
 #include "base/json_file.h"
+#include "formats/example_model.h"
 #include "synth/hairstyle_generator.h"
 #include "synth/procedural_head.h"
 
@@ -104,7 +107,39 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads or profile");
+  if (name == "train") {
+    // Training frames for the hair network (issue 17): styles the other sets never use (1000 on),
+    // hair colours drawn between black and blond or red, lights, paths, pitches, any side of the
+    // head (the photos show few backs), three head shapes in blocks of ten; 12 frames at 640 x 480.
+    // Every 5th scene by name is the training program's validation.
+    std::vector<SceneSpec> set;
+    const HeadShape shapes[3] = {HeadShape(), {1.06, 0.96, 1.0, 1.0, 1.05, 1.0, 1.0}, {0.94, 1.04, 1.05, 1.05, 0.95, 1.05, 1.0}};
+    for (std::uint64_t i = 0; i < 30; ++i) {
+      SplitMix64 random(0x7261696eull + i);  // "rain": the train set's own stream.
+      SceneSpec s;
+      s.style_index = 1000 + i;
+      s.path = random.Uniform() < 0.5 ? K::kSelfie : K::kInterview;
+      s.frames = 12, s.width = 640, s.height = 480;
+      s.view_centre = random.Uniform(-180, 180), s.view_range = random.Uniform(90, 240);
+      s.pitch = random.Uniform(0, 15);
+      const std::array<float, 3>* roots[4] = {&black_root, &brown_root, &blond_root, &red_root};
+      const std::array<float, 3>* tips[4] = {&black_tip, &brown_tip, &blond_tip, &red_tip};
+      const int a = int(random.Uniform() * 4), b = int(random.Uniform() * 4);
+      const float t = float(random.Uniform());
+      for (int c = 0; c < 3; ++c) {
+        s.root_colour[c] = (1 - t) * (*roots[a])[c] + t * (*roots[b])[c];
+        s.tip_colour[c] = (1 - t) * (*tips[a])[c] + t * (*tips[b])[c];
+      }
+      const double light_azimuth = random.Uniform(-M_PI, M_PI), light_up = random.Uniform(0.4, 0.9);
+      const double across = std::sqrt(1 - light_up * light_up);
+      s.light = {across * std::sin(light_azimuth), light_up, across * std::cos(light_azimuth)};
+      s.head_shape = shapes[i / 10];
+      s.name = "train-" + std::to_string(i) + "-" + DefaultDatabaseStyle(1, s.style_index).category + "-" + CameraPathKindName(s.path);
+      set.push_back(s);
+    }
+    return set;
+  }
+  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile or train");
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {

@@ -6,7 +6,9 @@
 //              path kinds, view ranges from 90 to 150 degrees;
 //   heads:     4 heads of other shapes with short hair (part C's fit);
 //   profile:   4 scenes that show the face little or not at all (issue 21): three-quarter view to
-//              past profile, a turning and nodding head, the back, the other side.
+//              past profile, a turning and nodding head, the back, the other side;
+//   train:     30 scenes of 12 frames at 640 x 480 of styles no other set uses: the hair network's
+//              rendered training frames (issue 17), with `hairrecon render-set train --crops`.
 #pragma once
 
 #include "synth/procedural_head.h"
@@ -38,7 +40,7 @@ struct SceneSpec {
   SceneOptions Options() const;
 };
 
-/// "ci", "benchmark", "heads" or "profile"; throws ValueError otherwise.
+/// "ci", "benchmark", "heads", "profile" or "train"; throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene

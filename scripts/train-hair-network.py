@@ -5,8 +5,10 @@ FCN-32s on 13,900 photos, we have 1,490 labelled ones) and exports it as ONNX fo
   scripts/train-hair-network.py --data ../shared/data/hair_seg_train -o OUT
 
 Data: Figaro-1k's training split (every 10th photo, sorted by name, held out for validation) and
-the CelebAMask-HQ subset's training split; its validation split validates. The 12 photos of
-../shared/data/hair_masks are the test set and are never read here.
+the CelebAMask-HQ subset's training split; its validation split validates. With --rendered, also
+the renderer's frames cut to the head as stage B cuts them (hairrecon render-set train --crops
+DIR), every 5th scene held out for validation. The 12 photos of ../shared/data/hair_masks are the
+test set and are never read here.
 
 The network: a U-Net with 4 levels of 16, 32, 64 and 128 channels (1.29 M parameters), RGB in
 [0, 1] at 128 x 128 (the whole photo stretched to a square, as OpenCV's blobFromImage does at
@@ -42,6 +44,8 @@ STORE_SIZE = 320  # Photos are kept in memory with their longer side at this man
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--data", required=True, help="hair_seg_train/ (figaro1k/train, celebamask_hq/{train,val})")
+    p.add_argument("--rendered", help="rendered training crops (hairrecon render-set train --crops DIR): DIR/images, "
+                   "DIR/masks, named SCENE-NNNNN.png; every 5th scene by name validates")
     p.add_argument("-o", "--output", required=True, help="folder for checkpoint.pt, hair_unet.onnx, training.json")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--size", type=int, default=128, help="training input, pixels (square)")
@@ -102,8 +106,25 @@ def list_split(data, split):
     return pairs
 
 
+def list_rendered(folder, split):
+    """[(image, mask)] of the rendered crops: every 5th scene (sorted by name) for validation."""
+    images = os.path.join(folder, "images")
+    if not os.path.isdir(images):
+        sys.exit(f"train-hair-network: {images}: missing (expected hairrecon render-set train --crops {folder})")
+    names = sorted(n for n in os.listdir(images) if n.lower().endswith(".png"))
+    scene_of = lambda name: name.rsplit("-", 1)[0]
+    scenes = sorted({scene_of(n) for n in names})
+    held_out = set(scenes[::5])
+    names = [n for n in names if (scene_of(n) in held_out) == (split == "rendered-val")]
+    pairs = [(os.path.join(images, n), os.path.join(folder, "masks", n)) for n in names]
+    for _, m in pairs:
+        if not os.path.isfile(m):
+            sys.exit(f"train-hair-network: {m}: missing (every crop needs its mask)")
+    return pairs
+
+
 def load_split(data, split, limit):
-    pairs = list_split(data, split)
+    pairs = list_rendered(data, split) if split.startswith("rendered") else list_split(data, split)
     if limit:
         pairs = pairs[:limit]
     return [read_pair(i, m) for i, m in pairs]
@@ -249,8 +270,11 @@ def main():
 
     t0 = time.time()
     train = load_split(args.data, "figaro-train", args.limit) + load_split(args.data, "celeba-train", args.limit)
-    val = {s: to_tensors([whole(i, m, args.size) for i, m in load_split(args.data, s, args.limit)])
-           for s in ("figaro-val", "celeba-val")}
+    val_splits = [(args.data, "figaro-val"), (args.data, "celeba-val")]
+    if args.rendered:
+        train += load_split(args.rendered, "rendered-train", args.limit)
+        val_splits.append((args.rendered, "rendered-val"))
+    val = {s: to_tensors([whole(i, m, args.size) for i, m in load_split(d, s, args.limit)]) for d, s in val_splits}
     print(f"data: {len(train)} training photos, validation {', '.join(f'{k} {len(v[0])}' for k, v in val.items())}; "
           f"read in {time.time() - t0:.0f} s", flush=True)
 

@@ -97,5 +97,45 @@ TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
   fs::remove_all(root);
 }
 
+// Rendered crops (hairrecon render-set train --crops) train beside the photos; every 5th scene
+// by name validates on its own line.
+TEST(TrainHairNetwork, RenderedCropsTrainBesideThePhotosAndEveryFifthSceneValidates) {
+  if (RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0) {
+    GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
+  }
+  const fs::path root = fs::temp_directory_path() / ("hair_train_rendered_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
+  WriteSplit(root / "data" / "celebamask_hq" / "train", "celeba", 10, 2);
+  WriteSplit(root / "data" / "celebamask_hq" / "val", "celeba", 20, 1);
+  fs::create_directories(root / "crops" / "images");
+  fs::create_directories(root / "crops" / "masks");
+  for (int scene = 0; scene < 6; ++scene) {  // train-0 .. train-5 sorted: train-0 and train-5 validate.
+    for (int frame = 0; frame < 2; ++frame) {
+      cv::Mat image, mask;
+      DrawPhoto(100 + 2 * scene + frame, image, mask);
+      char name[64];
+      std::snprintf(name, sizeof name, "train-%d-bob-selfie-%05d.png", scene, frame);
+      cv::imwrite((root / "crops" / "images" / name).string(), image);
+      cv::imwrite((root / "crops" / "masks" / name).string(), mask);
+    }
+  }
+  const std::string train = std::string(HAIR_TRAIN_SCRIPT) + " --data " + (root / "data").string() + " --size 32 --batch 4 --width 4 --threads 1 --epochs 1";
+  const ShellResult run = RunShell(train + " --rendered " + (root / "crops").string() + " -o " + (root / "out").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("19 training photos, validation figaro-val 1, celeba-val 1, rendered-val 4"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("rendered-val IoU"), std::string::npos) << run.output;
+  EXPECT_TRUE(fs::exists(root / "out" / "hair_unet.onnx"));
+
+  fs::remove(root / "crops" / "masks" / "train-3-bob-selfie-00001.png");
+  const ShellResult unmasked = RunShell(train + " --rendered " + (root / "crops").string() + " -o " + (root / "out2").string());
+  EXPECT_NE(unmasked.exit_code, 0);
+  EXPECT_NE(unmasked.output.find("train-3-bob-selfie-00001.png: missing"), std::string::npos) << unmasked.output;
+  const ShellResult absent = RunShell(train + " --rendered " + (root / "absent").string() + " -o " + (root / "out3").string());
+  EXPECT_NE(absent.exit_code, 0);
+  EXPECT_NE(absent.output.find("render-set train --crops"), std::string::npos) << absent.output;
+  fs::remove_all(root);
+}
+
 }  // namespace
 }  // namespace hair

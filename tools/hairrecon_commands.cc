@@ -17,6 +17,7 @@
 #include "formats/mesh.h"
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
+#include "recon/b_strands_2d/hair_training_crops.h"
 #include "recon/b_strands_2d/segment_images.h"
 #include "recon/pipeline.h"
 #include "retrieval/query_maker.h"
@@ -187,10 +188,15 @@ int RunRender(int argc, char** argv) {
 }
 
 int RunRenderSet(int argc, char** argv) {
-  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480) with its truth.", argv[0]);
-  std::string set, output;
-  app.add_option("set", set, "ci or benchmark")->required();
+  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480; heads; profile; "
+               "train: the hair network's rendered training frames) with its truth.",
+               argv[0]);
+  std::string set, output, crops;
+  app.add_option("set", set, "ci, benchmark, heads, profile or train")->required();
   app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
+  app.add_option("--crops", crops,
+                 "Also write every frame cut to the square the hair network sees around the head, with its hair mask, into "
+                 "CROPS/images and CROPS/masks (scripts/train-hair-network.py --rendered CROPS)");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   ProgressBar bar("render-set " + set);
@@ -200,6 +206,11 @@ int RunRenderSet(int argc, char** argv) {
   });
   bar.Finish();
   std::printf("%s: scene set %s (%zu scenes)\n", output.c_str(), set.c_str(), SceneSet(set).size());
+  if (!crops.empty()) {
+    int pairs = 0;
+    for (const SceneSpec& scene : SceneSet(set)) pairs += WriteHairTrainingCrops(std::filesystem::path(output) / scene.name, crops, HairSegmentationOptions());
+    std::printf("%s: %d training crops (images/, masks/)\n", crops.c_str(), pairs);
+  }
   return kExitOk;
 }
 

@@ -230,22 +230,29 @@ cv::Mat RefineByCut(const cv::Mat& image, const cv::Mat& probability, const Hair
 
 // The network on `crop` of `image` (padded by reflection where the crop leaves the image), its
 // probability put back in place; zero outside the crop.
-cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, const HairSegmentationOptions& options) {
+// The image padded so that the crop's square lies inside it (`inside`: the square in the padded
+// image). Reflection needs a pad smaller than the image; past that the border is repeated.
+cv::Mat PaddedForCrop(const cv::Mat& image, const cv::Rect2d& crop, cv::Rect* inside) {
   const cv::Rect square(int(std::floor(crop.x)), int(std::floor(crop.y)), std::max(1, int(std::lround(crop.width))),
                         std::max(1, int(std::lround(crop.height))));
   const int left = std::max(0, -square.x), top = std::max(0, -square.y);
   const int right = std::max(0, square.br().x - image.cols), bottom = std::max(0, square.br().y - image.rows);
-  // Reflection needs a pad smaller than the image; past that the border is repeated.
   const bool reflect = left < image.cols && right < image.cols && top < image.rows && bottom < image.rows;
   cv::Mat padded;
   cv::copyMakeBorder(image, padded, top, bottom, left, right, reflect ? cv::BORDER_REFLECT_101 : cv::BORDER_REPLICATE);
-  const cv::Rect inside(square.x + left, square.y + top, square.width, square.height);
-  const cv::Mat view = padded(inside);
+  *inside = cv::Rect(square.x + left, square.y + top, square.width, square.height);
+  return padded;
+}
+
+cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, const HairSegmentationOptions& options) {
+  cv::Rect inside;
+  const cv::Mat padded = PaddedForCrop(image, crop, &inside);
   cv::Mat small;
-  cv::resize(view, small, cv::Size(options.network_input, options.network_input), 0, 0, cv::INTER_AREA);
+  cv::resize(padded(inside), small, cv::Size(options.network_input, options.network_input), 0, 0, cv::INTER_AREA);
   const cv::Mat p = NetworkProbability(net, small, options);
   cv::Mat full(padded.size(), CV_32F, cv::Scalar(0));
   cv::resize(p, full(inside), inside.size(), 0, 0, cv::INTER_LINEAR);
+  const int left = inside.x - int(std::floor(crop.x)), top = inside.y - int(std::floor(crop.y));
   return full(cv::Rect(left, top, image.cols, image.rows)).clone();
 }
 
@@ -275,6 +282,13 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
   if (2 * half >= options.crop_at_most * std::min(image.width, image.height)) return {};
   centre.y += options.head_crop_below * radius;
   return {centre.x - half, centre.y - half, 2 * half, 2 * half};
+}
+
+cv::Mat HeadCropPixels(const cv::Mat& image, const cv::Rect2d& crop) {
+  if (image.empty()) throw ValueError("head crop: empty image");
+  if (crop.empty()) return image.clone();
+  cv::Rect inside;
+  return PaddedForCrop(image, crop, &inside)(inside).clone();
 }
 
 cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options) {

@@ -100,6 +100,11 @@ void ProjectCranium(const CameraRig& rig, std::size_t camera, HairCues& cues);
 /// rectangle when the image is seen whole: no head known, head_crop 0, or a head that fills it.
 cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegmentationOptions& options);
 
+/// The pixels of `crop` (HeadCrop's square) as the network sees them before resizing: the image
+/// reflected past its border where the square leaves it. An empty crop gives the whole image.
+/// Any type of image (a frame, its mask); the training crops of rendered frames are cut this way.
+cv::Mat HeadCropPixels(const cv::Mat& image, const cv::Rect2d& crop);
+
 /// A hair probability per pixel, CV_32F in [0, 1], of the image's size. Throws IoError when the
 /// network cannot be read.
 cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options);

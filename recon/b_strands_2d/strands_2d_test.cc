@@ -14,6 +14,7 @@
 #include "formats/cameras.h"
 #include "recon/a_head_shape/face_landmarks.h"
 #include "recon/b_strands_2d/hair_segmentation.h"
+#include "recon/b_strands_2d/hair_training_crops.h"
 #include "recon/b_strands_2d/orientation_map.h"
 #include "recon/b_strands_2d/strands_2d.h"
 #include "formats/image_files.h"
@@ -165,6 +166,57 @@ TEST(HairNetwork, HeadCropFramesTheHeadAndLeavesALargeHeadWhole) {
   EXPECT_TRUE(HeadCrop({640, 480}, cues, whole).empty());
   whole.head_crop = -1;
   EXPECT_THROW(whole.Check(), ValueError);
+}
+
+TEST(HairNetwork, HeadCropPixelsAreTheImageInsideAndItsMirrorPastTheBorder) {
+  cv::Mat image(60, 80, CV_8UC3);
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x) image.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(x), uchar(y), uchar(x + y));
+  const cv::Mat inside = HeadCropPixels(image, {10, 5, 30, 30});
+  ASSERT_EQ(inside.size(), cv::Size(30, 30));
+  EXPECT_EQ(cv::norm(inside, image(cv::Rect(10, 5, 30, 30)), cv::NORM_INF), 0);
+  // A square over the top-left corner: 4 pixels past the left border mirror columns 4..1.
+  const cv::Mat corner = HeadCropPixels(image, {-4, -3, 20, 20});
+  ASSERT_EQ(corner.size(), cv::Size(20, 20));
+  EXPECT_EQ(corner.at<cv::Vec3b>(10, 0), image.at<cv::Vec3b>(7, 4));
+  EXPECT_EQ(corner.at<cv::Vec3b>(0, 10), image.at<cv::Vec3b>(3, 6));
+  EXPECT_EQ(corner.at<cv::Vec3b>(3, 4), image.at<cv::Vec3b>(0, 0));
+  EXPECT_EQ(cv::norm(HeadCropPixels(image, {}), image, cv::NORM_INF), 0);  // No crop: the whole image.
+  EXPECT_THROW(HeadCropPixels(cv::Mat(), {0, 0, 4, 4}), ValueError);
+}
+
+// The training crops of a rendered scene are what SegmentHair's network sees: the square around
+// the projected cranium, and the renderer's hair mask cut the same way.
+TEST(HairNetwork, TrainingCropsOfARenderedSceneAreTheHeadSquareAndItsMask) {
+  const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_crops_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  testing::RenderTestScene(testing::TestSceneOptions(), root / "scene");
+  const CameraRig rig = ReadCamerasJson(root / "scene" / "cameras.json");
+  const HairSegmentationOptions options;
+  EXPECT_EQ(WriteHairTrainingCrops(root / "scene", root / "crops", options, 2), int((rig.frames.size() + 1) / 2));
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    const std::string name = NumberedPngName("scene", long(f));
+    ASSERT_EQ(std::filesystem::exists(root / "crops" / "images" / name), f % 2 == 0) << name;
+    if (f % 2) continue;
+    const cv::Mat image = cv::imread((root / "scene" / rig.frames[f].file).string(), cv::IMREAD_COLOR);
+    const cv::Mat truth = cv::imread((root / "scene" / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
+    HairCues cues;
+    ProjectCranium(rig, f, cues);
+    const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
+    const cv::Mat crop_image = cv::imread((root / "crops" / "images" / name).string(), cv::IMREAD_COLOR);
+    const cv::Mat crop_mask = cv::imread((root / "crops" / "masks" / name).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(crop_image.empty() || crop_mask.empty());
+    EXPECT_EQ(crop_image.size(), crop_mask.size());
+    EXPECT_EQ(cv::norm(crop_image, HeadCropPixels(image, crop), cv::NORM_INF), 0);
+    EXPECT_EQ(cv::countNonZero((crop_mask != 0) & (crop_mask != 255)), 0);  // Binary.
+    // Where the square lies inside the frame, its hair is the frame's hair there.
+    const cv::Rect within = cv::Rect(int(std::floor(crop.x)), int(std::floor(crop.y)), crop_mask.cols, crop_mask.rows) & cv::Rect({}, image.size());
+    EXPECT_EQ(cv::countNonZero(truth(within) > 127), cv::countNonZero(crop_mask(within - cv::Point(int(std::floor(crop.x)), int(std::floor(crop.y))))));
+    EXPECT_GT(cv::countNonZero(crop_mask), 0);
+  }
+  EXPECT_THROW(WriteHairTrainingCrops(root / "missing", root / "crops", options), IoError);
+  EXPECT_THROW(WriteHairTrainingCrops(root / "scene", root / "crops", options, 0), ValueError);
+  std::filesystem::remove_all(root);
 }
 
 // A drawn head: the procedural head with a database style, rendered from five views, segmented
