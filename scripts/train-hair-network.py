@@ -6,8 +6,9 @@ FCN-32s on 13,900 photos, we have 1,490 labelled ones) and exports it as ONNX fo
 
 Data: Figaro-1k's training split (every 10th photo, sorted by name, held out for validation) and
 the CelebAMask-HQ subset's training split; its validation split validates. With --rendered, also
-the renderer's frames cut to the head as stage B cuts them (hairrecon render-set train --crops
-DIR), every 5th scene held out for validation. The 12 photos of ../shared/data/hair_masks are the
+the renderer's frames as stage B shows them to the network (hairrecon render-set train --crops
+DIR: the square around the head, or the whole frame where the head fills it), every 5th scene
+held out for validation. The 12 photos of ../shared/data/hair_masks are the
 test set and are never read here.
 
 The network: a U-Net with 4 levels of 16, 32, 64 and 128 channels (1.29 M parameters), RGB in

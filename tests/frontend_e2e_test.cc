@@ -308,6 +308,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // Part C ran again in that run (the one before had none); run once more, its fit is read back
   // from head_fit.json and the head is built again, the same to the byte.
   const std::vector<std::uint8_t> head_before = ReadFileBytes(fs::path(out) / "head.ply");
+  std::vector<std::vector<std::uint8_t>> hair_before;
+  const char* hair_files[] = {"hair.hair", "hair.usda", "retrieved.hair", "deformation.json", "registered_mesh.ply"};
+  for (const char* name : hair_files) hair_before.push_back(ReadFileBytes(fs::path(out) / name));
   const Result fit_again = RunShell(cache + HAIRRECON_BINARY + " run " + scene + "/video.mp4 --default-styles 24 --no-report -o " + out);
   ASSERT_EQ(fit_again.exit_code, 0) << fit_again.output;
   bool fit_reused = false;
@@ -316,6 +319,13 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     if (stage["name"] == "head fit") fit_reused = stage["reused"].get<bool>();
   EXPECT_TRUE(fit_reused) << fit_again_run.dump();
   EXPECT_EQ(ReadFileBytes(fs::path(out) / "head.ply"), head_before);
+  // The deformation too is read back from its cache, and the hair is the same to the byte.
+  bool deformation_reused = false;
+  for (const json& stage : fit_again_run["hair"]["stages"])
+    if (stage["name"] == "deformation") deformation_reused = stage["reused"].get<bool>();
+  EXPECT_TRUE(deformation_reused) << fit_again_run["hair"]["stages"].dump();
+  EXPECT_TRUE(fit_again_run["hair"]["deformation"].contains("chosen_by")) << fit_again_run["hair"].dump();
+  for (std::size_t i = 0; i < hair_before.size(); ++i) EXPECT_EQ(ReadFileBytes(fs::path(out) / hair_files[i]), hair_before[i]) << hair_files[i];
   // Stage B on the reused stage A (depth loaded from its files) gives the X_h of the run that made
   // them (the query strands may differ: another index's styles vote on their directions).
   EXPECT_EQ(ReadFileBytes(fs::path(out) / "hair_hull.ply"), ReadFileBytes(fs::path(out2) / "hair_hull.ply"));

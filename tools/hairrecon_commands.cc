@@ -195,8 +195,8 @@ int RunRenderSet(int argc, char** argv) {
   app.add_option("set", set, "ci, benchmark, heads, profile or train")->required();
   app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
   app.add_option("--crops", crops,
-                 "Also write every frame cut to the square the hair network sees around the head, with its hair mask, into "
-                 "CROPS/images and CROPS/masks (scripts/train-hair-network.py --rendered CROPS)");
+                 "Also write every frame as the hair network sees it (the square around the head, or the whole frame where the "
+                 "head fills it), with its hair mask, into CROPS/images and CROPS/masks (scripts/train-hair-network.py --rendered CROPS)");
   int code = 0;
   if (!ParseCommandLine(app, argc, argv, &code)) return code;
   ProgressBar bar("render-set " + set);
@@ -382,8 +382,9 @@ int RunRun(int argc, char** argv) {
                 retrieval.ranked[0].source_path.c_str(), retrieval.styles, retrieval.ranked[0].mean_distance * 1000);
     if (hair.deformation) {
       const DeformedStyle& best = hair.deformation->styles[0];
+      const std::string how = best.deformed ? "deformed" : "undeformed (the " + hair.deformation->chosen_by + " preferred it)";
       std::printf("; output style %llu (retrieval's %zu.), %s, mean distance %.1f mm", static_cast<unsigned long long>(best.style_id),
-                  best.retrieval_rank, best.deformed ? "deformed" : "undeformed (deforming it took it away from the query strands)", best.distance_ranked * 1000);
+                  best.retrieval_rank, how.c_str(), best.distance_ranked * 1000);
       if (hair.field) std::printf("; %zu strands regrown from the scalp", hair.best.num_strands());
     }
   } else {

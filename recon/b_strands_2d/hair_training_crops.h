@@ -1,6 +1,7 @@
-// Training pairs for the hair network from rendered scenes (issue 17): each frame cut to the
-// square stage B shows the network (HeadCrop around the cranium the true cameras project), with
-// the renderer's hair mask cut the same way, so the network trains on what it sees in a video.
+// Training pairs for the hair network from rendered scenes (issue 17): each frame as stage B shows
+// it to the network (HeadCrop's square around the cranium the true cameras project, or the whole
+// frame where the head fills it, as at 60 cm), with the renderer's hair mask cut the same way, so
+// the network trains on what it sees in a video.
 #pragma once
 
 #include <filesystem>

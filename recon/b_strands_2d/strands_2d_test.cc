@@ -186,13 +186,15 @@ TEST(HairNetwork, HeadCropPixelsAreTheImageInsideAndItsMirrorPastTheBorder) {
 }
 
 // The training crops of a rendered scene are what SegmentHair's network sees: the square around
-// the projected cranium, and the renderer's hair mask cut the same way.
+// the projected cranium (here always: the test scene's head fills its frame, which the defaults
+// would see whole), and the renderer's hair mask cut the same way.
 TEST(HairNetwork, TrainingCropsOfARenderedSceneAreTheHeadSquareAndItsMask) {
   const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_crops_" + std::to_string(::getpid()));
   std::filesystem::remove_all(root);
   testing::RenderTestScene(testing::TestSceneOptions(), root / "scene");
   const CameraRig rig = ReadCamerasJson(root / "scene" / "cameras.json");
-  const HairSegmentationOptions options;
+  HairSegmentationOptions options;
+  options.crop_at_most = 10;
   EXPECT_EQ(WriteHairTrainingCrops(root / "scene", root / "crops", options, 2), int((rig.frames.size() + 1) / 2));
   for (std::size_t f = 0; f < rig.frames.size(); ++f) {
     const std::string name = NumberedPngName("scene", long(f));
@@ -203,6 +205,7 @@ TEST(HairNetwork, TrainingCropsOfARenderedSceneAreTheHeadSquareAndItsMask) {
     HairCues cues;
     ProjectCranium(rig, f, cues);
     const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
+    ASSERT_FALSE(crop.empty());
     const cv::Mat crop_image = cv::imread((root / "crops" / "images" / name).string(), cv::IMREAD_COLOR);
     const cv::Mat crop_mask = cv::imread((root / "crops" / "masks" / name).string(), cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(crop_image.empty() || crop_mask.empty());

@@ -536,7 +536,8 @@ HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double
     functor.observed.push_back(landmarks[i]);
   }
   if (functor.observed.size() < 6)
-    throw ValueError("head fit: " + std::to_string(functor.observed.size()) + " triangulated landmarks the generic head has; at least 6 are needed");
+    throw ValueError("head fit: " + std::string(functor.observed.size() == 0 ? "no" : "only " + std::to_string(functor.observed.size())) +
+                     " of the face's landmarks placed in 3D (the face was seen too little); the fit needs at least 6");
 
   HeadFit fit;
   fit.landmarks_used = functor.observed.size();

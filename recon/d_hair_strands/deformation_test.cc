@@ -2,9 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <unistd.h>
 #include <numbers>
 
 #include "base/errors.h"
+#include "formats/example_model.h"
 #include "recon/d_hair_strands/deformable_registration.h"
 #include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
@@ -259,6 +264,71 @@ TEST(HairDeformation, PointsInsideTheHeadArePushedOutAndOthersLeftAlone) {
   EXPECT_EQ(PushOutOfHead(points, *head.distance, 0.001), 1u);
   EXPECT_NEAR(head.distance->Distance(points.data()), 0.001, 0.002);
   EXPECT_EQ(std::vector<float>(points.begin() + 3, points.end()), far);
+}
+
+// The cache a rerun reads back instead of deforming again gives the result it was made from.
+TEST(HairDeformation, TheCacheGivesBackTheResultItWasWrittenFrom) {
+  ExampleModelOptions example;
+  example.num_strands = 30;
+  HairDeformationResult r;
+  r.rough = LumpyMesh(), r.registered = Moved(r.rough, SmallAffine()), r.corrected = LumpyMesh(8, 12);
+  r.hair = MakeExampleHairModel(example);
+  example.seed = 7;
+  r.hair_undeformed = r.retrieved = MakeExampleHairModel(example);
+  for (std::size_t i = 0; i < r.hair.colors.size(); ++i) r.hair.colors[i] = float(i % 7) / 8;
+  r.hair_shift = {0.001, -0.0125, 1.0 / 3};
+  r.chosen_by = "hair masks", r.mask_agreement_undeformed = 0.7123456789, r.mask_agreement_deformed = 0.75;
+  for (int i = 0; i < 3; ++i) {
+    DeformedStyle s;
+    s.retrieval_rank = std::size_t(3 - i), s.style_id = 1000 + std::uint64_t(i), s.source_path = "styles/s" + std::to_string(i) + ".hair";
+    s.distance_retrieved = 0.01 / 3 + i, s.distance_global = 0.002, s.distance_corrected = 0.0019, s.distance_ranked = 0.0019;
+    s.registration_rms_before = 0.02, s.registration_rms_after = 0.006, s.matched_fraction = 0.4, s.invalid_fraction = 0.1 * i;
+    s.deformed = i != 1, s.pushed_fraction = 1e-3, s.seconds_registration = 0.5, s.seconds_correction = 0.25, s.seconds_transfer = 0.125;
+    r.styles.push_back(s);
+  }
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / ("deformation_cache_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(folder);
+  WriteDeformationCache(r, folder);
+  EXPECT_FALSE(std::filesystem::exists(folder / "retrieved_global.hair"));  // No strands in that step: no file.
+  const HairDeformationResult back = ReadDeformationCache(folder);
+  EXPECT_EQ(back.rough.vertices, r.rough.vertices);
+  EXPECT_EQ(back.rough.faces, r.rough.faces);
+  EXPECT_EQ(back.registered.vertices, r.registered.vertices);
+  EXPECT_EQ(back.corrected.faces, r.corrected.faces);
+  const std::pair<const HairModel*, const HairModel*> pairs[] = {{&back.hair, &r.hair}, {&back.hair_undeformed, &r.hair_undeformed}, {&back.retrieved, &r.retrieved}};
+  for (const auto& [a, b] : pairs) {
+    EXPECT_EQ(a->points, b->points);
+    EXPECT_EQ(a->strand_offsets, b->strand_offsets);
+    EXPECT_EQ(a->colors, b->colors);
+  }
+  EXPECT_EQ(back.retrieved_global.num_strands(), 0u);
+  EXPECT_EQ(back.hair_shift, r.hair_shift);
+  EXPECT_EQ(back.chosen_by, r.chosen_by);
+  EXPECT_EQ(back.mask_agreement_undeformed, r.mask_agreement_undeformed);
+  EXPECT_EQ(back.mask_agreement_deformed, r.mask_agreement_deformed);
+  ASSERT_EQ(back.styles.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(back.styles[i].style_id, r.styles[i].style_id);
+    EXPECT_EQ(back.styles[i].retrieval_rank, r.styles[i].retrieval_rank);
+    EXPECT_EQ(back.styles[i].source_path, r.styles[i].source_path);
+    EXPECT_EQ(back.styles[i].distance_retrieved, r.styles[i].distance_retrieved);  // Exact: doubles round-trip through JSON.
+    EXPECT_EQ(back.styles[i].deformed, r.styles[i].deformed);
+    EXPECT_EQ(back.styles[i].invalid_fraction, r.styles[i].invalid_fraction);
+  }
+  // No judge: the agreements stay NaN.
+  r.chosen_by = "query distance", r.mask_agreement_undeformed = r.mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
+  WriteDeformationCache(r, folder);
+  EXPECT_TRUE(std::isnan(ReadDeformationCache(folder).mask_agreement_deformed));
+  // A broken cache is refused with the file's name.
+  std::ofstream(folder / "result.json") << "{\"format\": \"hair-toolkit deformation cache\", \"version\": 1}";
+  try {
+    ReadDeformationCache(folder);
+    ADD_FAILURE() << "a cache without styles was read";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("result.json"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(folder);
+  EXPECT_THROW(ReadDeformationCache(folder), IoError);
 }
 
 TEST(HairDeformationOptions, TheDefaultHeadWidthIsTheGenericHeads) {

@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "base/errors.h"
+#include "base/json_file.h"
 #include "base/timer.h"
 #include "formats/strand_formats.h"
 #include "recon/a_head_shape/head_alignment.h"
@@ -245,6 +246,89 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   out.corrected = best.corrected;
   out.seconds = clock.Seconds();
   return out;
+}
+
+namespace {
+
+constexpr int kCacheVersion = 1;
+// The strands of a result and their files in the cache.
+constexpr std::pair<HairModel HairDeformationResult::*, const char*> kCachedStrands[] = {
+    {&HairDeformationResult::hair, "hair.hair"},
+    {&HairDeformationResult::hair_undeformed, "hair_undeformed.hair"},
+    {&HairDeformationResult::retrieved, "retrieved.hair"},
+    {&HairDeformationResult::retrieved_global, "retrieved_global.hair"},
+    {&HairDeformationResult::retrieved_corrected, "retrieved_corrected.hair"}};
+
+json StyleJson(const DeformedStyle& s) {
+  return {{"retrieval_rank", s.retrieval_rank}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_retrieved", s.distance_retrieved},
+          {"distance_global", s.distance_global}, {"distance_corrected", s.distance_corrected}, {"registration_rms_before", s.registration_rms_before},
+          {"registration_rms_after", s.registration_rms_after}, {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction},
+          {"deformed", s.deformed}, {"distance_ranked", s.distance_ranked}, {"seconds_registration", s.seconds_registration},
+          {"seconds_correction", s.seconds_correction}, {"seconds_transfer", s.seconds_transfer}, {"pushed_fraction", s.pushed_fraction}};
+}
+
+DeformedStyle StyleFromJson(const json& j) {
+  DeformedStyle s;
+  s.retrieval_rank = j.at("retrieval_rank").get<std::size_t>(), s.style_id = j.at("style_id").get<std::uint64_t>();
+  s.source_path = j.at("source").get<std::string>();
+  s.distance_retrieved = j.at("distance_retrieved").get<double>(), s.distance_global = j.at("distance_global").get<double>();
+  s.distance_corrected = j.at("distance_corrected").get<double>();
+  s.registration_rms_before = j.at("registration_rms_before").get<double>(), s.registration_rms_after = j.at("registration_rms_after").get<double>();
+  s.matched_fraction = j.at("matched_fraction").get<double>(), s.invalid_fraction = j.at("invalid_fraction").get<double>();
+  s.deformed = j.at("deformed").get<bool>(), s.distance_ranked = j.at("distance_ranked").get<double>();
+  s.seconds_registration = j.at("seconds_registration").get<double>(), s.seconds_correction = j.at("seconds_correction").get<double>();
+  s.seconds_transfer = j.at("seconds_transfer").get<double>(), s.pushed_fraction = j.at("pushed_fraction").get<double>();
+  return s;
+}
+
+}  // namespace
+
+void WriteDeformationCache(const HairDeformationResult& r, const fs::path& folder) {
+  fs::create_directories(folder);
+  WriteTriangleMesh(r.rough, folder / "rough.ply");
+  WriteTriangleMesh(r.registered, folder / "registered.ply");
+  WriteTriangleMesh(r.corrected, folder / "corrected.ply");
+  json written = json::array();
+  for (const auto& [member, name] : kCachedStrands) {
+    if ((r.*member).num_strands() == 0) continue;
+    WriteHairModel(r.*member, folder / name, StrandFormat::kCemYukselHair);
+    written.push_back(name);
+  }
+  json styles = json::array();
+  for (const DeformedStyle& s : r.styles) styles.push_back(StyleJson(s));
+  json out{{"format", "hair-toolkit deformation cache"}, {"version", kCacheVersion}, {"styles", styles}, {"hair_shift", r.hair_shift},
+           {"chosen_by", r.chosen_by}, {"seconds", r.seconds}, {"strands", written}};
+  // NaN (no judge) is not JSON: the agreements are written only where they were measured.
+  if (!std::isnan(r.mask_agreement_undeformed)) out["mask_agreement_undeformed"] = r.mask_agreement_undeformed;
+  if (!std::isnan(r.mask_agreement_deformed)) out["mask_agreement_deformed"] = r.mask_agreement_deformed;
+  WriteJsonFile(folder / "result.json", out, 1);  // Last: the folder is whole once it is there.
+}
+
+HairDeformationResult ReadDeformationCache(const fs::path& folder) {
+  const fs::path file = folder / "result.json";
+  const json in = ReadJsonFile(file);
+  HairDeformationResult r;
+  try {
+    if (in.at("format") != "hair-toolkit deformation cache" || in.at("version") != kCacheVersion)
+      throw FormatError(file.string() + ": expected a deformation cache of version " + std::to_string(kCacheVersion));
+    for (const json& s : in.at("styles")) r.styles.push_back(StyleFromJson(s));
+    r.hair_shift = in.at("hair_shift").get<Vec3>();
+    r.chosen_by = in.at("chosen_by").get<std::string>();
+    r.seconds = in.at("seconds").get<double>();
+    if (in.contains("mask_agreement_undeformed")) r.mask_agreement_undeformed = in["mask_agreement_undeformed"].get<double>();
+    if (in.contains("mask_agreement_deformed")) r.mask_agreement_deformed = in["mask_agreement_deformed"].get<double>();
+    const std::vector<std::string> strands = in.at("strands").get<std::vector<std::string>>();
+    for (const auto& [member, name] : kCachedStrands) {
+      if (std::find(strands.begin(), strands.end(), name) != strands.end()) r.*member = ReadHairModel(folder / name);
+    }
+  } catch (const json::exception& e) {
+    throw FormatError(file.string() + ": not a deformation cache (" + e.what() + ")");
+  }
+  if (r.styles.empty()) throw FormatError(file.string() + ": expected at least one ranked style");
+  r.rough = ReadTriangleMesh(folder / "rough.ply");
+  r.registered = ReadTriangleMesh(folder / "registered.ply");
+  r.corrected = ReadTriangleMesh(folder / "corrected.ply");
+  return r;
 }
 
 }  // namespace hair

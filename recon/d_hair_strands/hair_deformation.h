@@ -139,6 +139,15 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::f
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head = nullptr,
                                             const ProgressCallback& progress = {}, const HairMaskJudge& judge = {});
 
+/// The whole result in `folder` (created; every file written atomically), so that a rerun whose
+/// inputs did not change reads it back instead of deforming again: result.json (the ranked styles,
+/// the choice, the shift), the meshes as binary PLY and the strands as .hair (float32, lossless).
+/// The steps' strands (retrieved_global, retrieved_corrected) only where they hold strands.
+void WriteDeformationCache(const HairDeformationResult& result, const std::filesystem::path& folder);
+/// Reads what WriteDeformationCache wrote, equal to what it was given. Throws IoError (a file is
+/// missing or unreadable) or FormatError (naming the file and what was expected).
+HairDeformationResult ReadDeformationCache(const std::filesystem::path& folder);
+
 /// Moves every point of `points` (x y z interleaved) that lies less than `clearance` above `head`
 /// (negative distance: inside) out along the head's normal to `clearance`; returns how many moved.
 std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, double clearance);

@@ -4,7 +4,9 @@
 
 #include <iterator>
 
+#include "base/checksum.h"
 #include "base/errors.h"
+#include "base/file_io.h"
 #include "base/json_file.h"
 #include "formats/oriented_points.h"
 #include "formats/strand_formats.h"
@@ -25,6 +27,11 @@ const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_s
                                                    "retrieved.ply",     "deformation.json",    "rough_mesh.ply",        "registered_mesh.ply", "corrected_mesh.ply",
                                                    "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "orientation_field.vdb",
                                                    "head.obj",          "head.ply"};
+
+namespace {
+// The deformation's whole result in the head frame (WriteDeformationCache), for reruns.
+constexpr const char* kDeformationCache = "deformation_cache";
+}  // namespace
 
 void HairStrandsOptions::Check() const {
   query.Check();
@@ -158,7 +165,10 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     if (r.hair_hull.num_faces() == 0) {
       runner.Warn("X_h is empty: the retrieved style is written undeformed");
     } else {
-      runner.Run({"deformation", options.deformation.ToJson(), {"deformation.json"}, [&] {
+      // Loaded on a rerun whose inputs did not change: the earlier stages' keys, the options, and
+      // the index and database the styles come from (a rebuilt index changes index.json's checksums).
+      const json inputs = {options.deformation.ToJson(), ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))), database.string()};
+      runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
                     // The judge between the output style deformed and as retrieved: its lines in
                     // front of the run's head (part C's, or the generic one where the style grew)
                     // against the hair masks, on every n-th frame the masks were used in.
@@ -192,7 +202,17 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     double registration = 0, correction = 0, transfer = 0;
                     for (const DeformedStyle& s : d.styles) registration += s.seconds_registration, correction += s.seconds_correction, transfer += s.seconds_transfer;
                     report["deformation"]["seconds_summed_over_styles"] = {{"registration", registration}, {"view_correction", correction}, {"transfer_and_distance", transfer}};
-                  }, kAlwaysCompute});
+                    fs::create_directories(output / kDeformationCache);
+                    WriteJsonFile(output / kDeformationCache / "report.json", report["deformation"], 1);
+                    WriteDeformationCache(d, output / kDeformationCache);  // Its result.json last: the cache is whole.
+                  },
+                  [&] {
+                    r.deformation = ReadDeformationCache(output / kDeformationCache);
+                    r.best = r.deformation->hair;
+                    r.head_shift = r.deformation->hair_shift;
+                    WriteJsonFile(output / "deformation.json", DeformationJson(*r.deformation), 1);
+                    report["deformation"] = ReadJsonFile(output / kDeformationCache / "report.json");
+                  }});
     }
   }
 
