@@ -1,6 +1,8 @@
 #include "scenes/render.h"
 
 #include <gtest/gtest.h>
+
+#include <set>
 #include <unistd.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -231,6 +233,34 @@ TEST(SceneSet, TheProfileSetShowsTheFaceLittleOrNotAtAll) {
     }
   }
   EXPECT_THROW(SceneSet("profiles"), ValueError);
+}
+
+// The hair network's rendered training frames must not be the benchmark's: no style of another
+// set, and every side of the head, since the photos show few backs.
+TEST(SceneSet, TheTrainSetUsesStylesNoOtherSetUsesAndSeesEverySideOfTheHead) {
+  const std::vector<SceneSpec> train = SceneSet("train");
+  ASSERT_EQ(train.size(), 30u);
+  std::set<std::uint64_t> others;
+  for (const char* name : {"ci", "benchmark", "heads", "profile"})
+    for (const SceneSpec& s : SceneSet(name)) others.insert(s.style_index);
+  std::set<std::uint64_t> styles;
+  bool back = false, front = false;
+  for (const SceneSpec& s : train) {
+    EXPECT_EQ(others.count(s.style_index), 0u) << s.name;
+    styles.insert(s.style_index);
+    EXPECT_NO_THROW(s.head_shape.Check()) << s.name;
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(s.root_colour[c] >= 0 && s.root_colour[c] <= 1 && s.tip_colour[c] >= 0 && s.tip_colour[c] <= 1) << s.name;
+    const double light = std::sqrt(s.light[0] * s.light[0] + s.light[1] * s.light[1] + s.light[2] * s.light[2]);
+    EXPECT_NEAR(light, 1.0, 1e-9) << s.name;
+    EXPECT_GT(s.light[1], 0.3) << s.name;  // From above.
+    for (const CameraFrame& f : MakeCameraPath(s.Options().path).frames) {
+      const auto c = CameraCentre(f);
+      const double azimuth = std::abs(std::remainder(std::atan2(c[0], c[2]) * 180 / M_PI, 360.0));
+      back = back || azimuth > 150, front = front || azimuth < 30;
+    }
+  }
+  EXPECT_EQ(styles.size(), 30u);
+  EXPECT_TRUE(back && front);
 }
 
 TEST(RenderScene, WritesFramesTruthCamerasAndAnH264VideoAndRefusesOtherFolders) {
