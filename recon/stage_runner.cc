@@ -81,12 +81,19 @@ void StageRunner::Run(const Stage& stage) {
   const auto earlier = std::find_if(earlier_.begin(), earlier_.end(), [&](const KeyRecord& k) { return k.name == stage.name; });
   bool reuse = stage.load && earlier != earlier_.end() && earlier->key == key;
   for (const std::string& output : stage.outputs) reuse = reuse && fs::exists(folder_ / output);
-  StageRecord record{stage.name, 0, reuse};
-  try {
-    if (reuse) {
+  if (reuse) {
+    // Outputs that cannot be read back (damaged, or from another version) are computed again.
+    try {
       stage.load();
       earlier_.erase(earlier);
-    } else {
+    } catch (const std::exception& e) {
+      Warn(stage.name + ": the earlier run's outputs could not be read back (" + e.what() + "); computed again");
+      reuse = false;
+    }
+  }
+  StageRecord record{stage.name, 0, reuse};
+  try {
+    if (!reuse) {
       if (earlier != earlier_.end()) earlier_.erase(earlier);
       // A stage recomputed from stored results may differ from what later stages were made from.
       if (stage.load) {

@@ -7,6 +7,7 @@
 //                computed; a stage that computes anew drops the earlier run's keys of every later
 //                stage (a recomputed result need not equal the old one), with no lists by hand.
 //                The keys live in stages.json, rewritten after each stage, so a killed run resumes.
+//                A load that throws (damaged outputs) is warned about and the stage computed.
 //   outputs      A stage's outputs are removed before it computes; at Finish(), the outputs of
 //                stages an earlier run ran and this one did not are removed (no stale files).
 //   timing, progress, warnings, run.json
@@ -50,6 +51,8 @@ struct Stage {
   std::function<void()> compute;
   /// Reads the result back from an earlier run's outputs. Empty: the stage is computed every run,
   /// and must then give the same result from the same inputs (it does not invalidate later stages).
+  /// Where it throws, the stage is computed instead (with a warning), so `compute` must not build
+  /// on what a failed load left behind.
   std::function<void()> load;
 };
 

@@ -53,7 +53,9 @@ struct Pipeline {
                     },
                     [&, file] {
                       const auto bytes = ReadFileBytes(folder / file);
-                      value.assign(bytes.begin(), bytes.end());
+                      const std::string read(bytes.begin(), bytes.end());
+                      if (read == "damaged") throw FormatError((folder / file).string() + ": damaged");
+                      value = read;
                     }});
       }
       runner.Report()["value"] = value;
@@ -86,6 +88,15 @@ TEST(StageRunner, AChangedInputRerunsThatStageAndTheLaterOnesOnly) {
   fs::remove(p.folder / "b.txt");
   p.Run({{"a", 1}, {"b", 2}, {"c", 1}});
   EXPECT_EQ(p.computed, (std::map<std::string, int>{{"a", 1}, {"b", 3}, {"c", 3}}));
+  // So does one that cannot be read back, with a warning that says which.
+  WriteFileAtomically(p.folder / "b.txt", "damaged");
+  p.Run({{"a", 1}, {"b", 2}, {"c", 1}});
+  EXPECT_EQ(p.value, "a1b2c1");
+  EXPECT_EQ(p.computed, (std::map<std::string, int>{{"a", 1}, {"b", 4}, {"c", 4}}));
+  const json damaged = ReadJsonFile(p.folder / "run.json");
+  ASSERT_EQ(damaged["warnings"].size(), 1u) << damaged.dump();
+  EXPECT_NE(damaged["warnings"][0].get<std::string>().find("b: the earlier run's outputs could not be read back"), std::string::npos) << damaged.dump();
+  EXPECT_FALSE(damaged["stages"][1]["reused"].get<bool>());
   fs::remove_all(p.folder);
 }
 
