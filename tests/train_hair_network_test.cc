@@ -51,10 +51,10 @@ void WriteSplit(const fs::path& folder, const std::string& kind, int first, int 
   }
 }
 
+bool TorchMissing() { return RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0; }
+
 TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
-  if (RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0) {
-    GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
-  }
+  if (TorchMissing()) GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
   const fs::path root = fs::temp_directory_path() / ("hair_train_" + std::to_string(::getpid()));
   fs::remove_all(root);
   WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
@@ -100,9 +100,7 @@ TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
 // Rendered crops (hairrecon render-set train --crops) train beside the photos; every 5th scene
 // by name validates on its own line.
 TEST(TrainHairNetwork, RenderedCropsTrainBesideThePhotosAndEveryFifthSceneValidates) {
-  if (RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0) {
-    GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
-  }
+  if (TorchMissing()) GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
   const fs::path root = fs::temp_directory_path() / ("hair_train_rendered_" + std::to_string(::getpid()));
   fs::remove_all(root);
   WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
