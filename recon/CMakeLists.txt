@@ -61,7 +61,7 @@ if(HAIR_BUILD_TESTS)
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
                  c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc d_hair_strands/hair_silhouette_test.cc
                  report/run_report_test.cc)
-  target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
+  target_link_libraries(hair_recon_tests PRIVATE hair_recon hair_indexer hair_measures GTest::gtest_main OpenVDB::openvdb opencv_imgproc opencv_imgcodecs SQLite::SQLite3)
   target_compile_definitions(hair_recon_tests PRIVATE HAIR_SHARED_DATA_DIR="${HAIR_SHARED_DATA_DIR}")
   gtest_discover_tests(hair_recon_tests DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()

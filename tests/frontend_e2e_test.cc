@@ -140,6 +140,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const HairAccuracy h = MeasureHair(scene, out, 2);
   std::printf("hair mask IoU %.3f; orientation %.1f deg; query precision %.3f; true style rank %d; Table 1 IoU %.3f; F1 at 4 mm %.3f\n", h.mask_iou_mean,
               h.orientation_mean_deg, h.query_precision, h.true_style_rank, h.table1_iou_mean, h.strands.empty() ? 0.0 : h.strands.back().f1);
+  for (const HairAccuracy::StepScore& step : h.steps)
+    std::printf("  %-9s Table 1 IoU %.3f, behind the run's head %.3f, F1 at 4 mm %.3f\n", step.step.c_str(), step.table1_iou_mean,
+                step.table1_behind_head_iou_mean, step.strands.empty() ? 0.0 : step.strands.back().f1);
   // Bounds under what this small, sparse scene (1,500 strands, 480 x 360) measures over the 10
   // seeds (with the graph cut: hair mask IoU 0.495 to 0.521, Table 1 IoU 0.602 to 0.606,
   // orientation error 30.6 to 30.8 degrees, the true style first of 40 in all 10; with the
@@ -177,11 +180,12 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_LT(after[10], 0.01);
   EXPECT_GE(closer, 14);
   for (const char* name : {"retrieved.hair", "retrieved.ply", "rough_mesh.ply", "registered_mesh.ply", "corrected_mesh.ply"}) EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
-  ASSERT_EQ(h.steps.size(), 6u);
+  ASSERT_EQ(h.steps.size(), 7u);
   EXPECT_EQ(h.steps[0].step, "retrieved");
   EXPECT_EQ(h.steps[1].step, "global");
   EXPECT_EQ(h.steps[4].step, "local");
-  EXPECT_EQ(h.steps[5].step, "output");
+  EXPECT_EQ(h.steps[5].step, "regrown");
+  EXPECT_EQ(h.steps[6].step, "output");
   EXPECT_GT(h.steps[1].table1_iou_mean, h.steps[0].table1_iou_mean - 0.03);
   // The local deformation and the regrowth from the scalp (issue 18, steps 5 and 6). Measured on
   // this scene, where the output style is the true one undeformed: the field 67 x 91 x 68 voxels
@@ -193,12 +197,19 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_GT(h.steps[5].table1_iou_mean, h.steps[3].table1_iou_mean - 0.02);
   EXPECT_GT(h.steps[5].strands.back().f1, 0.8 * h.steps[3].strands.back().f1);
   EXPECT_EQ(h.steps[5].inside_head_fraction, 0.0);
+  EXPECT_EQ(h.steps[6].inside_head_fraction, 0.0);
   const json& regrown = run["hair"]["regrowth"]["regrown"];
   EXPECT_EQ(regrown["vertices_inside_head"].get<int>(), 0);
   EXPECT_GT(regrown["strands"].get<int>(), 3000);
+  // The regrown strands trimmed to the person masks: measured 208 of 9,371 strands shortened,
+  // none removed, the head-hidden IoU 0.733 -> 0.734. The bounds: none is lost but those
+  // removed, none grows, and the trimming takes nothing the frames see as hair.
+  const json& trimmed = run["hair"]["regrowth"]["trimmed"];
   const HairModel output_hair = ReadHairModel(fs::path(out) / "hair.hair");
-  EXPECT_EQ(output_hair.num_strands(), regrown["strands"].get<std::size_t>());
+  EXPECT_EQ(output_hair.num_strands(), regrown["strands"].get<std::size_t>() - trimmed["removed"].get<std::size_t>());
   EXPECT_EQ(output_hair.strand_offsets[1], 50u);
+  EXPECT_LE(trimmed["mean_length_m"]["after"].get<double>(), trimmed["mean_length_m"]["before"].get<double>());
+  EXPECT_GT(h.steps[6].table1_behind_head_iou_mean, h.steps[5].table1_behind_head_iou_mean - 0.01);
   EXPECT_TRUE(fs::exists(fs::path(out) / "orientation_field.vdb"));
   EXPECT_LT(run["hair"]["regrowth"]["field"]["relative_residual"].get<double>(), 1e-4);
   // The output style goes on deformed or as retrieved by which of the two agrees better with the
@@ -211,13 +222,24 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const json& output_style = deformation["ranked"][0];
   EXPECT_DOUBLE_EQ(output_style["ranked_by_m"].get<double>(),
                    output_style["mean_distance_m"][agree_deformed > agree_undeformed ? "corrected" : "retrieved"].get<double>());
-  // Measured on this scene (seed 1): agreement 0.731 deformed against 0.730 undeformed (9
-  // frames), so the output is the deformed style; Table 1 with the run's head hiding the lines
-  // behind it 0.721 retrieved, 0.738 output (the true strands 0.902 with the true cameras). The
-  // bounds hold the judge to seeing the hair where the masks put it and the output to not losing
-  // the outline retrieval had.
+  // The output is retrieval's best unless the masks preferred another and still did once both
+  // were regrown (the finisher): then that one, and deformation.json says by how much.
+  if (deformation.contains("preferred_by_masks")) {
+    const json& preferred = deformation["preferred_by_masks"];
+    const bool went_on = preferred["went_on"].get<bool>();
+    EXPECT_EQ(output_style["retrieval_rank"].get<int>(), went_on ? preferred["retrieval_rank"].get<int>() : 1);
+    if (went_on) EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
+  } else {
+    EXPECT_EQ(output_style["retrieval_rank"].get<int>(), 1);
+  }
+  // Measured on this scene (seed 1; 9 frames): the masks prefer retrieval's 5th style deformed
+  // to its first (the true one), and still do regrown and trimmed (0.823 against 0.788), so the
+  // 5th goes on; Table 1 with the run's head hiding the lines behind it 0.721 retrieved, 0.734
+  // output (with retrieval's first deformed, last round: 0.738; the true strands 0.902 with the
+  // true cameras), F1 at 4 mm 0.124 retrieved, 0.116 output (0.117). The bounds hold the judge to
+  // seeing the hair where the masks put it and the output to not losing the outline retrieval had.
   EXPECT_GT(std::max(agree_undeformed, agree_deformed), 0.6);
-  EXPECT_GT(h.steps[5].table1_behind_head_iou_mean, h.steps[0].table1_behind_head_iou_mean - 0.03);
+  EXPECT_GT(h.steps[6].table1_behind_head_iou_mean, h.steps[0].table1_behind_head_iou_mean - 0.03);
   EXPECT_GT(h.truth_table1_behind_head_iou, 0.85);
   EXPECT_GT(h.truth_table1_behind_head_iou, h.truth_table1_iou_true_cameras + 0.1);
   // Hair colour from the frames: every output vertex has one, about a third seen (measured 42,385

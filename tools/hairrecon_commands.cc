@@ -281,7 +281,15 @@ int RunRun(int argc, char** argv) {
   bool deform_by_distance = false;
   app.add_flag("--deform-by-distance", deform_by_distance,
                "Choose between the output style deformed and as retrieved by Eq. 1 against the query strands; default: by the hair masks");
+  app.add_option("--judged-styles", hair_options.deformation.judged_styles,
+                 "How many of the deformed styles (best ranked first) the hair masks judge for the output (1: only retrieval's best)")
+      ->capture_default_str();
+  app.add_option("--judge-margin", hair_options.deformation.switch_standard_errors,
+                 "Another style replaces retrieval's best only where the hair masks prefer it by more than this many standard errors (0: by any margin)")
+      ->capture_default_str();
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
+  bool no_trim = false;
+  app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
   bool no_regrow = false;
   app.add_flag("--no-regrow", no_regrow, "No local deformation: the deformed strands are the output (not regrown from the scalp)");
   app.add_option("--field-resolution", hair_options.field.resolution, "Local deformation: voxels of the orientation field along the hair's longest side")
@@ -326,6 +334,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.choose_by_hair_masks = !deform_by_distance;
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
+  hair_options.trim.enabled = !no_trim;
   hair_options.deformation.rerank = rerank;
   hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {

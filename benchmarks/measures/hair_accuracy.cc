@@ -185,7 +185,8 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   const std::vector<cv::Mat> run_head_depth = fs::exists(run / "head.ply") ? HeadDepths(estimate, ReadTriangleMesh(run / "head.ply")) : std::vector<cv::Mat>();
   for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
            {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
-           {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"output", "hair.hair"}}) {
+           {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"regrown", fs::path("steps") / "regrown.hair"},
+           {"output", "hair.hair"}}) {
     if (!fs::exists(run / file)) continue;
     const HairModel output = ReadHairModel(run / file);
     HairAccuracy::StepScore score;

@@ -10,6 +10,9 @@
 
 #include "base/errors.h"
 #include "formats/example_model.h"
+#include "formats/strand_formats.h"
+#include "index/hair_index.h"
+#include "indexer/index_build.h"
 #include "recon/d_hair_strands/deformable_registration.h"
 #include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
@@ -17,6 +20,7 @@
 #include "recon/d_hair_strands/surface_queries.h"
 #include "recon/d_hair_strands/view_correction.h"
 #include "synth/procedural_head.h"
+#include "synth/synth.h"
 
 namespace hair {
 namespace {
@@ -284,6 +288,7 @@ TEST(HairDeformation, TheCacheGivesBackTheResultItWasWrittenFrom) {
     s.distance_retrieved = 0.01 / 3 + i, s.distance_global = 0.002, s.distance_corrected = 0.0019, s.distance_ranked = 0.0019;
     s.registration_rms_before = 0.02, s.registration_rms_after = 0.006, s.matched_fraction = 0.4, s.invalid_fraction = 0.1 * i;
     s.deformed = i != 1, s.pushed_fraction = 1e-3, s.seconds_registration = 0.5, s.seconds_correction = 0.25, s.seconds_transfer = 0.125;
+    if (i < 2) s.mask_agreement_retrieved = 0.7123456789 - 0.1 * i, s.mask_agreement_deformed = 0.75;  // The third was not judged.
     r.styles.push_back(s);
   }
   const std::filesystem::path folder = std::filesystem::temp_directory_path() / ("deformation_cache_" + std::to_string(::getpid()));
@@ -314,6 +319,12 @@ TEST(HairDeformation, TheCacheGivesBackTheResultItWasWrittenFrom) {
     EXPECT_EQ(back.styles[i].distance_retrieved, r.styles[i].distance_retrieved);  // Exact: doubles round-trip through JSON.
     EXPECT_EQ(back.styles[i].deformed, r.styles[i].deformed);
     EXPECT_EQ(back.styles[i].invalid_fraction, r.styles[i].invalid_fraction);
+    if (i < 2) {
+      EXPECT_EQ(back.styles[i].mask_agreement_retrieved, r.styles[i].mask_agreement_retrieved);
+      EXPECT_EQ(back.styles[i].mask_agreement_deformed, r.styles[i].mask_agreement_deformed);
+    } else {
+      EXPECT_TRUE(std::isnan(back.styles[i].mask_agreement_retrieved) && std::isnan(back.styles[i].mask_agreement_deformed));
+    }
   }
   // No judge: the agreements stay NaN.
   r.chosen_by = "query distance", r.mask_agreement_undeformed = r.mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
@@ -329,6 +340,111 @@ TEST(HairDeformation, TheCacheGivesBackTheResultItWasWrittenFrom) {
   }
   std::filesystem::remove_all(folder);
   EXPECT_THROW(ReadDeformationCache(folder), IoError);
+}
+
+// The masks' judge chooses the output among the first judged_styles, each as retrieved and
+// deformed. A judge that scores a hair by how near its mean point lies to retrieval's third
+// style's picks that style as retrieved (its own strands score 0, the most) where every frame
+// agrees, not where the frames' differences are larger than the styles' (then the first stays);
+// judging only the first two keeps one of them; a judge that cannot tell them apart keeps
+// retrieval's best, as retrieved (deformed only where that agrees strictly better).
+TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("hair_deformation_choice_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  SynthOptions synth;
+  synth.count = 4, synth.strands = 300, synth.vertices = 12, synth.output = root / "db";
+  SynthesizeDatabase(synth);
+  IndexBuildOptions build;
+  build.database = root / "db", build.output = root / "index";
+  BuildIndex(build);
+  const HairIndex index(root / "index");
+  ASSERT_EQ(index.size(), 4u);
+  VideoRetrievalResult retrieval;
+  for (std::size_t i = 0; i < 4; ++i) {
+    RankedStyle r;
+    r.index = i, r.style_id = index.style(i).style_id, r.source_path = index.style(i).source_path;
+    retrieval.retrieval.ranked.push_back(r);
+  }
+  const HairModel retrieved = ReadHairModel(root / "db" / index.style(0).source_path);
+  const HairModel target = ReadHairModel(root / "db" / index.style(2).source_path);
+  auto mean_point = [](const HairModel& m) {
+    Vec3 sum{};
+    for (std::size_t v = 0; v < m.num_points(); ++v)
+      for (std::size_t k = 0; k < 3; ++k) sum[k] += m.points[3 * v + k];
+    for (double& x : sum) x /= double(m.num_points());
+    return sum;
+  };
+  const Vec3 aim = mean_point(target);
+  // Four frames that each score the hair by that distance, weighted by `weights` (mean 1).
+  auto judge_near_the_third = [&](std::vector<double> weights) {
+    return HairMaskJudge([&, weights](const HairModel& m) {
+      const Vec3 d = mean_point(m) - aim;
+      std::vector<double> frames;
+      for (double w : weights) frames.push_back(-w * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+      return frames;
+    });
+  };
+  const HairMaskJudge near_the_third = judge_near_the_third({1, 1, 1, 1});
+  const TriangleMesh hull = index.ReadRoughMesh(1);  // X_h: the second style's outline.
+  const std::array<double, 4> everywhere{-4, -4, 4, 4};  // Every azimuth confident.
+  HairDeformationOptions options;
+  options.styles = 4, options.judged_styles = 4;
+  const HairDeformationResult all = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third);
+  EXPECT_EQ(all.chosen_by, "hair masks");
+  ASSERT_EQ(all.styles.size(), 4u);
+  EXPECT_EQ(all.styles[0].retrieval_rank, 3u);
+  EXPECT_FALSE(all.styles[0].deformed);
+  EXPECT_EQ(all.hair.points, target.points);
+  EXPECT_EQ(all.mask_agreement_undeformed, 0.0);
+  EXPECT_LT(all.mask_agreement_deformed, 0.0);
+  const std::size_t rest[] = {1, 2, 4};  // The others keep the ranking's order.
+  for (std::size_t k = 1; k < 4; ++k) {
+    EXPECT_EQ(all.styles[k].retrieval_rank, rest[k - 1]);
+    EXPECT_FALSE(std::isnan(all.styles[k].mask_agreement_retrieved) || std::isnan(all.styles[k].mask_agreement_deformed)) << k;
+    EXPECT_LT(std::max(all.styles[k].mask_agreement_retrieved, all.styles[k].mask_agreement_deformed), 0.0) << k;
+  }
+
+  EXPECT_EQ(all.preferred_rank, 0u);  // No finisher: nothing was judged again.
+  // Finished (regrown) before they are judged again: a finisher that keeps the hair as it is
+  // changes nothing; one that makes every style the first one's strands leaves the third no win.
+  const HairDeformationResult kept = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third,
+                                                           [](const HairModel& hair, const HairModel&, const Vec3&) { return hair; });
+  EXPECT_EQ(kept.styles[0].retrieval_rank, 3u);
+  EXPECT_EQ(kept.preferred_rank, 3u);
+  EXPECT_EQ(kept.finished_agreement_preferred, 0.0);
+  EXPECT_LT(kept.finished_agreement_first, 0.0);
+  const HairDeformationResult undone = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
+                                                             near_the_third, [&](const HairModel&, const HairModel&, const Vec3&) { return retrieved; });
+  EXPECT_EQ(undone.styles[0].retrieval_rank, 1u);
+  EXPECT_EQ(undone.preferred_rank, 3u);
+  EXPECT_EQ(undone.finished_agreement_preferred, undone.finished_agreement_first);
+  EXPECT_EQ(undone.hair_undeformed.points, retrieved.points);
+
+  options.judged_styles = 2;
+  const HairDeformationResult two = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third);
+  ASSERT_LE(two.styles[0].retrieval_rank, 2u);
+  const DeformedStyle& other = two.styles[1];
+  EXPECT_EQ(other.retrieval_rank, 3 - two.styles[0].retrieval_rank);
+  EXPECT_GE(std::max(two.mask_agreement_undeformed, two.mask_agreement_deformed), std::max(other.mask_agreement_retrieved, other.mask_agreement_deformed));
+  EXPECT_TRUE(std::isnan(two.styles[2].mask_agreement_retrieved) && std::isnan(two.styles[3].mask_agreement_deformed));
+
+  // Frames that disagree by more than the styles differ: the first stays, unless any win counts.
+  options.judged_styles = 4;
+  const HairMaskJudge noisy = judge_near_the_third({3, -1, 3, -1});
+  EXPECT_EQ(DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, noisy).styles[0].retrieval_rank, 1u);
+  options.switch_standard_errors = 0;
+  EXPECT_EQ(DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, noisy).styles[0].retrieval_rank, 3u);
+  const HairDeformationResult tie = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
+                                                          [](const HairModel&) { return std::vector<double>{0.5, 0.25}; });
+  EXPECT_EQ(tie.styles[0].retrieval_rank, 1u);
+  EXPECT_FALSE(tie.styles[0].deformed);
+  EXPECT_EQ(tie.hair.points, retrieved.points);
+  options.judged_styles = 0;
+  EXPECT_THROW(options.Check(), ValueError);
+  options.judged_styles = 1, options.switch_standard_errors = -1;
+  EXPECT_THROW(options.Check(), ValueError);
+  fs::remove_all(root);
 }
 
 TEST(HairDeformationOptions, TheDefaultHeadWidthIsTheGenericHeads) {

@@ -33,6 +33,8 @@ void HairDeformationOptions::Check() const {
   if (!(head_clearance < 0.05)) throw ValueError("deformation: the head clearance must be below 0.05 metres");
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
   if (judge_every_frames < 1) throw ValueError("deformation: the judge's frame step must be at least 1");
+  if (judged_styles < 1) throw ValueError("deformation: the hair masks must judge at least 1 style");
+  if (!(switch_standard_errors >= 0 && switch_standard_errors < 100)) throw ValueError("deformation: the standard errors a style must win by must be in [0, 100)");
 }
 
 json HairDeformationOptions::ToJson() const {
@@ -50,6 +52,8 @@ json HairDeformationOptions::ToJson() const {
           {"keep_undeformed", keep_undeformed},
           {"choose_by_hair_masks", choose_by_hair_masks},
           {"judge_every_frames", judge_every_frames},
+          {"judged_styles", judged_styles},
+          {"switch_standard_errors", switch_standard_errors},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
 }
@@ -63,6 +67,27 @@ struct StyleDeformation {
   TriangleMesh rough, registered, corrected;
   std::vector<AffineMap> global, corrected_transforms;
 };
+
+double Mean(const std::vector<double>& values) {
+  double sum = 0;
+  for (double v : values) sum += v;
+  return values.empty() ? 0 : sum / double(values.size());
+}
+
+// Whether `a` is higher than `b` by more than `standard_errors` standard errors of their paired
+// differences (per frame); with one frame, whether it is higher at all.
+bool BeatsBy(const std::vector<double>& a, const std::vector<double>& b, double standard_errors) {
+  const std::size_t n = a.size();
+  if (n == 0) return false;
+  double mean = 0;
+  for (std::size_t i = 0; i < n; ++i) mean += a[i] - b[i];
+  mean /= double(n);
+  if (n == 1) return mean > 0;
+  double variance = 0;
+  for (std::size_t i = 0; i < n; ++i) variance += (a[i] - b[i] - mean) * (a[i] - b[i] - mean);
+  variance /= double(n - 1);
+  return mean > 0 && mean > standard_errors * std::sqrt(variance / double(n));
+}
 
 void Translate(TriangleMesh& mesh, const Vec3& by) {
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) mesh.vertices[i] += float(by[i % 3]);
@@ -100,7 +125,7 @@ std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, 
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head,
-                                            const ProgressCallback& progress, const HairMaskJudge& judge) {
+                                            const ProgressCallback& progress, const HairMaskJudge& judge, const HairFinisher& finish) {
   options.Check();
   const Stopwatch clock;
   const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
@@ -115,6 +140,10 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     return MeanCompatibleDistance(query_points, grid, float(options.point_cap));
   };
 
+  // The masks' judge, where it chooses, comes after the deformation in the progress.
+  const bool judging = judge && options.keep_undeformed && options.choose_by_hair_masks;
+  const std::size_t judged = judging ? std::min<std::size_t>(std::size_t(options.judged_styles), count) : 0;
+  const std::size_t total = count + judged;
   std::vector<StyleDeformation> deformed(count);
   std::atomic<std::size_t> done{0};
   std::atomic<bool> stop{false};
@@ -196,7 +225,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     const std::size_t finished = ++done;
     if (progress) {
       const std::lock_guard<std::mutex> lock(progress_mutex);
-      if (!progress(finished, count)) stop = true;
+      if (!progress(finished, total)) stop = true;
     }
   });
   if (stop) throw ValueError("deformation: stopped before every style was deformed");
@@ -210,9 +239,6 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       return deformed[a].measures.distance_ranked < deformed[b].measures.distance_ranked;
     });
   }
-  HairDeformationResult out;
-  for (std::size_t k : order) out.styles.push_back(deformed[k].measures);
-
   auto strands_of = [&](const StyleDeformation& d) {
     HairModel model = ReadHairModel(database / d.measures.source_path);
     Translate(model, d.shift);
@@ -223,22 +249,77 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     if (head && options.head_clearance >= 0) PushOutOfHead(out.points, *head, options.head_clearance);
     return out;
   };
+  // The undeformed strands of the style ranked k-th (retrieval's best is given, not read again).
+  auto undeformed_of = [&](std::size_t k) { return order[k] == 0 ? retrieved : strands_of(deformed[order[k]]); };
+
+  // 5. With the masks' judge: the first `judged` styles, each as retrieved and deformed, drawn
+  // into the frames. The first goes on unless another agrees better by more than the per-frame
+  // noise (switch_standard_errors); each style as retrieved or deformed by which agrees better
+  // (deformed only where strictly better).
+  std::size_t chosen = 0, preferred_rank = 0;
+  double finished_preferred = std::numeric_limits<double>::quiet_NaN(), finished_first = std::numeric_limits<double>::quiet_NaN();
+  bool use_deformed = deformed[order[0]].measures.deformed;
+  if (judging) {
+    std::vector<std::vector<double>> agreements(judged);  // Per style, the better version's per-frame agreement.
+    std::atomic<std::size_t> judged_done{0};
+    tbb::parallel_for(std::size_t(0), judged, [&](std::size_t k) {
+      if (stop) return;
+      StyleDeformation& d = deformed[order[k]];
+      const HairModel undeformed = undeformed_of(k);
+      const std::vector<double> as_retrieved = judge(undeformed), as_deformed = judge(transferred(d, d.corrected_transforms, undeformed));
+      d.measures.mask_agreement_retrieved = Mean(as_retrieved);
+      d.measures.mask_agreement_deformed = Mean(as_deformed);
+      agreements[k] = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved ? as_deformed : as_retrieved;
+      const std::size_t finished = count + ++judged_done;
+      if (progress) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!progress(finished, total)) stop = true;
+      }
+    });
+    if (stop) throw ValueError("deformation: stopped before the hair masks had judged every style");
+    double best_agreement = Mean(agreements[0]);
+    for (std::size_t k = 1; k < judged; ++k) {
+      if (agreements[k].size() != agreements[0].size()) throw ValueError("deformation: the hair masks' judge gave a different number of frames for another style");
+      const double agreement = Mean(agreements[k]);
+      if (agreement > best_agreement && BeatsBy(agreements[k], agreements[0], options.switch_standard_errors)) best_agreement = agreement, chosen = k;
+    }
+    if (chosen != 0 && finish) {
+      // Both finished as they would go on, and judged again: the other style must still win.
+      preferred_rank = deformed[order[chosen]].measures.retrieval_rank;
+      std::vector<double> finished[2];
+      const std::size_t candidates[2] = {0, chosen};
+      tbb::parallel_for(0, 2, [&](int i) {
+        const StyleDeformation& d = deformed[order[candidates[i]]];
+        const HairModel undeformed = undeformed_of(candidates[i]);
+        const bool as_deformed = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved;
+        finished[i] = judge(finish(as_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed, undeformed, d.shift));
+      });
+      finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
+      if (!(finished_preferred > finished_first && BeatsBy(finished[1], finished[0], options.switch_standard_errors))) chosen = 0;
+    }
+    DeformedStyle& m = deformed[order[chosen]].measures;
+    use_deformed = m.mask_agreement_deformed > m.mask_agreement_retrieved;
+    m.deformed = use_deformed;
+    m.distance_ranked = use_deformed ? m.distance_corrected : m.distance_retrieved;
+    std::rotate(order.begin(), order.begin() + std::ptrdiff_t(chosen), order.begin() + std::ptrdiff_t(chosen) + 1);
+  }
+  HairDeformationResult out;
+  for (std::size_t k : order) out.styles.push_back(deformed[k].measures);
+
   const StyleDeformation& first = deformed[0];
   out.retrieved = retrieved;
   out.retrieved_global = transferred(first, first.global, out.retrieved);
   out.retrieved_corrected = transferred(first, first.corrected_transforms, out.retrieved);
   const StyleDeformation& best = deformed[order[0]];
-  out.hair_undeformed = order[0] == 0 ? out.retrieved : strands_of(best);
+  out.hair_undeformed = undeformed_of(0);
   out.hair_shift = best.shift;
-  bool use_deformed = best.measures.deformed;
   HairModel deformed_hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, out.hair_undeformed);
-  if (judge && options.keep_undeformed && options.choose_by_hair_masks) {
+  out.preferred_rank = preferred_rank;
+  out.finished_agreement_preferred = finished_preferred, out.finished_agreement_first = finished_first;
+  if (judging) {
     out.chosen_by = "hair masks";
-    out.mask_agreement_undeformed = judge(out.hair_undeformed);
-    out.mask_agreement_deformed = judge(deformed_hair);
-    use_deformed = out.mask_agreement_deformed > out.mask_agreement_undeformed;
-    out.styles[0].deformed = use_deformed;
-    out.styles[0].distance_ranked = use_deformed ? out.styles[0].distance_corrected : out.styles[0].distance_retrieved;
+    out.mask_agreement_undeformed = best.measures.mask_agreement_retrieved;
+    out.mask_agreement_deformed = best.measures.mask_agreement_deformed;
   }
   out.hair = use_deformed ? std::move(deformed_hair) : out.hair_undeformed;
   out.rough = best.rough;
@@ -250,7 +331,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
 
 namespace {
 
-constexpr int kCacheVersion = 1;
+constexpr int kCacheVersion = 2;  // 2: each judged style's mask agreements.
 // The strands of a result and their files in the cache.
 constexpr std::pair<HairModel HairDeformationResult::*, const char*> kCachedStrands[] = {
     {&HairDeformationResult::hair, "hair.hair"},
@@ -260,11 +341,15 @@ constexpr std::pair<HairModel HairDeformationResult::*, const char*> kCachedStra
     {&HairDeformationResult::retrieved_corrected, "retrieved_corrected.hair"}};
 
 json StyleJson(const DeformedStyle& s) {
-  return {{"retrieval_rank", s.retrieval_rank}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_retrieved", s.distance_retrieved},
+  json j = {{"retrieval_rank", s.retrieval_rank}, {"style_id", s.style_id}, {"source", s.source_path}, {"distance_retrieved", s.distance_retrieved},
           {"distance_global", s.distance_global}, {"distance_corrected", s.distance_corrected}, {"registration_rms_before", s.registration_rms_before},
           {"registration_rms_after", s.registration_rms_after}, {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction},
           {"deformed", s.deformed}, {"distance_ranked", s.distance_ranked}, {"seconds_registration", s.seconds_registration},
           {"seconds_correction", s.seconds_correction}, {"seconds_transfer", s.seconds_transfer}, {"pushed_fraction", s.pushed_fraction}};
+  // NaN (not judged) is not JSON: the agreements are written only where they were measured.
+  if (!std::isnan(s.mask_agreement_retrieved)) j["mask_agreement_retrieved"] = s.mask_agreement_retrieved;
+  if (!std::isnan(s.mask_agreement_deformed)) j["mask_agreement_deformed"] = s.mask_agreement_deformed;
+  return j;
 }
 
 DeformedStyle StyleFromJson(const json& j) {
@@ -278,6 +363,8 @@ DeformedStyle StyleFromJson(const json& j) {
   s.deformed = j.at("deformed").get<bool>(), s.distance_ranked = j.at("distance_ranked").get<double>();
   s.seconds_registration = j.at("seconds_registration").get<double>(), s.seconds_correction = j.at("seconds_correction").get<double>();
   s.seconds_transfer = j.at("seconds_transfer").get<double>(), s.pushed_fraction = j.at("pushed_fraction").get<double>();
+  if (j.contains("mask_agreement_retrieved")) s.mask_agreement_retrieved = j["mask_agreement_retrieved"].get<double>();
+  if (j.contains("mask_agreement_deformed")) s.mask_agreement_deformed = j["mask_agreement_deformed"].get<double>();
   return s;
 }
 
@@ -301,6 +388,8 @@ void WriteDeformationCache(const HairDeformationResult& r, const fs::path& folde
   // NaN (no judge) is not JSON: the agreements are written only where they were measured.
   if (!std::isnan(r.mask_agreement_undeformed)) out["mask_agreement_undeformed"] = r.mask_agreement_undeformed;
   if (!std::isnan(r.mask_agreement_deformed)) out["mask_agreement_deformed"] = r.mask_agreement_deformed;
+  if (r.preferred_rank > 0)
+    out["preferred"] = {{"rank", r.preferred_rank}, {"finished_agreement", r.finished_agreement_preferred}, {"finished_agreement_first", r.finished_agreement_first}};
   WriteJsonFile(folder / "result.json", out, 1);  // Last: the folder is whole once it is there.
 }
 
@@ -317,6 +406,11 @@ HairDeformationResult ReadDeformationCache(const fs::path& folder) {
     r.seconds = in.at("seconds").get<double>();
     if (in.contains("mask_agreement_undeformed")) r.mask_agreement_undeformed = in["mask_agreement_undeformed"].get<double>();
     if (in.contains("mask_agreement_deformed")) r.mask_agreement_deformed = in["mask_agreement_deformed"].get<double>();
+    if (in.contains("preferred")) {
+      const json& p = in["preferred"];
+      r.preferred_rank = p.at("rank").get<std::size_t>();
+      r.finished_agreement_preferred = p.at("finished_agreement").get<double>(), r.finished_agreement_first = p.at("finished_agreement_first").get<double>();
+    }
     const std::vector<std::string> strands = in.at("strands").get<std::vector<std::string>>();
     for (const auto& [member, name] : kCachedStrands) {
       if (std::find(strands.begin(), strands.end(), name) != strands.end()) r.*member = ReadHairModel(folder / name);

@@ -10,8 +10,10 @@
 // transferred in full: the output hair. X_h is only as good as the hair masks
 // (on the CI scene their IoU is 0.51 and X_h is narrower than the hair), so a deformation can
 // take a style away from the query strands; with `keep_undeformed` each style also competes
-// undeformed. The output style goes on deformed where that agrees better with the hair masks
-// (its lines in front of the head, `choose_by_hair_masks` with a judge), or by Eq. 1 without one.
+// undeformed. With a judge (`choose_by_hair_masks`), the hair masks choose the output: the first
+// `judged_styles` of the ranking, each deformed and as retrieved, are drawn into the frames (their
+// lines in front of the head) and the one that agrees best with the masks goes on; by Eq. 1
+// without one.
 #pragma once
 
 #include <cstdint>
@@ -79,6 +81,17 @@ struct HairDeformationOptions {
   bool choose_by_hair_masks = true;
   /// The judge looks at every n-th registered frame the hair masks were used in (4: 20 of 80).
   int judge_every_frames = 4;
+  /// With choose_by_hair_masks: how many of the ranked styles (best first) the masks judge, each
+  /// deformed and as retrieved (each style's better one of the two competes; deformed only where
+  /// that agrees strictly better). 1: only the first style, deformed or not.
+  int judged_styles = 20;
+  /// A lower-ranked style replaces the first only where its agreement beats the first's by more
+  /// than this many standard errors of their per-frame differences (paired over the judged
+  /// frames); of those that do, the one that agrees best goes on. The agreements of the top styles
+  /// differ by a hundredth or two, about one frame's noise, and a style the masks prefer by that
+  /// little is as often worse as better (benchmarks/RESULTS.md, "The masks choose among the 20").
+  /// 0: the one that agrees best, however little.
+  double switch_standard_errors = 2;
 
   void Check() const;
   nlohmann::json ToJson() const;
@@ -102,6 +115,9 @@ struct DeformedStyle {
   double seconds_registration = 0, seconds_correction = 0, seconds_transfer = 0;
   /// Of the style's strand samples after the strand transfer, the fraction pushed out of the head.
   double pushed_fraction = 0;
+  /// The judge's agreement with the run's hair masks, as retrieved and deformed (NaN where the
+  /// masks did not judge this style).
+  double mask_agreement_retrieved = std::numeric_limits<double>::quiet_NaN(), mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct HairDeformationResult {
@@ -116,28 +132,44 @@ struct HairDeformationResult {
   Vec3 hair_shift{};
   /// Retrieval's best style, undeformed, globally deformed, and view-corrected (the steps).
   HairModel retrieved, retrieved_global, retrieved_corrected;
-  /// What chose between the output style deformed and as retrieved ("query distance" or "hair
-  /// masks"), and with the masks, the judge's agreement for each (NaN otherwise).
+  /// What chose the output style and whether it goes on deformed ("query distance" or "hair
+  /// masks"), and with the masks, the judge's agreement for the output style as retrieved and
+  /// deformed (NaN otherwise; every judged style's are in `styles`).
   std::string chosen_by = "query distance";
   double mask_agreement_undeformed = std::numeric_limits<double>::quiet_NaN(), mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
+  /// Where the masks preferred another style to the first and a finisher was given: the rank
+  /// (retrieval's, 1-based) of the style they preferred, the agreement of it and of the first as
+  /// finished, and whether it went on (0 and NaN where no other style was preferred).
+  std::size_t preferred_rank = 0;
+  double finished_agreement_preferred = std::numeric_limits<double>::quiet_NaN(), finished_agreement_first = std::numeric_limits<double>::quiet_NaN();
   double seconds = 0;
 };
 
-/// How well a hair in the head frame agrees with the run's hair masks (higher is better):
-/// HairMaskAgreement with the run's cameras and head.
-using HairMaskJudge = std::function<double(const HairModel&)>;
+/// How well a hair in the head frame agrees with the run's hair masks, per judged frame (higher
+/// is better; the same frames, in the same order, on every call): HairMaskAgreements with the
+/// run's cameras and head. Called from several threads at once.
+using HairMaskJudge = std::function<std::vector<double>(const HairModel&)>;
+
+/// The output hair as part D finishes a deformed style (its strands `deformed` in the head
+/// frame, the same `undeformed`, and the shift that placed it): the regrowth from the scalp and
+/// the trimming to the masks. Called from several threads at once.
+using HairFinisher = std::function<HairModel(const HairModel& deformed, const HairModel& undeformed, const Vec3& shift)>;
 
 /// Deforms `retrieval`'s top styles of `index` (style files under `database`) towards
 /// `hair_hull` (X_h, with faces) and ranks them again against `query` (the head frame's query
 /// strands). `confident_ranges`: part A's [R1, R2, R3, R4] (HeadAlignment). `retrieved`:
 /// retrieval's best style, already placed in the head frame (its file is not read again). `head` (may be
-/// null): the head the deformed strands must stay out of. `judge` (may be empty): chooses between
-/// the output style deformed and undeformed (options.choose_by_hair_masks). Deterministic.
+/// null): the head the deformed strands must stay out of. `judge` (may be empty): chooses the
+/// output style among the first options.judged_styles, deformed or undeformed
+/// (options.choose_by_hair_masks); the chosen style is styles[0]. `finish` (may be empty): where
+/// the masks prefer another style to the first, both are finished and judged again, and the other
+/// goes on only where it still wins by the margin (what the masks see of the deformed strands is
+/// not what the regrowth makes of them). Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head = nullptr,
-                                            const ProgressCallback& progress = {}, const HairMaskJudge& judge = {});
+                                            const ProgressCallback& progress = {}, const HairMaskJudge& judge = {}, const HairFinisher& finish = {});
 
 /// The whole result in `folder` (created; every file written atomically), so that a rerun whose
 /// inputs did not change reads it back instead of deforming again: result.json (the ranked styles,

@@ -1,12 +1,16 @@
 #include "recon/d_hair_strands/hair_silhouette.h"
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
 
 #include "base/errors.h"
+#include "base/timer.h"
 #include "recon/a_head_shape/depth_maps.h"
 #include "recon/a_head_shape/person_mask.h"
 
@@ -52,17 +56,143 @@ std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head) 
   return depths;
 }
 
-double HairMaskAgreement(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
-                         const std::vector<std::size_t>& cameras) {
+std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
+                                       const std::vector<std::size_t>& cameras) {
   if (masks.size() != rig.frames.size() || (!head_depths.empty() && head_depths.size() != rig.frames.size()))
     throw ValueError("hair mask agreement: one mask (and one head depth, if any) per camera is needed");
-  double sum = 0;
+  std::vector<double> agreements;
   for (std::size_t c : cameras) {
     const cv::Mat& m = masks.at(c);
     const cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
-    sum += MaskIoU(DrawStrandLines(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]), hair);
+    agreements.push_back(MaskIoU(DrawStrandLines(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]), hair));
   }
-  return cameras.empty() ? 0 : sum / double(cameras.size());
+  return agreements;
+}
+
+double HairMaskAgreement(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
+                         const std::vector<std::size_t>& cameras) {
+  const std::vector<double> agreements = HairMaskAgreements(model, rig, masks, head_depths, cameras);
+  double sum = 0;
+  for (double a : agreements) sum += a;
+  return agreements.empty() ? 0 : sum / double(agreements.size());
+}
+
+void StrandTrimOptions::Check() const {
+  if (!(off_fraction > 0 && off_fraction <= 1)) throw ValueError("trimming: the fraction of frames that put a vertex off the hair must be in (0, 1]");
+  if (tolerance_pixels < 0 || tolerance_pixels > 100) throw ValueError("trimming: the masks' tolerance must be in [0, 100] pixels");
+  if (!(min_length >= 0 && min_length < 1)) throw ValueError("trimming: the shortest strand kept must be in [0, 1) metres");
+}
+
+nlohmann::json StrandTrimOptions::ToJson() const {
+  return {{"enabled", enabled}, {"off_fraction", off_fraction}, {"tolerance_pixels", tolerance_pixels}, {"min_length_m", min_length}};
+}
+
+namespace {
+
+double Distance(const float* a, const float* b) {
+  return std::sqrt(double(a[0] - b[0]) * (a[0] - b[0]) + double(a[1] - b[1]) * (a[1] - b[1]) + double(a[2] - b[2]) * (a[2] - b[2]));
+}
+
+}  // namespace
+
+HairModel TrimStrandsToMasks(const HairModel& hair, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
+                                 const std::vector<std::size_t>& cameras, const StrandTrimOptions& options, StrandTrimReport* report) {
+  options.Check();
+  const Stopwatch clock;
+  if (masks.size() != rig.frames.size() || (!head_depths.empty() && head_depths.size() != rig.frames.size()))
+    throw ValueError("trimming: one mask (and one head depth, if any) per camera is needed");
+  // Each camera's hair, grown by the tolerance.
+  std::vector<cv::Mat> hair_masks(rig.frames.size());
+  const cv::Mat grow = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * options.tolerance_pixels + 1, 2 * options.tolerance_pixels + 1));
+  for (std::size_t c : cameras) {
+    const cv::Mat& m = masks.at(c);
+    const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
+    if (m.rows != in.height || m.cols != in.width) throw ValueError("trimming: camera " + std::to_string(c) + "'s mask is not of its frame's size");
+    cv::Mat binary = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    if (options.tolerance_pixels > 0) cv::dilate(binary, binary, grow);
+    hair_masks[c] = binary;
+  }
+  const std::size_t strands = hair.num_strands();
+  // Per strand: how many of its vertices it keeps (0: removed).
+  std::vector<std::uint32_t> keep(strands, 0);
+  tbb::parallel_for(std::size_t(0), strands, [&](std::size_t s) {
+    const std::uint32_t begin = hair.strand_begin(s), size = hair.strand_size(s);
+    std::uint32_t kept = 1;  // The root stays: it is where the scalp is, seen or not.
+    for (std::uint32_t i = 1; i < size; ++i) {
+      const float* p = hair.point(begin + i);
+      int seen = 0, off = 0;
+      for (std::size_t c : cameras) {
+        const auto q = rig.Project(c, {p[0], p[1], p[2]});
+        if (q[2] <= 0) continue;
+        const int x = int(std::lround(q[0])), y = int(std::lround(q[1]));
+        const cv::Mat& m = hair_masks[c];
+        if (x < 0 || y < 0 || x >= m.cols || y >= m.rows) continue;
+        if (!head_depths.empty() && !head_depths[c].empty()) {
+          const float head = head_depths[c].at<float>(y, x);
+          if (head > 0 && q[2] >= head) continue;  // Behind the head: this frame cannot tell.
+        }
+        ++seen;
+        off += m.at<std::uint8_t>(y, x) == 0;
+      }
+      if (seen == 0 || double(off) < options.off_fraction * double(seen)) kept = i + 1;
+    }
+    double length = 0;
+    for (std::uint32_t i = 1; i < kept; ++i) length += Distance(hair.point(begin + i - 1), hair.point(begin + i));
+    keep[s] = kept >= 2 && length >= options.min_length ? kept : 0;
+  });
+
+  HairModel out;
+  out.defaults = hair.defaults;
+  StrandTrimReport local;
+  local.strands = strands;
+  double before = 0, after = 0;
+  // The per-vertex attributes that travel with the points.
+  const std::pair<const std::vector<float>*, std::vector<float>*> attributes[] = {
+      {&hair.colors, &out.colors}, {&hair.thickness, &out.thickness}, {&hair.transparency, &out.transparency}};
+  const int widths[] = {3, 1, 1};
+  for (std::size_t s = 0; s < strands; ++s) {
+    const std::uint32_t begin = hair.strand_begin(s), size = hair.strand_size(s);
+    std::vector<double> at(size, 0.0);  // Arc length at each vertex.
+    for (std::uint32_t i = 1; i < size; ++i) at[i] = at[i - 1] + Distance(hair.point(begin + i - 1), hair.point(begin + i));
+    if (size > 0) before += at.back();
+    const std::uint32_t kept = keep[s];
+    if (kept == 0) {
+      ++local.removed;
+      continue;
+    }
+    after += at[kept - 1];
+    if (kept == size) {  // Not trimmed: the strand as it was, vertex for vertex.
+      out.points.insert(out.points.end(), hair.point(begin), hair.point(begin) + 3 * std::size_t(size));
+      for (int j = 0; j < 3; ++j) {
+        const std::vector<float>& in = *attributes[j].first;
+        const std::size_t w = std::size_t(widths[j]);
+        if (!in.empty()) attributes[j].second->insert(attributes[j].second->end(), in.begin() + std::ptrdiff_t(w * begin), in.begin() + std::ptrdiff_t(w * (begin + size)));
+      }
+    } else {
+      ++local.trimmed;
+      // `size` vertices evenly along the first `kept`: vertex k at arc length at[kept - 1] * k / (size - 1).
+      std::uint32_t segment = 0;
+      for (std::uint32_t k = 0; k < size; ++k) {
+        const double target = at[kept - 1] * double(k) / double(size - 1);
+        while (segment + 2 < kept && at[segment + 1] < target) ++segment;
+        const double span = at[segment + 1] - at[segment];
+        const double t = span > 0 ? std::clamp((target - at[segment]) / span, 0.0, 1.0) : 0.0;
+        const std::size_t a = begin + segment, b = a + 1;
+        for (std::size_t d = 0; d < 3; ++d) out.points.push_back(float(hair.points[3 * a + d] + t * (hair.points[3 * b + d] - hair.points[3 * a + d])));
+        for (int j = 0; j < 3; ++j) {
+          const std::vector<float>& in = *attributes[j].first;
+          const std::size_t w = std::size_t(widths[j]);
+          for (std::size_t d = 0; d < w && !in.empty(); ++d) attributes[j].second->push_back(float(in[w * a + d] + t * (in[w * b + d] - in[w * a + d])));
+        }
+      }
+    }
+    out.strand_offsets.push_back(std::uint32_t(out.num_points()));
+  }
+  local.mean_length_before = strands ? before / double(strands) : 0;
+  local.mean_length_after = strands > local.removed ? after / double(strands - local.removed) : 0;
+  local.seconds = clock.Seconds();
+  if (report) *report = local;
+  return out;
 }
 
 }  // namespace hair

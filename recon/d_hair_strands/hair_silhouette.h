@@ -1,14 +1,17 @@
 // The hair as the frames see it: the strands drawn as lines into a camera, the head hiding what
 // lies behind it (the paper's Table 1 draws the hair "as lines onto the images"; a render of the
 // head and its hair hides the lines behind the head), and how well that agrees with a set of hair
-// masks. The measures score the output against the true masks with it; part D chooses between the
-// deformed and the undeformed style with it against the run's own masks.
+// masks. The measures score the output against the true masks with it; part D chooses the output
+// style with it against the run's own masks. And trimming strands to masks: part D cuts the
+// regrown strands where the frames see them off the person.
 #pragma once
 
 #include <opencv2/core.hpp>
 
 #include <cstddef>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
@@ -25,11 +28,54 @@ cv::Mat DrawStrandLines(const HairModel& model, const CameraRig& rig, std::size_
 /// The head's camera depth in every camera of `rig` (CV_32F, 0 off it), for DrawStrandLines.
 std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head);
 
-/// Mean over the cameras `cameras` of `rig` of the IoU between the strands' lines in front of
+/// For each of the cameras `cameras` of `rig`, the IoU between the strands' lines in front of
 /// the head (`head_depths`: one per camera of `rig`, or empty for no head) and `masks` (one per
 /// camera of `rig`; CV_8U or CV_32F, hair above half its range). Throws ValueError on mismatched
 /// inputs.
+std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
+                                       const std::vector<std::size_t>& cameras);
+/// Their mean (0 without cameras).
 double HairMaskAgreement(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
                          const std::vector<std::size_t>& cameras);
+
+/// Trimming strands to masks of where they may be: a strand's tip that most frames seeing it put
+/// off their mask is hair the person does not have. Part D trims to the person masks, not the
+/// hair masks: a database style longer than the person's hair or strands the deformation left
+/// beyond X_h stand out against the background, while hair the network misses over the body
+/// would be cut by the hair masks (on the waist-length bench-5 that cost 0.09 of Table 1 IoU
+/// behind the head; benchmarks/RESULTS.md, "Trimming and the masks' choice among the 20").
+struct StrandTrimOptions {
+  /// false (`--no-trim`): the strands as regrown.
+  bool enabled = true;
+  /// A vertex is off where at least this fraction of the frames that see it (inside the frame,
+  /// in front of the head) put it off their mask: a majority, so that one frame's mistake does
+  /// not cut a strand.
+  double off_fraction = 0.5;
+  /// The masks are grown by this many pixels first: their edges, the cameras and the head frame
+  /// are each a pixel or two off, and the lines are one pixel wide.
+  int tolerance_pixels = 3;
+  /// A strand that keeps less than this, metres, is removed.
+  double min_length = 0.002;
+
+  void Check() const;
+  nlohmann::json ToJson() const;
+};
+
+struct StrandTrimReport {
+  std::size_t strands = 0;   // Given.
+  std::size_t trimmed = 0;   // Shortened (and kept).
+  std::size_t removed = 0;   // Off the masks from the root on, or shorter than min_length once trimmed.
+  double mean_length_before = 0, mean_length_after = 0;  // Metres, over the strands given / kept.
+  double seconds = 0;
+};
+
+/// `hair` with each strand cut after its last vertex that is not off the masks (StrandTrimOptions)
+/// in the cameras `cameras` of `rig`; `masks` (where strands may be) and `head_depths` as in
+/// HairMaskAgreement. A vertex
+/// no camera sees counts as hair. Each kept strand keeps its vertex count, resampled evenly along
+/// what is left (per-vertex colours, widths and opacities with it). Deterministic. Throws
+/// ValueError on mismatched inputs or options.
+HairModel TrimStrandsToMasks(const HairModel& hair, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
+                                 const std::vector<std::size_t>& cameras, const StrandTrimOptions& options, StrandTrimReport* report = nullptr);
 
 }  // namespace hair

@@ -63,5 +63,58 @@ TEST(HairSilhouette, AgreementIsTheMeanIoUOfTheVisibleLinesAgainstTheMasks) {
   EXPECT_THROW(HairMaskAgreement(strand, rig, {}, {}, {0}), ValueError);
 }
 
+// Trimming to the masks: the strand (x = -0.3 to 0.3, pixels 19 to 79, root on the left) against
+// hair on the columns left of 50 is cut after its vertex at x = 0 (pixel 49) and resampled there;
+// a majority of the frames that see a vertex decides; what the head hides, and a strand that
+// leaves the hair and comes back, stay; a strand rooted off the hair goes.
+TEST(HairSilhouette, TrimmingCutsTheTipsMostFramesSeeOffTheirMasks) {
+  CameraRig rig = OneCamera();
+  rig.frames.resize(3);
+  HairModel strand = HorizontalStrand();
+  for (int i = 0; i <= 6; ++i) strand.colors.insert(strand.colors.end(), {float(i) / 6, 0.5f, 0.25f});
+  cv::Mat left(100, 100, CV_8U, cv::Scalar(0)), all(100, 100, CV_8U, cv::Scalar(255));
+  left.colRange(0, 50).setTo(255);
+  StrandTrimOptions options;
+  StrandTrimReport report;
+  const HairModel cut = TrimStrandsToMasks(strand, rig, {left, left, all}, {}, {0, 1, 2}, options, &report);
+  ASSERT_EQ(cut.num_strands(), 1u);
+  ASSERT_EQ(cut.num_points(), 7u);
+  EXPECT_NEAR(cut.points[0], -0.3f, 1e-6);
+  EXPECT_NEAR(cut.points[3 * 6], 0.0f, 1e-6);
+  EXPECT_NEAR(cut.points[3 * 3], -0.15f, 1e-6);
+  EXPECT_NEAR(cut.colors[3 * 6], 0.5f, 1e-6);  // The colour of the vertex at x = 0, the fourth.
+  EXPECT_EQ(report.trimmed, 1u);
+  EXPECT_EQ(report.removed, 0u);
+  EXPECT_NEAR(report.mean_length_before, 0.6, 1e-6);
+  EXPECT_NEAR(report.mean_length_after, 0.3, 1e-6);
+  // One frame of three off the hair is not a majority: the strand stays as it was.
+  const HairModel kept = TrimStrandsToMasks(strand, rig, {left, all, all}, {}, {0, 1, 2}, options);
+  EXPECT_EQ(kept.points, strand.points);
+  EXPECT_EQ(kept.colors, strand.colors);
+  // A head in front of the right half hides the tip from every frame: nothing is cut.
+  cv::Mat head(100, 100, CV_32F, cv::Scalar(0));
+  head.colRange(50, 100).setTo(0.5f);
+  EXPECT_EQ(TrimStrandsToMasks(strand, rig, {left, left, left}, {head, head, head}, {0, 1, 2}, options).points, strand.points);
+  // Off the hair in the middle only (a gap in the mask): the tip is hair again, the strand stays.
+  cv::Mat gap = all.clone();
+  gap.colRange(35, 45).setTo(0);
+  EXPECT_EQ(TrimStrandsToMasks(strand, rig, {gap, gap, gap}, {}, {0, 1, 2}, options).points, strand.points);
+  // Rooted off the hair: removed.
+  const cv::Mat none(100, 100, CV_8U, cv::Scalar(0));
+  StrandTrimReport gone;
+  EXPECT_EQ(TrimStrandsToMasks(strand, rig, {none, none, none}, {}, {0, 1, 2}, options, &gone).num_strands(), 0u);
+  EXPECT_EQ(gone.removed, 1u);
+  // Hair up to column 48: the tolerance keeps the vertex at pixel 49; without it, the cut comes a vertex earlier.
+  cv::Mat short_of(100, 100, CV_8U, cv::Scalar(0));
+  short_of.colRange(0, 49).setTo(255);
+  EXPECT_NEAR(TrimStrandsToMasks(strand, rig, {short_of, short_of, short_of}, {}, {0, 1, 2}, options).points[3 * 6], 0.0f, 1e-6);
+  options.tolerance_pixels = 0;
+  EXPECT_NEAR(TrimStrandsToMasks(strand, rig, {short_of, short_of, short_of}, {}, {0, 1, 2}, options).points[3 * 6], -0.1f, 1e-6);
+  EXPECT_THROW(TrimStrandsToMasks(strand, rig, {left}, {}, {0}, options), ValueError);
+  EXPECT_THROW(TrimStrandsToMasks(strand, rig, {left, left, cv::Mat(10, 10, CV_8U)}, {}, {0, 1, 2}, options), ValueError);
+  options.off_fraction = 0;
+  EXPECT_THROW(options.Check(), ValueError);
+}
+
 }  // namespace
 }  // namespace hair

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <iterator>
 
 #include "base/checksum.h"
@@ -25,7 +27,7 @@ using json = nlohmann::json;
 const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_strands.ply",   "retrieval.json",        "hair.hair",          "hair.data",
                                                    "hair.usda",         "hair.ply",            "retrieved.hair",        "retrieved.data",     "retrieved.usda",
                                                    "retrieved.ply",     "deformation.json",    "rough_mesh.ply",        "registered_mesh.ply", "corrected_mesh.ply",
-                                                   "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "orientation_field.vdb",
+                                                   "steps/global.hair", "steps/corrected.hair", "steps/deformed.hair", "steps/local.hair", "steps/regrown.hair", "orientation_field.vdb",
                                                    "head.obj",          "head.ply"};
 
 namespace {
@@ -40,6 +42,7 @@ void HairStrandsOptions::Check() const {
   colouring.Check();
   field.Check();
   regrowth.Check();
+  trim.Check();
   if (!(visibility_tolerance > 0 && visibility_tolerance < 0.2)) throw ValueError("hair: the visibility tolerance must be in (0, 0.2) metres");
 }
 
@@ -47,7 +50,7 @@ json HairStrandsOptions::ToJson() const {
   return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
           {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}},
           {"deformation", deformation.ToJson()},
-          {"regrowth", regrow ? json{{"field", field.ToJson()}, {"strands", regrowth.ToJson()}} : json(false)},
+          {"regrowth", regrow ? json{{"field", field.ToJson()}, {"strands", regrowth.ToJson()}, {"trim", trim.ToJson()}} : json(false)},
           {"colour", colour ? json{{"visibility_tolerance_m", colouring.visibility_tolerance}, {"min_hair_probability", colouring.min_hair_probability}} : json(false)}};
 }
 
@@ -72,10 +75,15 @@ json DeformationJson(const HairDeformationResult& d) {
                       {"registration_rms_m", {{"before", s.registration_rms_before}, {"after", s.registration_rms_after}}},
                       {"matched_fraction", s.matched_fraction}, {"invalid_fraction", s.invalid_fraction}, {"pushed_out_of_head", s.pushed_fraction}, {"deformed", s.deformed},
                       {"ranked_by_m", s.distance_ranked}});
+    if (!std::isnan(s.mask_agreement_retrieved))
+      styles.back()["mask_agreement"] = {{"undeformed", s.mask_agreement_retrieved}, {"deformed", s.mask_agreement_deformed}};
   }
   // Its timing is in run.json: this file depends on the inputs only.
   json out = {{"ranked", styles}, {"output_deformed", d.styles[0].deformed}, {"chosen_by", d.chosen_by}};
   if (d.chosen_by == "hair masks") out["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}};
+  if (d.preferred_rank > 0)
+    out["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
+                                 {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
   return out;
 }
 
@@ -160,6 +168,92 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                 }, kAlwaysCompute});
   }
 
+  // The frames the hair masks judge and trim the hair in: every n-th frame they were used in.
+  auto judged_frames = [&] {
+    std::vector<std::size_t> judged;
+    for (std::size_t c = 0, used = 0; c < rig.frames.size(); ++c)
+      if (strands_2d.used[c] && used++ % std::size_t(options.deformation.judge_every_frames) == 0) judged.push_back(c);
+    return judged;
+  };
+
+  // 5 (defined here: the deformation's choice finishes its candidates with it). Local
+  // deformation (the paper, section D): the orientation field from the deformed strands and the
+  // query strands, and the output strands grown through it from the generic head's scalp roots,
+  // where the deformed style has hair, each as long as the style's strand rooted there; then
+  // their tips cut where the frames see them off the person. The generic head is where the style
+  // grew: the head frame's, moved by the style's shift.
+  struct Regrown {
+    HairModel hair, untrimmed, local;  // untrimmed and local: with `steps` only.
+    std::optional<OrientationField> field;
+    json report;
+    std::vector<std::string> warnings;
+  };
+  auto regrow = [&](const HairModel& deformed, const HairModel& undeformed, const Vec3& shift, bool steps) {
+    Regrown out;
+    out.field.emplace(deformed, r.query, options.field);
+    const OrientationField& field = *out.field;
+    const OrientationFieldReport& f = field.report();
+    const ProceduralHead& generic_scalp = generic();
+    // The fitted head where part C made one: the strands keep out of it.
+    const HeadSurface head_surface = fitted_head ? HeadSurfaceOf(*fitted_head->head.distance, fitted_head->pose) : HeadSurfaceOf(*generic_scalp.distance, shift);
+    json& regrowth_report = out.report;
+    regrowth_report = {{"field", {{"dims", field.dims()}, {"voxel_m", field.voxel_size()}, {"strand_voxels", f.strand_voxels},
+                                  {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
+                                  {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};
+    auto strands_json = [&](const RegrowthReport& g, const HairModel& grown) {
+      std::size_t inside = 0;
+      for (std::size_t v = 0; v < grown.num_points(); ++v)
+        inside += head_surface.distance({grown.points[3 * v], grown.points[3 * v + 1], grown.points[3 * v + 2]}) < 0;
+      return json{{"roots", g.roots}, {"strands", g.grown}, {"vertices", grown.num_points()}, {"mean_length_m", g.mean_length},
+                  {"stopped_by", {{"length", g.stopped_by_length}, {"volume", g.stopped_by_volume}, {"turn", g.stopped_by_turn}}},
+                  {"steps_moved_out_of_head", g.steps_moved_out_of_head}, {"vertices_inside_head", inside}, {"seconds", g.seconds}};
+    };
+    if (steps) {
+      RegrowthReport local;
+      out.local = GrowStrands(field, RootsOfStrands(deformed), deformed, head_surface, options.regrowth, &local);
+      regrowth_report["local"] = strands_json(local, out.local);
+    }
+    std::vector<float> roots = generic_scalp.roots;
+    for (std::size_t i = 0; i < roots.size(); ++i) roots[i] += float(shift[i % 3]);
+    std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic_scalp.root_normals, undeformed, deformed, options.regrowth);
+    if (fitted_head) {
+      // The generic scalp's roots moved onto the fitted head: each to the closest point of its
+      // surface, leaving along the surface's normal there.
+      const ClosestSurfacePoint fitted_surface(fitted_head->mesh);
+      double moved = 0;
+      for (StrandRoot& root : scalp) {
+        const ClosestSurfacePoint::Hit hit = fitted_surface.Closest(root.position);
+        moved += hit.distance;
+        root.position = hit.point;
+        root.normal = head_surface.normal(hit.point);
+      }
+      regrowth_report["roots_moved_to_fitted_head_mean_m"] = scalp.empty() ? 0.0 : moved / double(scalp.size());
+    }
+    regrowth_report["head"] = fitted_head ? "fitted" : "generic";
+    RegrowthReport regrown;
+    out.hair = GrowStrands(field, scalp, deformed, head_surface, options.regrowth, &regrown);
+    regrowth_report["regrown"] = strands_json(regrown, out.hair);
+    // The tips the frames see off the person, cut (seen in front of the head the strands grew on).
+    const std::vector<std::size_t> judged = judged_frames();
+    if (options.trim.enabled && out.hair.num_strands() > 0 && !judged.empty()) {
+      const TriangleMesh grown_on = fitted_head ? fitted_head->mesh : Moved(generic_scalp.mesh, shift);
+      std::vector<cv::Mat> head_depths(rig.frames.size()), person(rig.frames.size());
+      for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
+      StrandTrimReport trim;
+      HairModel trimmed = TrimStrandsToMasks(out.hair, rig, person, head_depths, judged, options.trim, &trim);
+      regrowth_report["trimmed"] = {{"frames", judged.size()}, {"strands", trim.strands}, {"trimmed", trim.trimmed}, {"removed", trim.removed},
+                                    {"mean_length_m", {{"before", trim.mean_length_before}, {"after", trim.mean_length_after}}},
+                                    {"seconds", trim.seconds}};
+      if (trimmed.num_strands() == 0) {
+        out.warnings.push_back("the person masks see none of the regrown strands on the person: they are written untrimmed");
+      } else {
+        if (steps) out.untrimmed = std::move(out.hair);
+        out.hair = std::move(trimmed);
+      }
+    }
+    return out;
+  };
+
   // 4. Deformation of the top styles towards X_h, re-ranking, the best one's strands transferred.
   if (r.retrieval && options.deformation.enabled) {
     if (r.hair_hull.num_faces() == 0) {
@@ -167,27 +261,33 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     } else {
       // Loaded on a rerun whose inputs did not change: the earlier stages' keys, the options, and
       // the index and database the styles come from (a rebuilt index changes index.json's checksums).
-      const json inputs = {options.deformation.ToJson(), ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))), database.string()};
+      // The regrowth's options too: the choice between styles finishes them.
+      const json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
+                           database.string()};
       runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
-                    // The judge between the output style deformed and as retrieved: its lines in
-                    // front of the run's head (part C's, or the generic one where the style grew)
-                    // against the hair masks, on every n-th frame the masks were used in.
-                    std::vector<std::size_t> judged;
-                    for (std::size_t c = 0, used = 0; c < rig.frames.size(); ++c)
-                      if (strands_2d.used[c] && used++ % std::size_t(options.deformation.judge_every_frames) == 0) judged.push_back(c);
-                    std::vector<cv::Mat> head_depths;
-                    const HairMaskJudge judge = [&](const HairModel& hair) {
-                      if (head_depths.empty()) {
-                        const TriangleMesh judge_head = fitted_head ? fitted_head->mesh : Moved(generic().mesh, r.head_shift);
-                        head_depths.assign(rig.frames.size(), cv::Mat());
-                        for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, judge_head);
-                      }
-                      return HairMaskAgreement(hair, rig, strands_2d.hair, head_depths, judged);
-                    };
+                    // The judge of the styles, deformed and as retrieved: their lines in front of
+                    // the run's head (part C's, or the generic one where the style grew) against the
+                    // hair masks, on every n-th frame the masks were used in; a style it prefers to
+                    // retrieval's best is regrown and trimmed (the finisher) and judged again.
+                    const std::vector<std::size_t> judged = judged_frames();
+                    // Every judged style is drawn in front of the same head: retrieval's best
+                    // style's shift places the generic one (the styles' shifts differ by millimetres).
+                    std::vector<cv::Mat> head_depths(rig.frames.size());
+                    if (!judged.empty()) {
+                      const TriangleMesh judge_head = fitted_head ? fitted_head->mesh : Moved(generic().mesh, r.head_shift);
+                      for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, judge_head);
+                    }
+                    const HairMaskJudge judge = [&](const HairModel& hair) { return HairMaskAgreements(hair, rig, strands_2d.hair, head_depths, judged); };
+                    generic();  // Built here, before the finisher's threads need it.
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
                                                           options.deformation.head_clearance >= 0 ? generic().distance.get() : nullptr, runner.callbacks().progress,
-                                                          judged.empty() ? HairMaskJudge() : judge);
+                                                          judged.empty() ? HairMaskJudge() : judge,
+                                                          options.regrow ? HairFinisher([&](const HairModel& hair, const HairModel& undeformed, const Vec3& shift) {
+                                                            Regrown grown = regrow(hair, undeformed, shift, false);
+                                                            return grown.hair.num_strands() > 0 ? std::move(grown.hair) : hair;
+                                                          })
+                                                                         : HairFinisher());
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     r.head_shift = d.hair_shift;
@@ -197,8 +297,12 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                                              {"best_mean_distance_m", {{"retrieved", best.distance_retrieved}, {"global", best.distance_global}, {"corrected", best.distance_corrected}}},
                                              {"best_invalid_fraction", best.invalid_fraction}, {"output_deformed", best.deformed}, {"chosen_by", d.chosen_by},
                                              {"seconds", d.seconds}};
+                    if (d.preferred_rank > 0)
+                      report["deformation"]["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
+                                                                     {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
                     if (d.chosen_by == "hair masks")
-                      report["deformation"]["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}, {"frames", judged.size()}};
+                      report["deformation"]["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}, {"frames", judged.size()},
+                                                                 {"styles", std::min<std::size_t>(d.styles.size(), std::size_t(options.deformation.judged_styles))}};
                     double registration = 0, correction = 0, transfer = 0;
                     for (const DeformedStyle& s : d.styles) registration += s.seconds_registration, correction += s.seconds_correction, transfer += s.seconds_transfer;
                     report["deformation"]["seconds_summed_over_styles"] = {{"registration", registration}, {"view_correction", correction}, {"transfer_and_distance", transfer}};
@@ -216,60 +320,20 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     }
   }
 
-  // 5. Local deformation (the paper, section D): the orientation field from the deformed strands
-  // and the query strands, and the output strands grown through it from the generic head's scalp
-  // roots, where the deformed style has hair, each as long as the style's strand rooted there.
-  // The generic head is where the style grew: the head frame's, moved by the style's shift.
+  // 5. Local deformation and regrowth (`regrow` above) of the output style.
   if (r.deformation && options.regrow) {
     runner.Run({"regrowth", options.ToJson()["regrowth"], {}, [&] {
                   const HairDeformationResult& d = *r.deformation;
-                  r.field.emplace(d.hair, r.query, options.field);
-                  const OrientationFieldReport& f = r.field->report();
-                  const ProceduralHead& generic_scalp = generic();
-                  const Vec3 shift = d.hair_shift;
-                  // The fitted head where part C made one: the strands keep out of it.
-                  const HeadSurface head_surface = fitted_head ? HeadSurfaceOf(*fitted_head->head.distance, fitted_head->pose) : HeadSurfaceOf(*generic_scalp.distance, shift);
-                  json regrowth_report = {{"field", {{"dims", r.field->dims()}, {"voxel_m", r.field->voxel_size()}, {"strand_voxels", f.strand_voxels},
-                                                     {"query_voxels", f.query_voxels}, {"unknowns", f.unknowns}, {"iterations", f.iterations},
-                                                     {"relative_residual", f.relative_residual}, {"seconds", f.seconds}}}};
-                  auto strands_json = [&](const RegrowthReport& g, const HairModel& grown) {
-                    std::size_t inside = 0;
-                    for (std::size_t v = 0; v < grown.num_points(); ++v)
-                      inside += head_surface.distance({grown.points[3 * v], grown.points[3 * v + 1], grown.points[3 * v + 2]}) < 0;
-                    return json{{"roots", g.roots}, {"strands", g.grown}, {"vertices", grown.num_points()}, {"mean_length_m", g.mean_length},
-                                {"stopped_by", {{"length", g.stopped_by_length}, {"volume", g.stopped_by_volume}, {"turn", g.stopped_by_turn}}},
-                                {"steps_moved_out_of_head", g.steps_moved_out_of_head}, {"vertices_inside_head", inside}, {"seconds", g.seconds}};
-                  };
-                  if (options.write_steps) {
-                    RegrowthReport local;
-                    r.local = GrowStrands(*r.field, RootsOfStrands(d.hair), d.hair, head_surface, options.regrowth, &local);
-                    regrowth_report["local"] = strands_json(local, r.local);
-                  }
-                  std::vector<float> roots = generic_scalp.roots;
-                  for (std::size_t i = 0; i < roots.size(); ++i) roots[i] += float(shift[i % 3]);
-                  std::vector<StrandRoot> scalp = ScalpRootsWithHair(roots, generic_scalp.root_normals, d.hair_undeformed, d.hair, options.regrowth);
-                  if (fitted_head) {
-                    // The generic scalp's roots moved onto the fitted head: each to the closest
-                    // point of its surface, leaving along the surface's normal there.
-                    const ClosestSurfacePoint fitted_surface(fitted_head->mesh);
-                    double moved = 0;
-                    for (StrandRoot& root : scalp) {
-                      const ClosestSurfacePoint::Hit hit = fitted_surface.Closest(root.position);
-                      moved += hit.distance;
-                      root.position = hit.point;
-                      root.normal = head_surface.normal(hit.point);
-                    }
-                    regrowth_report["roots_moved_to_fitted_head_mean_m"] = scalp.empty() ? 0.0 : moved / double(scalp.size());
-                  }
-                  regrowth_report["head"] = fitted_head ? "fitted" : "generic";
-                  RegrowthReport regrown;
-                  HairModel grown = GrowStrands(*r.field, scalp, d.hair, head_surface, options.regrowth, &regrown);
-                  regrowth_report["regrown"] = strands_json(regrown, grown);
-                  report["regrowth"] = regrowth_report;
-                  if (grown.num_strands() == 0)
+                  Regrown grown = regrow(d.hair, d.hair_undeformed, d.hair_shift, options.write_steps);
+                  r.field = std::move(grown.field);
+                  r.local = std::move(grown.local);
+                  r.regrown = std::move(grown.untrimmed);
+                  for (const std::string& warning : grown.warnings) runner.Warn(warning);
+                  report["regrowth"] = grown.report;
+                  if (grown.hair.num_strands() == 0)
                     runner.Warn("no strand could be regrown from the scalp (the deformed style is far from it): the deformed strands are the output");
                   else
-                    r.best = std::move(grown);
+                    r.best = std::move(grown.hair);
                 }, kAlwaysCompute});
   }
 
@@ -291,6 +355,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     move.ApplyTo(r.query);
     move.ApplyTo(r.best);
     move.ApplyTo(r.local);
+    move.ApplyTo(r.regrown);
     if (r.deformation) {
       HairDeformationResult& d = *r.deformation;
       for (HairModel* hair : {&d.retrieved, &d.retrieved_global, &d.retrieved_corrected, &d.hair}) move.ApplyTo(*hair);
@@ -311,6 +376,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       WriteHairModel(d.retrieved_corrected, output / "steps" / "corrected.hair", StrandFormat::kCemYukselHair);
       WriteHairModel(d.hair, output / "steps" / "deformed.hair", StrandFormat::kCemYukselHair);
       if (r.local.num_strands() > 0) WriteHairModel(r.local, output / "steps" / "local.hair", StrandFormat::kCemYukselHair);
+      if (r.regrown.num_strands() > 0) WriteHairModel(r.regrown, output / "steps" / "regrown.hair", StrandFormat::kCemYukselHair);
     }
   }
   if (r.field) r.field->WriteVdb(output / "orientation_field.vdb", to_output_frame ? *to_output_frame : Similarity());

@@ -43,6 +43,7 @@
 #include "recon/c_face/head_fit.h"
 #include "recon/d_hair_strands/hair_colour.h"
 #include "recon/d_hair_strands/hair_deformation.h"
+#include "recon/d_hair_strands/hair_silhouette.h"
 #include "recon/d_hair_strands/orientation_field.h"
 #include "recon/d_hair_strands/query_strands.h"
 #include "recon/d_hair_strands/regrowth.h"
@@ -64,6 +65,9 @@ struct HairStrandsOptions {
   bool regrow = true;
   OrientationFieldOptions field;
   RegrowthOptions regrowth;
+  /// The regrown strands cut where the frames see them off the person (the person masks;
+  /// hair_silhouette.h), in the frames the deformation's judge looks at.
+  StrandTrimOptions trim;
   /// The output hair's colour from the frames (hair_colour.h); false: the style's own, if any.
   bool colour = true;
   HairColourOptions colouring;
@@ -89,6 +93,7 @@ struct HairStrandsResult {
   std::optional<HairDeformationResult> deformation;
   std::optional<OrientationField> field;  // With the regrowth.
   HairModel local;                       // The deformed strands traced through the field (write_steps).
+  HairModel regrown;                     // The regrown strands before the trimming (write_steps).
   HairModel best;                        // The output hair (empty without an index).
   /// Where the generic head the output hair grew on sits in the head frame (the style's shift).
   Vec3 head_shift{};
