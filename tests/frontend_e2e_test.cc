@@ -228,7 +228,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     const json& preferred = deformation["preferred_by_masks"];
     const bool went_on = preferred["went_on"].get<bool>();
     EXPECT_EQ(output_style["retrieval_rank"].get<int>(), went_on ? preferred["retrieval_rank"].get<int>() : 1);
-    if (went_on) EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
+    if (went_on) {
+      EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
+    }
   } else {
     EXPECT_EQ(output_style["retrieval_rank"].get<int>(), 1);
   }
