@@ -57,12 +57,13 @@ int main(int argc, char** argv) {
                 a.lift_true_depth_precision, a.lift_estimated_precision, a.lift_estimated_directed_precision);
     std::printf("  true style rank %d%s\n", a.true_style_rank, a.true_style_rank == 0 ? " (not in the top K or unknown)" : "");
     std::printf("  Table 1 hair IoU %.3f +- %.3f\n", a.table1_iou_mean, a.table1_iou_sd);
-    std::printf("  Table 1 hair IoU of the true strands: %.3f with the true cameras, %.3f with the run's; behind the true head %.3f and %.3f\n",
-                a.truth_table1_iou_true_cameras, a.truth_table1_iou_run_cameras, a.truth_table1_behind_head_iou, a.truth_table1_behind_head_iou_run_cameras);
+    std::printf("  Table 1 hair IoU of the true strands: %.3f with the true cameras, %.3f with the run's; behind the true head%s %.3f and %.3f\n",
+                a.truth_table1_iou_true_cameras, a.truth_table1_iou_run_cameras, a.wear_hidden ? " and what the person wears" : "",
+                a.truth_table1_behind_head_iou, a.truth_table1_behind_head_iou_run_cameras);
     for (const hair::PrecisionRecall& p : a.strands)
       std::printf("  strands at %.0f mm / %.0f deg: precision %.3f recall %.3f F1 %.3f\n", p.distance_mm, p.angle_deg, p.precision, p.recall, p.f1);
     if (a.steps.size() > 1) {
-      std::printf("  by step (Table 1 IoU, its precision and recall; the same behind the run's head; that against the run's masks; F1 at 2 / 3 / 4 mm; fraction of vertices inside the head):\n");
+      std::printf("  by step (Table 1 IoU, its precision and recall; the same behind the run's head%s; that against the run's masks; F1 at 2 / 3 / 4 mm; fraction of vertices inside the head):\n", a.wear_hidden ? " and what the person wears" : "");
       for (const hair::HairAccuracy::StepScore& s : a.steps) {
         std::printf("    %-10s %.3f +- %.3f (%.3f, %.3f); %.3f (%.3f, %.3f); %.3f;", s.step.c_str(), s.table1_iou_mean, s.table1_iou_sd, s.table1_precision,
                     s.table1_recall, s.table1_behind_head_iou_mean, s.table1_behind_head_precision, s.table1_behind_head_recall, s.run_masks_behind_head_iou);

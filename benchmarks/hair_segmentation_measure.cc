@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
     else if (a == "--network" && i + 1 < argc) options.network = argv[++i];
     else if (a == "--graph-cut") options.network.clear();
     else if (a == "--head-crop" && i + 1 < argc) options.head_crop = std::atof(argv[++i]);
+    else if (a == "--input" && i + 1 < argc) options.network_input = std::atoi(argv[++i]);
     else if (a == "--no-mirror") options.mirror_average = false;
     else if (a == "--no-refine") options.refine_by_cut = false;
     else if (a == "--timing") timing = true;

@@ -214,6 +214,13 @@ std::array<float, 6> MeshBounds(const TriangleMesh& mesh) {
   return bounds;
 }
 
+void AppendMesh(TriangleMesh& a, const TriangleMesh& b) {
+  const auto offset = std::uint32_t(a.num_vertices());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (std::uint32_t f : b.faces) a.faces.push_back(f + offset);
+  a.normals.clear(), a.texcoords.clear();
+}
+
 double SurfaceArea(const TriangleMesh& mesh) {
   double area = 0;
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {

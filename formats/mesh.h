@@ -36,6 +36,10 @@ void WriteTriangleMesh(const TriangleMesh& mesh, const std::filesystem::path& pa
 /// Min xyz then max xyz of the vertices, metres; all zero for an empty mesh.
 std::array<float, 6> MeshBounds(const TriangleMesh& mesh);
 
+/// `b`'s vertices and faces appended to `a`'s (one mesh of both; normals and texture
+/// coordinates are dropped, since either may lack them).
+void AppendMesh(TriangleMesh& a, const TriangleMesh& b);
+
 /// Surface area, in square metres.
 double SurfaceArea(const TriangleMesh& mesh);
 

@@ -208,15 +208,27 @@ void RenderOptions::Check() const {
   if (!(exposure > 0 && exposure < 100) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure or noise");
   if (!(light_intensity >= 0) || !(fill_intensity >= 0) || !(ambient >= 0) || jobs < 0) throw ValueError("render: bad light or jobs");
   if (!(Dot(light_direction, light_direction) > 0) || !(Dot(fill_direction, fill_direction) > 0)) throw ValueError("render: a light direction must not be zero");
+  for (const WornMesh& w : wear) {
+    for (float c : w.colour) {
+      if (!(c >= 0 && c <= 1)) throw ValueError("render: the colour of the worn " + (w.name.empty() ? std::string("mesh") : w.name) + " must be in [0, 1]");
+    }
+  }
 }
 
 struct HairRenderer::Impl {
   RenderOptions options;
   std::unique_ptr<RTCDeviceTy, DeviceDeleter> device;
   std::unique_ptr<RTCSceneTy, SceneDeleter> scene;
-  unsigned head_geometry = RTC_INVALID_GEOMETRY_ID, hair_geometry = RTC_INVALID_GEOMETRY_ID;
-  std::vector<float> head_vertices, head_normals;
-  std::vector<unsigned> head_faces;
+  // A triangle mesh in Embree's scene, with smooth normals: the head, or something worn.
+  struct Surface {
+    unsigned geometry = RTC_INVALID_GEOMETRY_ID;
+    std::vector<float> vertices, normals;
+    std::vector<unsigned> faces;
+    std::array<float, 3> colour{};  // Worn things' albedo.
+  };
+  Surface head;
+  std::vector<Surface> worn;
+  unsigned hair_geometry = RTC_INVALID_GEOMETRY_ID;
   std::vector<float> hair_vertices;         // x, y, z, radius.
   std::vector<unsigned> hair_segments;      // First vertex of each segment.
   std::vector<float> hair_parameter;        // Per vertex: 0 at the root, 1 at the tip.
@@ -224,7 +236,8 @@ struct HairRenderer::Impl {
   FacePaint face;
 
   struct Hit {
-    enum Kind { kNone, kHead, kHair } kind = kNone;
+    enum Kind { kNone, kHead, kHair, kWorn } kind = kNone;
+    std::size_t worn = 0;  // Which of `worn` (kWorn).
     double t = 0;
     Vec3 position{}, normal{}, tangent{};
     double parameter = 0;  // Along the strand (hair).
@@ -254,11 +267,15 @@ struct HairRenderer::Impl {
       hit.parameter = (1 - ray.hit.u) * hair_parameter[v] + ray.hit.u * hair_parameter[v + 1];
     } else {
       hit.kind = Hit::kHead;
-      const unsigned* f = &head_faces[3 * std::size_t(ray.hit.primID)];
+      const Surface* surface = &head;
+      for (std::size_t i = 0; i < worn.size(); ++i) {
+        if (ray.hit.geomID == worn[i].geometry) hit.kind = Hit::kWorn, hit.worn = i, surface = &worn[i];
+      }
+      const unsigned* f = &surface->faces[3 * std::size_t(ray.hit.primID)];
       const double u = ray.hit.u, w = ray.hit.v;
       Vec3 n{};
       for (int k = 0; k < 3; ++k) {
-        n[k] = (1 - u - w) * head_normals[3 * f[0] + k] + u * head_normals[3 * f[1] + k] + w * head_normals[3 * f[2] + k];
+        n[k] = (1 - u - w) * surface->normals[3 * f[0] + k] + u * surface->normals[3 * f[1] + k] + w * surface->normals[3 * f[2] + k];
       }
       n = Normalized(n);
       if (Dot(n, direction) > 0) n = Scale(n, -1);
@@ -318,8 +335,18 @@ struct HairRenderer::Impl {
       }
       return colour;
     }
-    // Skin: Lambert with a texture (pores and blotches) that features can be matched on.
     const Vec3& p = hit.position;
+    if (hit.kind == Hit::kWorn) {
+      // Cloth or a frame: Lambert with a fine weave, a little shine.
+      const double weave = 0.85 + 0.3 * Fractal(700 * p[0], 700 * p[1], 700 * p[2]);
+      const std::array<float, 3>& albedo = worn[hit.worn].colour;
+      const double lambert = std::max(0.0, Dot(hit.normal, light)), fill_lambert = std::max(0.0, Dot(hit.normal, fill));
+      const double shine = 0.04 * std::pow(std::max(0.0, Dot(hit.normal, Normalized(Add(light, view)))), 30.0) * lit;
+      Vec3 colour{};
+      for (int k = 0; k < 3; ++k) colour[k] = albedo[k] * weave * (options.ambient + lit * lambert + options.fill_intensity * fill_lambert) + shine;
+      return colour;
+    }
+    // Skin: Lambert with a texture (pores and blotches) that features can be matched on.
     const double texture = 0.8 + 0.35 * Fractal(300 * p[0], 300 * p[1], 300 * p[2]) - (ValueNoise(900 * p[0], 900 * p[1], 900 * p[2]) > 0.82 ? 0.25 : 0.0);
     Vec3 albedo{options.skin_colour[0] * texture, options.skin_colour[1] * texture, options.skin_colour[2] * texture};
     if (face.valid) face.Paint(p, albedo);
@@ -340,31 +367,41 @@ HairRenderer::HairRenderer(const TriangleMesh* head, const HairModel* hair, cons
   m.device.reset(rtcNewDevice(nullptr));
   if (!m.device) throw IoError("render: Embree could not create a device");
   m.scene.reset(rtcNewScene(m.device.get()));
-  if (head && head->num_faces() > 0) {
-    m.head_vertices = head->vertices;
-    m.head_faces.assign(head->faces.begin(), head->faces.end());
-    for (unsigned f : m.head_faces) {
-      if (f >= head->num_vertices()) throw ValueError("render: a head face refers to vertex " + std::to_string(f) + " of " + std::to_string(head->num_vertices()));
+  // A mesh into the scene, with smooth normals (area-weighted face normals summed at the vertices).
+  const auto add_surface = [&m](const TriangleMesh& mesh, const std::string& what) {
+    Impl::Surface surface;
+    surface.vertices = mesh.vertices;
+    surface.faces.assign(mesh.faces.begin(), mesh.faces.end());
+    for (unsigned f : surface.faces) {
+      if (f >= mesh.num_vertices()) throw ValueError("render: a face of the " + what + " refers to vertex " + std::to_string(f) + " of " + std::to_string(mesh.num_vertices()));
     }
-    // Smooth normals: area-weighted face normals summed at the vertices.
-    m.head_normals.assign(m.head_vertices.size(), 0.0f);
-    for (std::size_t f = 0; f < head->num_faces(); ++f) {
-      const unsigned* v = &m.head_faces[3 * f];
-      const float* a = &m.head_vertices[3 * v[0]];
-      const float* b = &m.head_vertices[3 * v[1]];
-      const float* c = &m.head_vertices[3 * v[2]];
+    surface.normals.assign(surface.vertices.size(), 0.0f);
+    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+      const unsigned* v = &surface.faces[3 * f];
+      const float* a = &surface.vertices[3 * v[0]];
+      const float* b = &surface.vertices[3 * v[1]];
+      const float* c = &surface.vertices[3 * v[2]];
       const float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
       const float n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
       for (int corner = 0; corner < 3; ++corner) {
-        for (int k = 0; k < 3; ++k) m.head_normals[3 * v[corner] + k] += n[k];
+        for (int k = 0; k < 3; ++k) surface.normals[3 * v[corner] + k] += n[k];
       }
     }
+    // Embree reads vertex buffers 16 bytes at a time: a little padding at the end.
+    surface.vertices.insert(surface.vertices.end(), 4, 0.0f);
     RTCGeometry geometry = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m.head_vertices.data(), 0, 3 * sizeof(float), head->num_vertices());
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m.head_faces.data(), 0, 3 * sizeof(unsigned), head->num_faces());
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, surface.vertices.data(), 0, 3 * sizeof(float), mesh.num_vertices());
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, surface.faces.data(), 0, 3 * sizeof(unsigned), mesh.num_faces());
     rtcCommitGeometry(geometry);
-    m.head_geometry = rtcAttachGeometry(m.scene.get(), geometry);
+    surface.geometry = rtcAttachGeometry(m.scene.get(), geometry);
     rtcReleaseGeometry(geometry);
+    return surface;
+  };
+  if (head && head->num_faces() > 0) m.head = add_surface(*head, "head");
+  for (const WornMesh& w : options.wear) {
+    if (w.mesh.num_faces() == 0) continue;
+    m.worn.push_back(add_surface(w.mesh, w.name.empty() ? std::string("worn mesh") : w.name));
+    m.worn.back().colour = w.colour;
   }
   if (hair && hair->num_strands() > 0) {
     for (std::size_t s = 0; s < hair->num_strands(); ++s) {

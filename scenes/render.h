@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "formats/camera_geometry.h"
 #include "formats/cameras.h"
@@ -19,6 +21,14 @@
 #include "synth/procedural_head.h"
 
 namespace hair {
+
+/// Something the person wears (a hat, glasses: scenes/wear.h): drawn in a colour of its own with
+/// a fine texture, part of the person mask and not of the hair mask.
+struct WornMesh {
+  std::string name;  // "hat", "glasses": for scene.json.
+  TriangleMesh mesh;
+  std::array<float, 3> colour{0.12f, 0.16f, 0.35f};  // Linear RGB albedo.
+};
 
 struct RenderOptions {
   /// Strand radius, metres. A model's strand stands for many hairs (10,000 strands against a real
@@ -50,6 +60,8 @@ struct RenderOptions {
   /// nostrils are painted on the skin around them, so that a face detector finds the face as it
   /// would on a person (issue 7 detects dlib's 68 landmarks on the frames).
   std::vector<Landmark> face_landmarks;
+  /// What the person wears over the head and face.
+  std::vector<WornMesh> wear;
 
   void Check() const;
 };

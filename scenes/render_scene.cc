@@ -26,6 +26,12 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 
+json WearJson(const std::vector<WornMesh>& wear) {
+  json list = json::array();
+  for (const WornMesh& w : wear) list.push_back({{"name", w.name}, {"colour", w.colour}, {"vertices", w.mesh.num_vertices()}, {"faces", w.mesh.num_faces()}});
+  return list;
+}
+
 json OptionsJson(const SceneOptions& o) {
   const CameraPathOptions& p = o.path;
   const RenderOptions& r = o.render;
@@ -36,7 +42,7 @@ json OptionsJson(const SceneOptions& o) {
                           {"light_direction", r.light_direction}, {"light_intensity", r.light_intensity}, {"fill_direction", r.fill_direction},
                           {"fill_intensity", r.fill_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
                           {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure},
-                          {"face_landmarks", r.face_landmarks.size()}}},
+                          {"face_landmarks", r.face_landmarks.size()}, {"wear", WearJson(r.wear)}}},
               {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
 }
 
@@ -61,7 +67,8 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   auto hash = [](const auto& values) {
     return ChecksumHex(Checksum64({reinterpret_cast<const std::uint8_t*>(values.data()), values.size() * sizeof(values[0])}));
   };
-  const std::string inputs = hash(hair.points) + hash(hair.strand_offsets) + hash(head.vertices) + hash(head.faces);
+  std::string inputs = hash(hair.points) + hash(hair.strand_offsets) + hash(head.vertices) + hash(head.faces);
+  for (const WornMesh& w : options.render.wear) inputs += hash(w.mesh.vertices) + hash(w.mesh.faces);
   const json identity{{"options", parameters}, {"inputs", inputs}, {"cameras", options.cameras ? CamerasToJson(*options.cameras) : ""}};
   bool resume = false;
   try {
@@ -92,6 +99,7 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   WriteCamerasJson(written, partial / "cameras.json");
   WriteHairModel(hair, partial / "truth" / "strands.hair", StrandFormat::kCemYukselHair);
   WriteTriangleMesh(head, partial / "truth" / "head.ply");
+  for (const WornMesh& w : options.render.wear) WriteTriangleMesh(w.mesh, partial / "truth" / ("wear-" + (w.name.empty() ? std::string("mesh") : w.name) + ".ply"));
   if (!options.render.face_landmarks.empty()) {
     // The true 3D landmarks, for measuring the head-frame alignment of issue 7.
     json landmarks = json::array();
@@ -174,11 +182,12 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
              {"video_codec", report.video_codec},
              {"truth",
               {{"hair_mask", "truth/hair-NNNNN.png: 255 where the first surface is hair"},
-               {"person_mask", "truth/person-NNNNN.png: 255 where it is hair or head"},
+               {"person_mask", "truth/person-NNNNN.png: 255 where it is hair, head or something worn"},
                {"depth", "truth/depth-NNNNN.png: uint16, camera z in units of 0.1 mm, 0 where nothing"},
                {"orientation", "truth/orientation-NNNNN.png: uint16, 0 off the hair, else 1 + round(theta / pi * 65534), theta in [0, pi), x right, y down"},
                {"strands", "truth/strands.hair"},
-               {"head", "truth/head.ply"}}},
+               {"head", "truth/head.ply"},
+               {"wear", "truth/wear-NAME.ply: what the person wears (not hair), as listed in options.render.wear"}}},
              {"seconds_per_frame", report.seconds_per_frame}};
   WriteJsonFile(partial / "scene.json", scene, 1);
   fs::remove(partial / "partial.json");

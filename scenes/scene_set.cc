@@ -8,6 +8,7 @@
 #include "base/file_io.h"
 #include "base/json_file.h"
 #include "formats/example_model.h"
+#include "scenes/wear.h"
 #include "synth/hairstyle_generator.h"
 #include "synth/procedural_head.h"
 
@@ -107,6 +108,37 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
+  if (name == "wear") {
+    // A person in a hat, glasses or both: the hat hides the top of the hair, which the masks must
+    // not take for hair (the truth's hair masks leave it out); glasses cross the face's landmarks.
+    // wear-3 is the hardest hat: near-black over black hair. wear-4 is wear-2 without the glasses,
+    // everything else the same, to tell what the glasses do.
+    struct Case {
+      const char* name;
+      std::uint64_t style;
+      K path;
+      bool hat, glasses;
+      std::array<float, 3> hat_colour, root, tip;
+    };
+    const Case cases[5] = {{"wear-0-crop-hat-selfie", 1, K::kSelfie, true, false, {0.10f, 0.13f, 0.32f}, brown_root, brown_tip},
+                           {"wear-1-shoulder-hat-interview", 3, K::kInterview, true, false, {0.30f, 0.05f, 0.05f}, black_root, black_tip},
+                           {"wear-2-bob-glasses-selfie", 2, K::kSelfie, false, true, {}, blond_root, blond_tip},
+                           {"wear-3-long-hat-glasses-interview", 4, K::kInterview, true, true, {0.025f, 0.025f, 0.03f}, black_root, black_tip},
+                           {"wear-4-bob-selfie", 2, K::kSelfie, false, false, {}, blond_root, blond_tip}};
+    std::vector<SceneSpec> set;
+    for (const Case& c : cases) {
+      SceneSpec s;
+      s.name = c.name;
+      s.style_index = c.style;
+      s.path = c.path;
+      s.frames = 48, s.width = 480, s.height = 360;
+      s.view_range = 120;
+      s.root_colour = c.root, s.tip_colour = c.tip;
+      s.hat = c.hat, s.glasses = c.glasses, s.hat_colour = c.hat_colour;
+      set.push_back(s);
+    }
+    return set;
+  }
   if (name == "train") {
     // Training frames for the hair network (issue 17): styles the other sets never use (1000 on),
     // hair colours drawn between black and blond or red, lights, paths, pitches, any side of the
@@ -139,7 +171,7 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile or train");
+  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile, wear or train");
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {
@@ -153,7 +185,7 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
     const SceneSpec& s = set[i];
     const HairstyleParameters style = DefaultDatabaseStyle(1, s.style_index);
     listing["scenes"].push_back({{"name", s.name}, {"style_index", s.style_index}, {"category", style.category}, {"path", CameraPathKindName(s.path)},
-                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"view_centre", s.view_centre}, {"strands", s.strands}});
+                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"view_centre", s.view_centre}, {"strands", s.strands}, {"hat", s.hat}, {"glasses", s.glasses}});
     if (!std::filesystem::exists(output / s.name / "scene.json")) {
       const auto same_shape = [](const HeadShape& a, const HeadShape& b) {
         return a.width == b.width && a.height == b.height && a.depth == b.depth && a.forehead == b.forehead && a.jaw == b.jaw && a.chin == b.chin && a.neck == b.neck;
@@ -170,7 +202,10 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
       growth.vertices_per_strand = s.vertices;
       SceneOptions scene_options = s.Options();
       scene_options.render.face_landmarks = head.landmarks;
-      RenderScene(GrowHairstyle(head, style, growth), head.mesh, scene_options, output / s.name);
+      const HairModel hair = GrowHairstyle(head, style, growth);
+      if (s.hat) scene_options.render.wear.push_back({"hat", HatMesh(head, hair), s.hat_colour});
+      if (s.glasses) scene_options.render.wear.push_back({"glasses", GlassesMesh(head), {0.02f, 0.02f, 0.02f}});
+      RenderScene(hair, head.mesh, scene_options, output / s.name);
     }
     if (progress && !progress(i + 1, set.size())) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");
   }

@@ -7,6 +7,8 @@
 //   heads:     4 heads of other shapes with short hair (part C's fit);
 //   profile:   4 scenes that show the face little or not at all (issue 21): three-quarter view to
 //              past profile, a turning and nodding head, the back, the other side;
+//   wear:      4 scenes of a person in a hat, glasses or both (issue 21), and one without for
+//              comparison, 48 frames at 480 x 360;
 //   train:     30 scenes of 12 frames at 640 x 480 of styles no other set uses: the hair network's
 //              rendered training frames (issue 17), with `hairrecon render-set train --crops`.
 #pragma once
@@ -36,11 +38,15 @@ struct SceneSpec {
   HeadShape head_shape;
   double view_centre = 0;  // Degrees of azimuth (0: the face; 90: the head's left side, +x).
   double pitch = 5;        // Degrees: the path's elevation (selfie) or nodding amplitude (interview).
+  /// What the person wears (scenes/wear.h): a knitted hat over the hair, in `hat_colour`
+  /// (linear RGB), and black glasses.
+  bool hat = false, glasses = false;
+  std::array<float, 3> hat_colour{0.10f, 0.13f, 0.32f};
 
   SceneOptions Options() const;
 };
 
-/// "ci", "benchmark", "heads", "profile" or "train"; throws ValueError otherwise.
+/// "ci", "benchmark", "heads", "profile", "wear" or "train"; throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene

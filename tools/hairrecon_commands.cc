@@ -192,7 +192,7 @@ int RunRenderSet(int argc, char** argv) {
                "train: the hair network's rendered training frames) with its truth.",
                argv[0]);
   std::string set, output, crops;
-  app.add_option("set", set, "ci, benchmark, heads, profile or train")->required();
+  app.add_option("set", set, "ci, benchmark, heads, profile, wear or train")->required();
   app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
   app.add_option("--crops", crops,
                  "Also write every frame as the hair network sees it (the square around the head, or the whole frame where the "
@@ -290,6 +290,8 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
+  bool no_hat_check = false;
+  app.add_flag("--no-hat-check", no_hat_check, "Do not look for a hat over the crown (default: what covers the crown counts as unseen hair)");
   bool no_regrow = false;
   app.add_flag("--no-regrow", no_regrow, "No local deformation: the deformed strands are the output (not regrown from the scalp)");
   app.add_option("--field-resolution", hair_options.field.resolution, "Local deformation: voxels of the orientation field along the hair's longest side")
@@ -328,6 +330,7 @@ int RunRun(int argc, char** argv) {
   options.masks.seed_without_face = !frontal_faces;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;
+  images_options.crown_cover.enabled = !no_hat_check;
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
@@ -494,7 +497,7 @@ std::span<const Command> HairreconCommands() {
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
       {"report", "Write a run folder's report.html again (frames beside the output, masks, strands, styles, a 3D viewer)", &RunReport},
       {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
-      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile) that the benchmarks and end-to-end tests use", &RunRenderSet},
+      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile, wear, train) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;
 }

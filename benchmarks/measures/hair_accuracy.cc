@@ -181,8 +181,32 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   for (const CameraFrame& f : estimate.frames) from.push_back(CameraCentre(f)), to.push_back(CameraCentre(truth.frames[truth_of_index.at(f.index)]));
   const Similarity align = FitSimilarity(from, to);
   const HairModel true_strands = ReadHairModel(scene / "truth" / "strands.hair");
-  // The run's head (head.ply, in the run's frame) hides the hair behind it in the second Table 1.
-  const std::vector<cv::Mat> run_head_depth = fs::exists(run / "head.ply") ? HeadDepths(estimate, ReadTriangleMesh(run / "head.ply")) : std::vector<cv::Mat>();
+  // The run's head (head.ply, in the run's frame) hides the hair behind it in the second Table 1;
+  // so does what the person wears (the scene's truth/wear-*.ply: a hat hides the hair under it,
+  // which the true masks leave out), moved into the run's frame.
+  TriangleMesh wear;
+  for (const fs::directory_entry& e : fs::directory_iterator(scene / "truth")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("wear-", 0) == 0 && e.path().extension() == ".ply") AppendMesh(wear, ReadTriangleMesh(e.path()));
+  }
+  a.wear_hidden = wear.num_faces() > 0;
+  TriangleMesh wear_in_run = wear;
+  align.Inverse().ApplyTo(wear_in_run);
+  // The nearer of two depth maps (0: nothing there).
+  const auto nearer = [](cv::Mat a, const cv::Mat& b) {
+    for (int y = 0; y < a.rows; ++y) {
+      for (int x = 0; x < a.cols; ++x) {
+        const float d = b.at<float>(y, x);
+        float& e = a.at<float>(y, x);
+        if (d > 0 && (e <= 0 || d < e)) e = d;
+      }
+    }
+    return a;
+  };
+  std::vector<cv::Mat> run_head_depth = fs::exists(run / "head.ply") ? HeadDepths(estimate, ReadTriangleMesh(run / "head.ply")) : std::vector<cv::Mat>();
+  if (a.wear_hidden) {
+    for (std::size_t c = 0; c < run_head_depth.size(); ++c) run_head_depth[c] = nearer(run_head_depth[c], RenderMeshDepth(estimate, c, wear_in_run));
+  }
   for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
            {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
            {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"regrown", fs::path("steps") / "regrown.hair"},
@@ -241,8 +265,10 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
       const std::size_t t = truth_of_index.at(estimate.frames[c].index);
       with_true.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t), true_mask));
       with_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c), true_mask));
-      behind_head.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t, RenderMeshDepth(truth, t, true_head)), true_mask));
-      behind_head_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c, RenderMeshDepth(estimate, c, true_head_in_run)), true_mask));
+      cv::Mat true_depth = RenderMeshDepth(truth, t, true_head), run_depth = RenderMeshDepth(estimate, c, true_head_in_run);
+      if (a.wear_hidden) true_depth = nearer(true_depth, RenderMeshDepth(truth, t, wear)), run_depth = nearer(run_depth, RenderMeshDepth(estimate, c, wear_in_run));
+      behind_head.push_back(MaskIoU(DrawStrandLines(true_strands, truth, t, true_depth), true_mask));
+      behind_head_run.push_back(MaskIoU(DrawStrandLines(true_in_run, estimate, c, run_depth), true_mask));
     }
     a.truth_table1_iou_true_cameras = Mean(with_true), a.truth_table1_iou_run_cameras = Mean(with_run);
     a.truth_table1_behind_head_iou = Mean(behind_head), a.truth_table1_behind_head_iou_run_cameras = Mean(behind_head_run);

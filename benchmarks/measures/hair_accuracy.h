@@ -37,6 +37,9 @@ struct HairAccuracy {
   /// And the true strands behind the true head, with the true cameras and (both moved by the
   /// similarity) with the run's: the ceiling of the head-hidden Table 1.
   double truth_table1_behind_head_iou = 0, truth_table1_behind_head_iou_run_cameras = 0;
+  /// Whether what the person wears (the scene's truth/wear-*.ply) hid lines too, in every
+  /// head-hidden measure: a hat hides the hair under it, which the true masks leave out.
+  bool wear_hidden = false;
   /// Rank of the true style in retrieval.json (1 = first; 0: not in the top K or unknown).
   int true_style_rank = 0;
   /// Oriented points of the output hair against the true strands, after the similarity that

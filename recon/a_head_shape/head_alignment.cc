@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <numbers>
 
@@ -562,6 +563,7 @@ void HeadAlignmentOptions::Check() const {
   if (min_landmarks < 3) throw ValueError("head frame: at least 3 landmarks are needed");
   if (!(far_side_yaw >= 0 && far_side_yaw < 90)) throw ValueError("head frame: far_side_yaw must be in [0, 90) degrees");
   if (!(max_landmark_yaw > 0 && max_landmark_yaw <= 90)) throw ValueError("head frame: max_landmark_yaw must be in (0, 90] degrees");
+  if (!(warn_landmark_rms > 0)) throw ValueError("head frame: warn_landmark_rms must be positive");
   if (min_triangulation_frames < 1) throw ValueError("head frame: min_triangulation_frames must be at least 1");
   if (!(max_aim_offset > 0)) throw ValueError("head frame: max_aim_offset must be positive (metres)");
   if (!(max_pnp_error > 0)) throw ValueError("head frame: max_pnp_error must be positive (face-box widths)");
@@ -895,6 +897,14 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     }
     out.landmark_rms = std::sqrt(sum / double(model_points.size()));
     out.frames_with_landmarks = frames_with_face;
+    if (out.landmark_rms > options.warn_landmark_rms) {
+      char note[320];
+      std::snprintf(note, sizeof note,
+                    "the triangulated landmarks fit the generic head loosely (%.1f mm RMS, above %.1f): glasses, hair over the face or an expression may have "
+                    "misled the landmark detector, and the head frame may be tens of degrees off",
+                    1000 * out.landmark_rms, 1000 * options.warn_landmark_rms);
+      out.warning += (out.warning.empty() ? "" : "; ") + std::string(note);
+    }
   }
   out.azimuth_min = 1e9, out.azimuth_max = -1e9;
   for (const CameraFrame& f : out.cameras.frames) {

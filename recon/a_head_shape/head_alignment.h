@@ -43,6 +43,11 @@ struct HeadAlignmentOptions {
   /// degrees and 0.13 to 0.35 beyond (benchmarks/RESULTS.md, "From which yaw dlib's landmarks can
   /// be trusted"). 90: every frame counts.
   double max_landmark_yaw = 45;
+  /// A warning when the triangulated landmarks fit the generic head worse than this, metres RMS:
+  /// 7 to 14 mm on the 12 benchmark scenes; 16.7 mm where dlib's landmarks, misled by a bob and
+  /// glasses, put the head frame 35 degrees off (the `wear` scenes; benchmarks/RESULTS.md, "Hats
+  /// and glasses").
+  double warn_landmark_rms = 0.015;
   /// Levels the head frame with the cameras' arc: a head turning left and right (or a camera
   /// carried around it) moves the camera centres in a plane normal to the head's vertical axis,
   /// and keeps each camera's x axis level. When the centres span at least `level_min_span`

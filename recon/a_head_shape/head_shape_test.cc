@@ -571,6 +571,12 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   EXPECT_LT(e.degrees, 1.0);
   EXPECT_NEAR(e.scale, 1.0, 0.02);
   EXPECT_LT(e.centre_mm, 3.0);
+  // A fit looser than the warning's bound says so (here the bound is below the pixel wobble's).
+  HeadAlignmentOptions strict;
+  strict.warn_landmark_rms = 0.1 * h.landmark_rms;
+  const HeadAlignment loose = AlignToHead(s.rig, s.faces, s.generic, strict);
+  EXPECT_NE(loose.warning.find("fit the generic head loosely"), std::string::npos) << loose.warning;
+  EXPECT_EQ(loose.model_to_head.scale, h.model_to_head.scale);  // A warning only.
 }
 
 // Cameras from 20 to 130 degrees of azimuth every `step`, a face detected up to `last_face`.

@@ -258,6 +258,49 @@ cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d&
 
 }  // namespace
 
+void CrownCoverOptions::Check() const {
+  if (!(crown_radius > 0 && crown_radius <= 2)) throw ValueError("crown cover: the crown's radius must be in (0, 2] head radii");
+  if (!(crown_bottom >= 0 && crown_bottom < crown_radius)) throw ValueError("crown cover: the crown's bottom must be in [0, its radius) head radii");
+  if (!(cover_radius >= crown_radius && cover_radius <= 4)) throw ValueError("crown cover: the cover's radius must be in [the crown's, 4] head radii");
+  if (!(skin_distance > 0)) throw ValueError("crown cover: the skin distance must be positive");
+  if (!(covered_fraction > 0 && covered_fraction <= 1) || !(frames_fraction > 0 && frames_fraction <= 1)) throw ValueError("crown cover: the fractions must be in (0, 1]");
+}
+
+CrownCover CoveredCrown(const cv::Mat& image, const cv::Mat& hair_probability, const HairCues& cues, const CrownCoverOptions& options) {
+  options.Check();
+  if (image.type() != CV_8UC3 || hair_probability.type() != CV_32F || hair_probability.size() != image.size())
+    throw ValueError("crown cover: expected a BGR image and a CV_32F hair probability of its size");
+  if (!cues.person.empty() && cues.person.size() != image.size()) throw ValueError("crown cover: the person mask is not of the image's size");
+  CrownCover result;
+  if (!cues.head_centre || !(cues.head_radius > 0) || !cues.skin) return result;
+  const cv::Point2f centre = *cues.head_centre;
+  const double radius = options.crown_radius * cues.head_radius;
+  const double bottom = options.crown_bottom * cues.head_radius, reach = options.cover_radius * cues.head_radius;
+  const cv::Rect box = cv::Rect(int(std::floor(centre.x - reach)), int(std::floor(centre.y - reach)), int(std::ceil(2 * reach)) + 1, int(std::ceil(reach - bottom)) + 1) &
+                       cv::Rect(0, 0, image.cols, image.rows);
+  if (box.empty()) return result;
+  const cv::Mat distance = SkinDistance(image(box), *cues.skin);
+  cv::Mat covered = cv::Mat::zeros(image.size(), CV_8U);
+  std::size_t disc = 0, person = 0, count = 0;
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      const double dx = x + 0.5 - centre.x, dy = y + 0.5 - centre.y;
+      if (dy > -bottom || dx * dx + dy * dy > reach * reach) continue;
+      const bool crown = dx * dx + dy * dy <= radius * radius;
+      disc += crown;
+      if (!cues.person.empty() && cues.person.at<std::uint8_t>(y, x) == 0) continue;
+      person += crown;
+      if (hair_probability.at<float>(y, x) > 0.5f || distance.at<float>(y - box.y, x - box.x) < options.skin_distance) continue;
+      covered.at<std::uint8_t>(y, x) = 255;
+      count += crown;
+    }
+  }
+  if (person == 0 || double(person) < 0.1 * double(disc)) return result;
+  result.fraction = double(count) / double(person);
+  result.covered = covered;
+  return result;
+}
+
 void ProjectCranium(const CameraRig& rig, std::size_t camera, HairCues& cues) {
   constexpr std::array<double, 3> kCraniumCentre{0.0, 1.745, -0.01};
   constexpr double kCraniumRadius = 0.095;  // Metres: the procedural head's half width above the ears.

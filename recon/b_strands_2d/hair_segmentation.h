@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -108,6 +109,38 @@ cv::Mat HeadCropPixels(const cv::Mat& image, const cv::Rect2d& crop);
 /// A hair probability per pixel, CV_32F in [0, 1], of the image's size. Throws IoError when the
 /// network cannot be read.
 cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmentationOptions& options);
+
+/// The crown of the head covered by what is neither hair nor skin: a hat, a hood, a scarf (issue
+/// 21). The hair network leaves hats out of the hair, as its training photos' masks do, so the
+/// masks alone would tell part D that the person has no hair on top. In one frame the crown is the
+/// part of a disc of `crown_radius` head radii around the cranium's projected centre
+/// (HairCues::head_centre, head_radius) that lies more than `crown_bottom` head radii above the
+/// centre: above the brows and the ears, up to the hair's or the hat's top. Of its person pixels,
+/// the covered ones are those the hair probability leaves out (at most 0.5) and whose colour lies
+/// beyond `skin_distance` robust deviations of the skin's. The covered pixels returned reach
+/// further, to `cover_radius` head radii (the top of a hat stands well above the skull's).
+struct CrownCoverOptions {
+  /// false (`--no-hat-check`): not looked for; the masks are used as they are.
+  bool enabled = true;
+  double crown_radius = 1.3, crown_bottom = 0.4, cover_radius = 2.0;
+  double skin_distance = 4.0;
+  /// A frame's crown is covered where at least this fraction of its person pixels is; the video
+  /// wears something on the head where at least `frames_fraction` of the frames that show the
+  /// crown are covered.
+  double covered_fraction = 0.5;
+  double frames_fraction = 0.5;
+
+  void Check() const;
+};
+
+struct CrownCover {
+  /// Of the crown's person pixels, the covered fraction; NaN where the head's place or the skin's
+  /// colour is unknown, or the crown shows too little of the person (a tenth of its disc).
+  double fraction = std::numeric_limits<double>::quiet_NaN();
+  cv::Mat covered;  // CV_8U, 255 on the covered pixels, of the image's size (empty with NaN).
+};
+
+CrownCover CoveredCrown(const cv::Mat& image, const cv::Mat& hair_probability, const HairCues& cues, const CrownCoverOptions& options = {});
 
 /// Intersection over union and pixel accuracy of a probability thresholded at 0.5 against a
 /// truth mask (non-zero is hair).

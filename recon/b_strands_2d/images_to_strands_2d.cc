@@ -27,6 +27,7 @@ void Strands2dStageOptions::Check() const {
   strands_2d.Check();
   if (!(min_hair_area >= 0 && min_hair_area < 1)) throw ValueError("hair: the least hair area must be in [0, 1) of the mean");
   if (!(strand_frame_step >= 1 && strand_frame_step <= 180)) throw ValueError("hair: the strand frame step must be in [1, 180] degrees");
+  crown_cover.Check();
 }
 
 namespace {
@@ -131,6 +132,38 @@ Strands2dResult RunImagesToStrands2d(const HeadShapeResult& head, const Strands2
                 report["frames_dropped"] = std::size_t(std::count(r.used.begin(), r.used.end(), 0));
                 report["mean_hair_pixels"] = mean_area;
               }, kAlwaysCompute});
+
+  // Something worn over the crown: the network leaves a hat out of the hair, as its training
+  // masks do, and part D must not take it for a head without hair on top.
+  {
+    const std::optional<SkinColour> skin = VideoSkinColour(head);
+    std::vector<CrownCover> covers(cameras);
+    tbb::parallel_for(std::size_t(0), cameras, [&](std::size_t c) {
+      if (r.used[c] && options.crown_cover.enabled) covers[c] = CoveredCrown(head.images[head.camera_frame[c]], r.hair[c], CuesFor(head, c, skin), options.crown_cover);
+    });
+    json fractions = json::array();
+    for (const CrownCover& cover : covers) {
+      if (std::isnan(cover.fraction)) {
+        fractions.push_back(nullptr);
+        continue;
+      }
+      fractions.push_back(std::round(cover.fraction * 1000) / 1000);
+      ++r.crown_frames;
+      r.covered_frames += cover.fraction >= options.crown_cover.covered_fraction;
+    }
+    r.head_covered = r.crown_frames > 0 && double(r.covered_frames) >= options.crown_cover.frames_fraction * double(r.crown_frames);
+    if (r.head_covered) {
+      r.covered.resize(cameras);
+      for (std::size_t c = 0; c < cameras; ++c) {
+        if (std::isnan(covers[c].fraction) || covers[c].fraction < options.crown_cover.covered_fraction) continue;
+        r.covered[c] = covers[c].covered;
+        WritePngAtomically(r.covered[c], output / "hair_masks" / NumberedPngName("covered", long(c)));
+      }
+      runner.Warn("the crown is covered by something that is neither hair nor skin (a hat?) in " + std::to_string(r.covered_frames) + " of " +
+                  std::to_string(r.crown_frames) + " frames: the hair under it is not seen, and what part D puts there comes from the database");
+    }
+    report["crown_covered"] = {{"head_covered", r.head_covered}, {"frames_showing_crown", r.crown_frames}, {"frames_covered", r.covered_frames}, {"fractions", fractions}};
+  }
 
   // 2. 2D strands: one frame every pi/8 over the covered azimuths.
   runner.Run({"strands 2d", json::object(), {"strands_2d"}, [&] {

@@ -97,6 +97,60 @@ TEST(HairSegmentation, SeparatesStripedHairFromSkinAroundAFaceByTheGraphCut) {
   EXPECT_THROW(SegmentHair(image, cues, bad), std::exception);
 }
 
+TEST(HairSegmentation, ACapOverTheCrownIsCoveredAndHairOrSkinThereIsNot) {
+  // A skin-coloured head (radius 60 px, centre (120, 130)) on grey; its top half is either a blue
+  // cap, hair (the probability says so) or bare skin.
+  const cv::Scalar skin_bgr(120, 150, 200), cap_bgr(160, 60, 30);
+  cv::Mat person = cv::Mat::zeros(240, 240, CV_8U);
+  cv::circle(person, {120, 130}, 75, cv::Scalar(255), cv::FILLED);  // The cap stands off the skull.
+  cv::Mat crown = cv::Mat::zeros(240, 240, CV_8U);
+  cv::ellipse(crown, {120, 130}, {75, 75}, 0, 180, 360, cv::Scalar(255), cv::FILLED);
+  crown.rowRange(104, 240).setTo(0);  // Down to 0.4 radii above the centre, as CoveredCrown looks.
+  HairCues cues;
+  cues.person = person;
+  cues.head_centre = cv::Point2f(120, 130);
+  cues.head_radius = 60;
+  cv::Mat skin_pixel(1, 1, CV_8UC3, skin_bgr), skin_lab;
+  cv::cvtColor(skin_pixel, skin_lab, cv::COLOR_BGR2Lab);
+  SkinColour skin;
+  for (int c = 0; c < 3; ++c) skin.median[std::size_t(c)] = skin_lab.at<cv::Vec3b>(0, 0)[c], skin.spread[std::size_t(c)] = 6;
+  cues.skin = skin;
+  const auto image_with = [&](const cv::Scalar& top) {
+    cv::Mat image(240, 240, CV_8UC3, cv::Scalar(160, 160, 160));
+    image.setTo(skin_bgr, person);
+    image.setTo(top, crown);
+    return image;
+  };
+  const cv::Mat no_hair = cv::Mat::zeros(240, 240, CV_32F);
+  cv::Mat hair_on_top = no_hair.clone();
+  hair_on_top.setTo(1.0f, crown);
+
+  const CrownCover cap = CoveredCrown(image_with(cap_bgr), no_hair, cues);
+  EXPECT_GT(cap.fraction, 0.8);
+  ASSERT_FALSE(cap.covered.empty());
+  EXPECT_GT(cv::countNonZero(cap.covered & crown), 0.9 * cv::countNonZero(crown));
+  EXPECT_EQ(cv::countNonZero(cap.covered & ~person), 0);  // Nothing off the person.
+  // The same cap, taken for hair by the network: not covered (the hair is the hair).
+  EXPECT_LT(CoveredCrown(image_with(cap_bgr), hair_on_top, cues).fraction, 0.05);
+  // A bald crown: skin, not covered.
+  EXPECT_LT(CoveredCrown(image_with(skin_bgr), no_hair, cues).fraction, 0.05);
+  // Unknown where the head's place or the skin's colour is.
+  HairCues unplaced = cues;
+  unplaced.head_centre.reset();
+  EXPECT_TRUE(std::isnan(CoveredCrown(image_with(cap_bgr), no_hair, unplaced).fraction));
+  HairCues no_skin = cues;
+  no_skin.skin.reset();
+  EXPECT_TRUE(std::isnan(CoveredCrown(image_with(cap_bgr), no_hair, no_skin).fraction));
+  // A crown off the person (the head frame wrong, or the frame cut above the head): unknown.
+  HairCues high = cues;
+  high.head_centre = cv::Point2f(120, -60);
+  EXPECT_TRUE(std::isnan(CoveredCrown(image_with(cap_bgr), no_hair, high).fraction));
+  EXPECT_THROW(CoveredCrown(image_with(cap_bgr), cv::Mat::zeros(10, 10, CV_32F), cues), ValueError);
+  CrownCoverOptions bad;
+  bad.crown_bottom = 2;
+  EXPECT_THROW(CoveredCrown(image_with(cap_bgr), no_hair, cues, bad), ValueError);
+}
+
 // The mean IoU over the 12 real labelled test photos (Figaro-1k, CelebAMask-HQ; never trained
 // on) with `options`; -1 when ../shared/data is absent.
 double MeanIouOnTestPhotos(const HairSegmentationOptions& options) {

@@ -57,14 +57,20 @@ std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head) 
 }
 
 std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
-                                       const std::vector<std::size_t>& cameras) {
-  if (masks.size() != rig.frames.size() || (!head_depths.empty() && head_depths.size() != rig.frames.size()))
-    throw ValueError("hair mask agreement: one mask (and one head depth, if any) per camera is needed");
+                                       const std::vector<std::size_t>& cameras, const std::vector<cv::Mat>& ignored) {
+  if (masks.size() != rig.frames.size() || (!head_depths.empty() && head_depths.size() != rig.frames.size()) || (!ignored.empty() && ignored.size() != rig.frames.size()))
+    throw ValueError("hair mask agreement: one mask (and one head depth and one ignored mask, if any) per camera is needed");
   std::vector<double> agreements;
   for (std::size_t c : cameras) {
     const cv::Mat& m = masks.at(c);
-    const cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
-    agreements.push_back(MaskIoU(DrawStrandLines(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]), hair));
+    cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    cv::Mat lines = DrawStrandLines(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]);
+    if (!ignored.empty() && !ignored[c].empty()) {
+      if (ignored[c].size() != hair.size() || ignored[c].type() != CV_8U) throw ValueError("hair mask agreement: camera " + std::to_string(c) + "'s ignored mask is not CV_8U of its mask's size");
+      hair.setTo(0, ignored[c]);
+      lines.setTo(0, ignored[c]);
+    }
+    agreements.push_back(MaskIoU(lines, hair));
   }
   return agreements;
 }

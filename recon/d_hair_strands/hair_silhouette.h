@@ -30,10 +30,11 @@ std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head);
 
 /// For each of the cameras `cameras` of `rig`, the IoU between the strands' lines in front of
 /// the head (`head_depths`: one per camera of `rig`, or empty for no head) and `masks` (one per
-/// camera of `rig`; CV_8U or CV_32F, hair above half its range). Throws ValueError on mismatched
-/// inputs.
+/// camera of `rig`; CV_8U or CV_32F, hair above half its range). `ignored`: empty, or one CV_8U
+/// mask per camera of `rig` (each may be empty) whose non-zero pixels count for neither (what a
+/// hat covers). Throws ValueError on mismatched inputs.
 std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
-                                       const std::vector<std::size_t>& cameras);
+                                       const std::vector<std::size_t>& cameras, const std::vector<cv::Mat>& ignored = {});
 /// Their mean (0 without cameras).
 double HairMaskAgreement(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
                          const std::vector<std::size_t>& cameras);

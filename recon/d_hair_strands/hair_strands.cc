@@ -117,8 +117,17 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
   };
 
   // 1. X_h, the rough hair shape, and whether the frames cut it off below.
-  runner.Run({"hair hull", {{"visibility_tolerance", options.visibility_tolerance}}, {}, [&] {
-                r.hair_hull = HairHull(head.hull.mesh, rig, strands_2d.hair, strands_2d.used, head.depths, options.visibility_tolerance);
+  // Under a hat the hair is not seen: the covered crown counts as hair for X_h.
+  json hull_inputs = {{"visibility_tolerance", options.visibility_tolerance}};
+  if (strands_2d.head_covered) hull_inputs["covered_frames"] = strands_2d.covered_frames;
+  runner.Run({"hair hull", hull_inputs, {}, [&] {
+                std::vector<cv::Mat> hair_or_covered = strands_2d.hair;
+                for (std::size_t c = 0; c < strands_2d.covered.size(); ++c) {
+                  if (strands_2d.covered[c].empty()) continue;
+                  hair_or_covered[c] = strands_2d.hair[c].clone();
+                  hair_or_covered[c].setTo(1.0f, strands_2d.covered[c]);
+                }
+                r.hair_hull = HairHull(head.hull.mesh, rig, hair_or_covered, strands_2d.used, head.depths, options.visibility_tolerance);
                 r.hull_cut_below = HairHullCutBelow(r.hair_hull, rig, strands_2d.used);
                 report["hair_hull"] = {{"vertices", r.hair_hull.num_vertices()}, {"faces", r.hair_hull.num_faces()}, {"area_m2", SurfaceArea(r.hair_hull)},
                                        {"cut_below", r.hull_cut_below}};
@@ -262,8 +271,9 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       // Loaded on a rerun whose inputs did not change: the earlier stages' keys, the options, and
       // the index and database the styles come from (a rebuilt index changes index.json's checksums).
       // The regrowth's options too: the choice between styles finishes them.
-      const json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
-                           database.string()};
+      json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
+                     database.string()};
+      if (strands_2d.head_covered) inputs.push_back({{"covered_frames", strands_2d.covered_frames}});
       runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
                     // The judge of the styles, deformed and as retrieved: their lines in front of
                     // the run's head (part C's, or the generic one where the style grew) against the
@@ -277,7 +287,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                       const TriangleMesh judge_head = fitted_head ? fitted_head->mesh : Moved(generic().mesh, r.head_shift);
                       for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, judge_head);
                     }
-                    const HairMaskJudge judge = [&](const HairModel& hair) { return HairMaskAgreements(hair, rig, strands_2d.hair, head_depths, judged); };
+                    // What a hat covers is neither hair nor not: left out of the judgement.
+                    const HairMaskJudge judge = [&](const HairModel& hair) { return HairMaskAgreements(hair, rig, strands_2d.hair, head_depths, judged, strands_2d.covered); };
                     generic();  // Built here, before the finisher's threads need it.
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
