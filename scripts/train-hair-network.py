@@ -48,7 +48,7 @@ def parse_args():
     p.add_argument("--rendered", help="rendered training crops (hairrecon render-set train --crops DIR): DIR/images, "
                    "DIR/masks, named SCENE-NNNNN.png; every 5th scene by name validates")
     p.add_argument("-o", "--output", required=True, help="folder for checkpoint.pt, hair_unet.onnx, training.json")
-    p.add_argument("--epochs", type=int, default=30)
+    p.add_argument("--epochs", type=int, default=60)
     p.add_argument("--size", type=int, default=128, help="training input, pixels (square)")
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--learning-rate", type=float, default=2e-3, help="peak of the one-cycle schedule")

@@ -162,7 +162,10 @@ Strands2dResult RunImagesToStrands2d(const HeadShapeResult& head, const Strands2
       runner.Warn("the crown is covered by something that is neither hair nor skin (a hat?) in " + std::to_string(r.covered_frames) + " of " +
                   std::to_string(r.crown_frames) + " frames: the hair under it is not seen, and what part D puts there comes from the database");
     }
-    report["crown_covered"] = {{"head_covered", r.head_covered}, {"frames_showing_crown", r.crown_frames}, {"frames_covered", r.covered_frames}, {"fractions", fractions}};
+    const CrownCoverOptions& o = options.crown_cover;
+    report["crown_covered"] = {{"head_covered", r.head_covered}, {"frames_showing_crown", r.crown_frames}, {"frames_covered", r.covered_frames}, {"fractions", fractions},
+                               {"options", {{"enabled", o.enabled}, {"crown_radius", o.crown_radius}, {"crown_bottom", o.crown_bottom}, {"cover_radius", o.cover_radius},
+                                            {"skin_distance", o.skin_distance}, {"covered_fraction", o.covered_fraction}, {"frames_fraction", o.frames_fraction}}}};
   }
 
   // 2. 2D strands: one frame every pi/8 over the covered azimuths.

@@ -191,10 +191,10 @@ TEST(HairNetwork, TheCommittedModelOnTheRealTestPhotos) {
   const double iou = MeanIouOnTestPhotos(HairSegmentationOptions());
   if (iou < 0) GTEST_SKIP() << "../shared/data/hair_masks is absent";
   std::printf("network: mean hair IoU %.3f over the 12 test photos\n", iou);
-  // Measured 0.825 (0.822 without the mirror and the cut's refinement; MODEL_CARD.md); the graph
-  // cut gives 0.49. The floor leaves room for another
+  // Measured 0.861 (0.859 without the mirror and the cut's refinement; the 30-epoch model before
+  // it 0.825; MODEL_CARD.md); the graph cut gives 0.49. The floor leaves room for another
   // machine's floating point, and fails on a model that is broken or was replaced by a worse one.
-  EXPECT_GT(iou, 0.75);
+  EXPECT_GT(iou, 0.80);
 }
 
 TEST(HairNetwork, HeadCropFramesTheHeadAndLeavesALargeHeadWhole) {
