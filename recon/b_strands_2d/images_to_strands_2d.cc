@@ -108,10 +108,12 @@ Strands2dResult RunImagesToStrands2d(const HeadShapeResult& head, const Strands2
   json& report = runner.Report();
   Strands2dResult r;
 
+  // The video's skin colour: the masks' cut and the crown's check below both compare with it.
+  const std::optional<SkinColour> skin = VideoSkinColour(head);
+
   // 1. Hair probabilities (the paper's appendix A classifier; here hair_segmentation.h).
   runner.Run({"hair masks", options.ToJson(), {"hair_masks"}, [&] {
                 r.hair.resize(cameras);
-                const std::optional<SkinColour> skin = VideoSkinColour(head);
                 std::atomic<std::size_t> done{0};
                 tbb::parallel_for(std::size_t(0), cameras, [&](std::size_t c) {
                   r.hair[c] = SegmentHair(head.images[head.camera_frame[c]], CuesFor(head, c, skin), options.segmentation);
@@ -136,7 +138,6 @@ Strands2dResult RunImagesToStrands2d(const HeadShapeResult& head, const Strands2
   // Something worn over the crown: the network leaves a hat out of the hair, as its training
   // masks do, and part D must not take it for a head without hair on top.
   {
-    const std::optional<SkinColour> skin = VideoSkinColour(head);
     std::vector<CrownCover> covers(cameras);
     tbb::parallel_for(std::size_t(0), cameras, [&](std::size_t c) {
       if (r.used[c] && options.crown_cover.enabled) covers[c] = CoveredCrown(head.images[head.camera_frame[c]], r.hair[c], CuesFor(head, c, skin), options.crown_cover);
