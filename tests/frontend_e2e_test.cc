@@ -252,6 +252,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   run = ReadJson(fs::path(out) / "run.json");
   ASSERT_TRUE(run.contains("hair"));
   EXPECT_FALSE(run["hair"].contains("error"));
+  // No hat, and none found (issue 21's crown check).
+  EXPECT_FALSE(run["hair"]["crown_covered"].value("head_covered", true)) << run["hair"]["crown_covered"].dump();
+  EXPECT_EQ(run.value("head_frame_source", std::string()), "triangulated landmarks");
   EXPECT_EQ(run["hair"]["query_strands"].get<std::size_t>(), query.num_strands());
   // Part C: the generic head fitted to the triangulated landmarks and to the skin of the depth
   // maps. The skin (measured 3,211 patches) ends closer to the refitted head than to the
@@ -431,6 +434,34 @@ TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRes
   EXPECT_LT(a.frame_centre_mm, 50);
   EXPECT_NEAR(a.alignment_scale, 1.0, 0.35);  // 1.23: the silhouette's top is the hair's.
   EXPECT_GT(a.mask_iou_mean, 0.85);
+}
+
+TEST_F(FrontEnd, AHatOverTheHairIsFoundAndWhatItCoversCountsAsUnseenHair) {
+  // Issue 21: a red beanie over shoulder-length hair (the wear set's wear-1, shorter). The hair
+  // network does not call the hat hair, so the masks show none on top; stage B finds the crown
+  // covered, says so, and part D counts the covered pixels as hair for X_h.
+  const std::string shoulder = (root_ / "db" / "styles" / "style-000003.hair").string();
+  const std::string scene = Render("hat", "--frames 24 --width 480 --height 360 --azimuth-min -60 --azimuth-max 60 --hat 0.3 0.05 0.05", shoulder);
+  ASSERT_TRUE(fs::exists(fs::path(scene) / "truth" / "wear-hat.ply"));
+  const fs::path out = root_ / "hat_run";
+  const Result r = Hairrecon("run " + scene + "/video.mp4 --no-index -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json run = ReadJson(out / "run.json");
+  const json& covered = run["hair"]["crown_covered"];
+  std::printf("hat: the crown covered in %d of %d frames that show it\n", covered.value("frames_covered", -1), covered.value("frames_showing_crown", -1));
+  EXPECT_TRUE(covered.value("head_covered", false)) << covered.dump();
+  EXPECT_GE(2 * covered.value("frames_covered", 0), covered.value("frames_showing_crown", 0)) << covered.dump();
+  EXPECT_NE(run["hair"]["warnings"].dump().find("a hat?"), std::string::npos) << run["hair"]["warnings"].dump();
+  EXPECT_NE(r.output.find("warning: the crown is covered"), std::string::npos) << r.output;
+  int covered_masks = 0;
+  for (const auto& entry : fs::directory_iterator(out / "hair_masks")) covered_masks += entry.path().filename().string().rfind("covered-", 0) == 0;
+  EXPECT_EQ(covered_masks, covered.value("frames_covered", -1));
+  // Without the check (stage A reused from the run above), nothing is said.
+  const fs::path unchecked = root_ / "hat_unchecked";
+  fs::copy(out, unchecked, fs::copy_options::recursive);
+  const Result u = Hairrecon("run " + scene + "/video.mp4 --no-index --no-hat-check -o " + unchecked.string());
+  ASSERT_EQ(u.exit_code, 0) << u.output;
+  EXPECT_EQ(u.output.find("the crown is covered"), std::string::npos) << u.output;
 }
 
 TEST_F(FrontEnd, BadVideosTooFewFramesNoFaceAndNarrowViewsGiveTheirErrors) {

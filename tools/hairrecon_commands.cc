@@ -20,6 +20,7 @@
 #include "recon/b_strands_2d/hair_training_crops.h"
 #include "recon/b_strands_2d/segment_images.h"
 #include "recon/pipeline.h"
+#include "scenes/wear.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
 #include "scenes/render_scene.h"
@@ -150,6 +151,10 @@ int RunRender(int argc, char** argv) {
   app.add_flag("--no-blur", no_blur, "No motion blur");
   app.add_option("--seed", options.path.seed, "Seed of the path's shake, noise and exposure")->capture_default_str();
   app.add_option("--jobs", options.render.jobs, "Worker threads (0: every core)")->capture_default_str();
+  std::vector<float> hat_colour;
+  bool glasses = false;
+  app.add_option("--hat", hat_colour, "A knitted hat over the hair, of this albedo (linear RGB; the procedural head only)")->expected(3);
+  app.add_flag("--glasses", glasses, "Round glasses before the eyes (the procedural head only)");
   app.add_flag("--preview", preview, "A quick look at any model: a 24-frame turntable at 320 x 240 (and preview.png, eight views)");
   app.add_option("-o,--output", output, "Scene folder (written as OUTPUT.partial, renamed when complete; a rerun resumes)")->required();
   int code = 0;
@@ -158,9 +163,13 @@ int RunRender(int argc, char** argv) {
   TriangleMesh head;
   if (head_path.empty()) {
     ProceduralHead procedural = BuildProceduralHead(ProceduralHeadOptions());
+    // Drawn as the person, never as hair (scenes/wear.h); the scene writes them as truth/wear-*.ply.
+    if (!hat_colour.empty()) options.render.wear.push_back({"hat", HatMesh(procedural, hair), {hat_colour[0], hat_colour[1], hat_colour[2]}});
+    if (glasses) options.render.wear.push_back({"glasses", GlassesMesh(procedural), {0.02f, 0.02f, 0.02f}});
     head = std::move(procedural.mesh);
     options.render.face_landmarks = std::move(procedural.landmarks);
   } else {
+    if (!hat_colour.empty() || glasses) throw ValueError("render: --hat and --glasses fit the procedural head only, not " + head_path);
     head = ReadTriangleMesh(head_path);
   }
   if (no_blur) options.blur_samples = 1;
@@ -245,6 +254,14 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--no-depth", no_depth, "Skip the depth maps");
   bool level_by_plane = false;
   app.add_flag("--level-by-plane", level_by_plane, "Level the head frame with the plane of the camera centres (before issue 21), not the cameras' x axes");
+  std::string head_frame_source;
+  app.add_option("--head-frame", head_frame_source,
+                 "Where the head frame comes from: landmarks (triangulated), few (the generic head fitted to the frames' landmarks) or silhouette "
+                 "(the cameras' aim and the person's outline); default: the surest that succeeds")
+      ->check(CLI::IsMember({"landmarks", "few", "silhouette"}));
+  bool keep_loose_fit = false;
+  app.add_flag("--keep-loose-landmarks", keep_loose_fit,
+               "Keep the triangulated landmarks' head frame even where they fit the generic head loosely (default: found another way, with a warning)");
   app.add_flag("--faces-required", frontal_faces,
                "Stop with an error when the face is seen too little to triangulate its landmarks (default: a head frame from a few frames' landmarks, "
                "or from the cameras and the silhouette, with a warning)");
@@ -325,6 +342,8 @@ int RunRun(int argc, char** argv) {
   run_options.face.refine_head_frame = !stage_a_frame;
   options.depth_maps = !no_depth;
   options.alignment.few_faces = !frontal_faces;
+  if (!head_frame_source.empty()) options.alignment.source = ParseHeadFrameSource(head_frame_source);
+  options.alignment.replace_loose_fit = !keep_loose_fit;
   options.frames.spread_by_motion = !frames_by_time;
   if (level_by_plane) options.alignment.level_by_camera_axes = false;
   options.masks.seed_without_face = !frontal_faces;

@@ -200,8 +200,10 @@ struct LogScalePrior {
 // (OpenCV), a scale from the sparse points inside the face box, then one pose fitted to every
 // accepted frame's landmarks at once (Ceres, Huber loss) with that scale as a prior. Returns the
 // model-to-head similarity, or none when no frame's landmarks fit.
+// `why`: why this fit and not the triangulation, for the warning (empty: too few frames).
 std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic,
-                                               const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
+                                               const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out,
+                                               const std::string& why = "") {
   std::vector<cv::Point3f> object;
   std::vector<int> ids;
   for (const Landmark& l : generic) {
@@ -333,11 +335,16 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
     }
   }
   char note[400];
-  std::snprintf(note, sizeof note,
-                "the face's landmarks were found in %d registered frames, too few to triangulate (%d or more): the head frame is the generic head "
-                "fitted to them (%.1f px RMS; scale %s)",
-                out.frames_with_landmarks, options.min_triangulation_frames, out.reprojection_rms,
-                has_prior ? "from the sparse points on the face" : "from the cameras alone");
+  if (why.empty()) {
+    std::snprintf(note, sizeof note,
+                  "the face's landmarks were found in %d registered frames, too few to triangulate (%d or more): the head frame is the generic head "
+                  "fitted to them (%.1f px RMS; scale %s)",
+                  out.frames_with_landmarks, options.min_triangulation_frames, out.reprojection_rms,
+                  has_prior ? "from the sparse points on the face" : "from the cameras alone");
+  } else {
+    std::snprintf(note, sizeof note, "%s: the head frame is the generic head fitted to the landmarks of %d registered frames (%.1f px RMS; scale %s)", why.c_str(),
+                  out.frames_with_landmarks, out.reprojection_rms, has_prior ? "from the sparse points on the face" : "from the cameras alone");
+  }
   out.warning = note;
   return head_to_model.Inverse();
 }
@@ -501,7 +508,11 @@ SkinDirection DirectionFromSkin(const CameraRig& rig, const Eigen::Vector3d& cen
 // The no-face head frame (issue 21): the head centre where the cameras' optical axes meet (a
 // video of a head keeps it in view), up from the cameras' level x axes (footage is filmed upright), the
 // scale from the silhouette's top above the centre, and the face towards where skin is seen.
-Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out) {
+// `why`: why not from the landmarks, for the warning.
+// With `face_direction` (model frame), the face looks that way about up rather than towards skin.
+Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence, HeadAlignment& out,
+                               const std::string& why = "no face was found in any registered frame",
+                               const std::optional<Eigen::Vector3d>& face_direction = std::nullopt) {
   const std::size_t n = rig.frames.size();
   if (!evidence.masks || evidence.masks->size() != n) throw ValueError("head frame: no face was found and no person masks were given to place the head without one");
   Eigen::Vector3d up = Eigen::Vector3d::Zero();
@@ -527,8 +538,11 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
   const Eigen::Vector3d e1 = (std::abs(up.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ()).cross(up).normalized(), e2 = up.cross(e1);
   // Without images no frame is in `heads`, and the face looks away from every camera.
   static const std::vector<cv::Mat> no_images;
-  const SkinDirection direction = DirectionFromSkin(rig, centre, e1, e2, heads, *evidence.masks, evidence.images ? *evidence.images : no_images, nullptr);
-  const Eigen::Vector3d face = (std::cos(direction.phi) * e1 + std::sin(direction.phi) * e2).normalized();
+  SkinDirection direction;
+  if (!face_direction) direction = DirectionFromSkin(rig, centre, e1, e2, heads, *evidence.masks, evidence.images ? *evidence.images : no_images, nullptr);
+  const Eigen::Vector3d face = face_direction && (*face_direction - face_direction->dot(up) * up).norm() > 0.1
+                                   ? Eigen::Vector3d((*face_direction - face_direction->dot(up) * up).normalized())
+                                   : Eigen::Vector3d((std::cos(direction.phi) * e1 + std::sin(direction.phi) * e2).normalized());
   const Eigen::Vector3d x_axis = up.cross(face).normalized();
   Eigen::Matrix3d rotation;  // Model to head: rows are the head's axes.
   rotation.row(0) = x_axis.transpose();
@@ -537,10 +551,18 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
   const Eigen::Vector3d head_centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
   const Similarity s = SimilarityOf(1 / scale, rotation, head_centre - rotation * centre / scale);
   char note[500];
+  if (face_direction) {
+    std::snprintf(note, sizeof note,
+                  "%s: the head frame comes from where the cameras aim, the silhouette's top (taken as %.0f mm above the head centre; a bun or high hair "
+                  "makes the head too small) and the landmarks' direction of the face; it may be a few centimetres and 10 to 20%% in scale off",
+                  why.c_str(), options.silhouette_head_top * 1000);
+    out.warning = note;
+    return s;
+  }
   std::snprintf(note, sizeof note,
-                "no face was found in any registered frame: the head frame comes from where the cameras aim, the silhouette's top (taken as %.0f mm "
+                "%s: the head frame comes from where the cameras aim, the silhouette's top (taken as %.0f mm "
                 "above the head centre; a bun or high hair makes the head too small) and the face's direction %s%s; the face's direction may be wrong by tens of degrees",
-                options.silhouette_head_top * 1000, direction.from_skin ? "towards where skin was seen" : "opposite the cameras (no skin was seen)",
+                why.c_str(), options.silhouette_head_top * 1000, direction.from_skin ? "towards where skin was seen" : "opposite the cameras (no skin was seen)",
                 direction.from_skin ? (direction.second > 0.8 * direction.best ? ", with a close second direction" : ", clearly ahead of others") : "");
   out.warning = note;
   return s;
@@ -554,6 +576,13 @@ const char* HeadFrameSourceName(HeadFrameSource source) {
     case HeadFrameSource::kSilhouette: return "silhouette and cameras";
   }
   return "?";
+}
+
+HeadFrameSource ParseHeadFrameSource(const std::string& name) {
+  if (name == "landmarks") return HeadFrameSource::kTriangulated;
+  if (name == "few") return HeadFrameSource::kReprojected;
+  if (name == "silhouette") return HeadFrameSource::kSilhouette;
+  throw ValueError("head frame: unknown source '" + name + "' (expected landmarks, few or silhouette)");
 }
 
 void HeadAlignmentOptions::Check() const {
@@ -778,48 +807,31 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
   // pixels centimetres deep); the generic head fitted to their detections directly is surer
   // there (benchmarks/RESULTS.md, "Few frames with a face"). The triangulation stays where that fit fails.
   std::optional<Similarity> few;
-  if (options.few_faces && enough_landmarks && frames_with_face < options.min_triangulation_frames) {
+  const std::string shortfall = "only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
+                                std::to_string(options.min_landmarks) + " are needed); the face was found in " + std::to_string(frames_with_face) + " of " +
+                                std::to_string(faces.size()) + " registered frames";
+  bool another_way = !enough_landmarks;  // The head frame found otherwise than by triangulation.
+  if (options.source) {
+    if (*options.source == HeadFrameSource::kTriangulated && !enough_landmarks)
+      throw ValueError("head frame: the triangulated landmarks were asked for, but " + shortfall);
+    another_way = *options.source != HeadFrameSource::kTriangulated;
+  } else if (options.few_faces && enough_landmarks && frames_with_face < options.min_triangulation_frames) {
     few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
     if (few) {
       out.source = HeadFrameSource::kReprojected;
+      another_way = true;
     } else {
       out = HeadAlignment();
     }
   }
-  if (!enough_landmarks || few) {
-    const std::string shortfall = "only " + std::to_string(model_points.size()) + " facial landmarks could be placed in 3D (at least " +
-                                  std::to_string(options.min_landmarks) + " are needed); the face was found in " + std::to_string(frames_with_face) + " of " +
-                                  std::to_string(faces.size()) + " registered frames";
-    if (!options.few_faces) throw ValueError("head frame: " + shortfall + ". Film the face from the front and both sides, well lit");
-    // Issue 21: a head frame from what there is, with a warning that says what it rests on.
-    if (!few && frames_with_face > 0) few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out);
-    if (few) {
-      out.source = HeadFrameSource::kReprojected;
-    } else {
-      const std::string rejected = out.warning;
-      out = HeadAlignment();
-      try {
-        few = SilhouetteHeadFrame(rig, options, evidence, out);
-        if (!rejected.empty()) out.warning = rejected + "; " + out.warning;
-      } catch (const ValueError& e) {
-        throw ValueError(std::string(e.what()) + " (" + shortfall + ")");
-      }
-      out.source = HeadFrameSource::kSilhouette;
-    }
-    Similarity s = *few;
-    if (options.level_with_camera_arc) {
-      if (const auto level = ArcLevelling(rig, s, options)) {
-        // Turned about the head centre, which stays where it was.
-        const Eigen::Vector3d centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
-        const Eigen::Matrix3d rotation = level->first * RotationOf(s);
-        const Eigen::Vector3d centre_model = ToEigen(s.Inverse().Apply(kHeadCentre));
-        s = SimilarityOf(s.scale, rotation, centre - s.scale * rotation * centre_model);
-        out.levelling_degrees = level->second;
-      }
-    }
-    out.model_to_head = s;
-    out.cameras = s.Apply(rig);
-  } else {
+  // A triangulation that fits the generic head loosely (glasses or hair over the face mislead
+  // dlib's landmarks alike in every frame: 35 degrees and a scale 1.8 off on the wear set's bob
+  // with glasses) is replaced by the few-frames fit where the cameras' aim agrees with it, and
+  // otherwise by the silhouette's frame with the landmarks' direction of the face.
+  std::optional<Eigen::Vector3d> loose_face_direction;
+  std::string loose;
+  std::optional<HeadAlignment> triangulated;  // Kept where neither other way succeeds.
+  if (!another_way) {
     // Similarity, refitted without the landmarks it fits worst (a misplaced landmark in a few frames).
     const auto fit = [&] {
       Similarity s = FitSimilarity(model_points, generic_points);
@@ -905,6 +917,64 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
                     1000 * out.landmark_rms, 1000 * options.warn_landmark_rms);
       out.warning += (out.warning.empty() ? "" : "; ") + std::string(note);
     }
+    if (!options.source && options.few_faces && options.replace_loose_fit && out.landmark_rms > options.warn_landmark_rms) {
+      char note[200];
+      std::snprintf(note, sizeof note, "the triangulated landmarks fit the generic head loosely (%.1f mm RMS, above %.1f)", 1000 * out.landmark_rms,
+                    1000 * options.warn_landmark_rms);
+      loose = note;
+      loose_face_direction = RotationOf(out.model_to_head).row(2).transpose();
+      triangulated = std::move(out);
+      out = HeadAlignment();
+      another_way = true;
+    }
+  }
+  if (another_way) {
+    if (!options.few_faces && !options.source) throw ValueError("head frame: " + shortfall + ". Film the face from the front and both sides, well lit");
+    // Issue 21: a head frame from what there is, with a warning that says what it rests on.
+    const bool asked_few = options.source == HeadFrameSource::kReprojected;
+    if (!few && frames_with_face > 0 && options.source != HeadFrameSource::kSilhouette)
+      few = ReprojectedHeadFrame(rig, faces, generic, options, evidence, out, asked_few ? "as asked (the landmarks of few frames)" : loose);
+    if (few) {
+      out.source = HeadFrameSource::kReprojected;
+    } else {
+      if (asked_few)
+        throw ValueError("head frame: the landmarks of few frames were asked for, but " +
+                         (out.warning.empty() ? "the face was found in " + std::to_string(frames_with_face) + " registered frames and no frame's landmarks fit the generic head" : out.warning));
+      const std::string rejected = out.warning;
+      out = HeadAlignment();
+      try {
+        if (options.source == HeadFrameSource::kSilhouette) {
+          few = SilhouetteHeadFrame(rig, options, evidence, out, "as asked (the silhouette)");
+        } else if (!loose.empty()) {
+          few = SilhouetteHeadFrame(rig, options, evidence, out, loose, loose_face_direction);
+          out.face_direction_from_landmarks = true;
+        } else {
+          few = SilhouetteHeadFrame(rig, options, evidence, out);
+        }
+        if (!rejected.empty()) out.warning = rejected + "; " + out.warning;
+        out.source = HeadFrameSource::kSilhouette;
+      } catch (const ValueError& e) {
+        if (!triangulated) throw ValueError(std::string(e.what()) + " (" + shortfall + ")");
+        few.reset();  // The loose triangulation stays, with its warning.
+      }
+    }
+  }
+  if (another_way && !few) {
+    out = std::move(*triangulated);
+  } else if (another_way) {
+    Similarity s = *few;
+    if (options.level_with_camera_arc) {
+      if (const auto level = ArcLevelling(rig, s, options)) {
+        // Turned about the head centre, which stays where it was.
+        const Eigen::Vector3d centre(kHeadCentre[0], kHeadCentre[1], kHeadCentre[2]);
+        const Eigen::Matrix3d rotation = level->first * RotationOf(s);
+        const Eigen::Vector3d centre_model = ToEigen(s.Inverse().Apply(kHeadCentre));
+        s = SimilarityOf(s.scale, rotation, centre - s.scale * rotation * centre_model);
+        out.levelling_degrees = level->second;
+      }
+    }
+    out.model_to_head = s;
+    out.cameras = s.Apply(rig);
   }
   out.azimuth_min = 1e9, out.azimuth_max = -1e9;
   for (const CameraFrame& f : out.cameras.frames) {

@@ -19,6 +19,17 @@
 
 namespace hair {
 
+/// How a head frame was found, surest first.
+enum class HeadFrameSource {
+  kTriangulated,  // Landmarks triangulated from several frames, fitted to the generic head's.
+  kReprojected,   // The generic head's landmarks fitted to a few frames' detections (PnP, Ceres).
+  kSilhouette,    // No landmarks: the cameras' aim, the silhouette's width, skin for the face's direction.
+};
+const char* HeadFrameSourceName(HeadFrameSource source);
+/// The source a user names (`hairrecon run --head-frame`): "landmarks", "few" or "silhouette";
+/// throws ValueError on another name.
+HeadFrameSource ParseHeadFrameSource(const std::string& name);
+
 struct HeadAlignmentOptions {
   /// A landmark is triangulated from at least this many frames...
   int min_views = 3;
@@ -48,6 +59,11 @@ struct HeadAlignmentOptions {
   /// glasses, put the head frame 35 degrees off (the `wear` scenes; benchmarks/RESULTS.md, "Hats
   /// and glasses").
   double warn_landmark_rms = 0.015;
+  /// Beyond warn_landmark_rms the triangulation is not used (when the source is chosen here and
+  /// `few_faces` is on): the head frame is the few-frames fit where the cameras' aim agrees with
+  /// it, or else the silhouette's frame turned to the landmarks' direction of the face; the loose
+  /// triangulation stays, with its warning, only where both fail.
+  bool replace_loose_fit = true;
   /// Levels the head frame with the cameras' arc: a head turning left and right (or a camera
   /// carried around it) moves the camera centres in a plane normal to the head's vertical axis,
   /// and keeps each camera's x axis level. When the centres span at least `level_min_span`
@@ -83,6 +99,9 @@ struct HeadAlignmentOptions {
   /// at the centre was 0.33 m on a shoulder-length style, against the head's 0.23 m with its
   /// ears); a bun or an afro makes the head frame too small by their height.
   double silhouette_head_top = 0.185;
+  /// A source the user chose instead of the surest one that succeeds (none: chosen here). A chosen
+  /// source that fails is an error, not a fallback.
+  std::optional<HeadFrameSource> source;
 
   void Check() const;
 };
@@ -94,13 +113,6 @@ struct HeadFrameEvidence {
   const std::vector<cv::Mat>* images = nullptr;  // BGR frames per camera of the rig (skin, for the face's direction).
 };
 
-/// How a head frame was found, surest first.
-enum class HeadFrameSource {
-  kTriangulated,  // Landmarks triangulated from several frames, fitted to the generic head's.
-  kReprojected,   // The generic head's landmarks fitted to a few frames' detections (PnP, Ceres).
-  kSilhouette,    // No landmarks: the cameras' aim, the silhouette's width, skin for the face's direction.
-};
-const char* HeadFrameSourceName(HeadFrameSource source);
 
 /// A similarity x' = scale * rotation * x + translation.
 struct Similarity {
@@ -133,6 +145,9 @@ struct HeadAlignment {
   /// Empty for a triangulated frame; otherwise what it rests on and how sure it is, for the user.
   std::string warning;
   int frames_with_landmarks = 0;        // Registered frames whose landmarks were used.
+  /// kSilhouette: the face's direction is the loosely fitting landmarks' (replace_loose_fit), not
+  /// from skin.
+  bool face_direction_from_landmarks = false;
   double reprojection_rms = 0;          // kReprojected: the generic head's landmarks against the detections, pixels.
   Similarity model_to_head;             // Structure-from-motion frame to head frame.
   CameraRig cameras;                    // In the head frame.

@@ -101,7 +101,7 @@ FrameTable FrameTableFromJson(const json& j) {
 
 
 json OptionsJson(const HeadShapeOptions& o) {
-  return {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width},
+  json j = {{"frames", {{"fps", o.frames.fps}, {"max_frames", o.frames.max_frames}, {"blur_fraction", o.frames.blur_fraction}, {"max_width", o.frames.max_width},
                       {"spread_by_motion", o.frames.spread_by_motion}, {"still_fraction", o.frames.still_fraction}}},
           {"faces", {{"landmark_model", o.faces.landmark_model}, {"min_score", o.faces.min_score}}},
           {"masks", {{"work_width", o.masks.work_width}, {"iterations", o.masks.iterations}, {"propagation_band", o.masks.propagation_band}, {"network", o.masks.network}, {"seed_without_face", o.masks.seed_without_face}}},
@@ -121,6 +121,10 @@ json OptionsJson(const HeadShapeOptions& o) {
                      {"neighbours", o.depth.neighbours}, {"min_correlation", o.depth.min_correlation}, {"stride", o.depth.stride}}},
           {"feature_margin", o.feature_margin}, {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
           {"min_coverage", o.min_coverage}, {"warn_coverage", o.warn_coverage}};
+  // Only when chosen, so that the stage keys of runs that leave the choice here stay as they were.
+  if (o.alignment.source) j["alignment"]["source"] = HeadFrameSourceName(*o.alignment.source);
+  if (!o.alignment.replace_loose_fit) j["alignment"]["replace_loose_fit"] = false;
+  return j;
 }
 
 // A picture to look at: the middle frame with its mask outline and landmarks, and the hull seen
@@ -423,6 +427,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     runner.Run(stages.HeadFrame());
     if (!r.alignment.warning.empty()) runner.Warn(r.alignment.warning);
     run["head_frame_source"] = HeadFrameSourceName(r.alignment.source);
+    if (r.alignment.face_direction_from_landmarks) run["face_direction_from_landmarks"] = true;
     {
       int detected = 0, projected = 0;
       for (const auto& face : r.tracked_faces) detected += face && face->source == FaceSource::kDetected, projected += face && face->source == FaceSource::kProjected;

@@ -560,6 +560,28 @@ FrameError CompareHeadFrames(const Similarity& estimate, const Similarity& truth
   return {error.RotationDegrees(), error.scale, 1000 * std::hypot(c[0] - kHeadCentre[0], c[1] - kHeadCentre[1], c[2] - kHeadCentre[2])};
 }
 
+FewFacesScene SideScene(int step, int last_face);
+
+// Person masks of a ball of `radius` metres about the head centre, per camera of `s`.
+std::vector<cv::Mat> BallMasks(const FewFacesScene& s, double radius) {
+  const std::array<double, 3> centre = s.model_to_head.Inverse().Apply(kHeadCentre);
+  std::vector<cv::Mat> masks;
+  for (const CameraFrame& f : s.rig.frames) {
+    cv::Mat mask = cv::Mat::zeros(360, 480, CV_8U);
+    for (int y = 0; y < 360; ++y) {
+      for (int x = 0; x < 480; ++x) {
+        const auto ray = PixelRay(s.rig.intrinsics, f.world_to_camera, x, y);
+        const double oc[3] = {ray[0] - centre[0], ray[1] - centre[1], ray[2] - centre[2]};
+        const double b = oc[0] * ray[3] + oc[1] * ray[4] + oc[2] * ray[5];
+        const double r = radius / s.model_to_head.scale;
+        if (b * b - (oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - r * r) >= 0) mask.at<unsigned char>(y, x) = 255;
+      }
+    }
+    masks.push_back(mask);
+  }
+  return masks;
+}
+
 TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   std::vector<double> azimuths;
   for (int a = -40; a <= 40; a += 10) azimuths.push_back(a);
@@ -571,12 +593,93 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   EXPECT_LT(e.degrees, 1.0);
   EXPECT_NEAR(e.scale, 1.0, 0.02);
   EXPECT_LT(e.centre_mm, 3.0);
-  // A fit looser than the warning's bound says so (here the bound is below the pixel wobble's).
+  // A fit looser than the warning's bound says so (here the bound is below the pixel wobble's)...
   HeadAlignmentOptions strict;
   strict.warn_landmark_rms = 0.1 * h.landmark_rms;
+  strict.replace_loose_fit = false;
   const HeadAlignment loose = AlignToHead(s.rig, s.faces, s.generic, strict);
+  EXPECT_EQ(loose.source, HeadFrameSource::kTriangulated);
   EXPECT_NE(loose.warning.find("fit the generic head loosely"), std::string::npos) << loose.warning;
   EXPECT_EQ(loose.model_to_head.scale, h.model_to_head.scale);  // A warning only.
+  // ...and by default the head frame is found another way: the few-frames fit, which the
+  // cameras' aim agrees with here.
+  strict.replace_loose_fit = true;
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  const HeadAlignment replaced = AlignToHead(s.rig, s.faces, s.generic, strict, evidence);
+  EXPECT_EQ(replaced.source, HeadFrameSource::kReprojected);
+  EXPECT_NE(replaced.warning.find("fit the generic head loosely"), std::string::npos) << replaced.warning;
+  EXPECT_NE(replaced.warning.find("fitted to the landmarks of 9 registered frames"), std::string::npos) << replaced.warning;
+  FrameError r = CompareHeadFrames(replaced.model_to_head, s.model_to_head);
+  EXPECT_LT(r.degrees, 1.0);
+  EXPECT_NEAR(r.scale, 1.0, 0.02);
+  EXPECT_LT(r.centre_mm, 3.0);
+  // Where the few-frames fit puts the head away from the cameras' aim too (here: any offset is
+  // too far), the silhouette places the head, turned to the landmarks' direction of the face.
+  strict.max_aim_offset = 1e-6;
+  const std::vector<cv::Mat> masks = BallMasks(s, 0.17);
+  strict.silhouette_head_top = 0.17;
+  evidence.masks = &masks;
+  const HeadAlignment outlined = AlignToHead(s.rig, s.faces, s.generic, strict, evidence);
+  EXPECT_EQ(outlined.source, HeadFrameSource::kSilhouette);
+  EXPECT_TRUE(outlined.face_direction_from_landmarks);
+  EXPECT_NE(outlined.warning.find("placed the head"), std::string::npos) << outlined.warning;
+  EXPECT_NE(outlined.warning.find("the landmarks' direction of the face"), std::string::npos) << outlined.warning;
+  r = CompareHeadFrames(outlined.model_to_head, s.model_to_head);
+  EXPECT_LT(r.degrees, 2.0);
+  EXPECT_NEAR(r.scale, 1.0, 0.06);  // The ball's outline, as in WithoutAFaceFromTheCamerasAimAndTheSilhouette.
+  EXPECT_LT(r.centre_mm, 3.0);
+  // With neither (no masks), the loose triangulation stays, with its warning.
+  evidence.masks = nullptr;
+  const HeadAlignment kept = AlignToHead(s.rig, s.faces, s.generic, strict, evidence);
+  EXPECT_EQ(kept.source, HeadFrameSource::kTriangulated);
+  EXPECT_EQ(kept.model_to_head.scale, h.model_to_head.scale);
+  EXPECT_NE(kept.warning.find("fit the generic head loosely"), std::string::npos) << kept.warning;
+}
+
+TEST(HeadFrame, TheUserMayChooseTheSource) {
+  EXPECT_EQ(ParseHeadFrameSource("landmarks"), HeadFrameSource::kTriangulated);
+  EXPECT_EQ(ParseHeadFrameSource("few"), HeadFrameSource::kReprojected);
+  EXPECT_EQ(ParseHeadFrameSource("silhouette"), HeadFrameSource::kSilhouette);
+  EXPECT_THROW(ParseHeadFrameSource("hull"), ValueError);
+  std::vector<double> azimuths;
+  for (int a = -40; a <= 40; a += 10) azimuths.push_back(a);
+  const FewFacesScene s = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), true));
+  const std::vector<cv::Mat> masks = BallMasks(s, 0.17);
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  evidence.masks = &masks;
+  HeadAlignmentOptions options;
+  options.silhouette_head_top = 0.17;
+  options.source = HeadFrameSource::kReprojected;
+  const HeadAlignment few = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(few.source, HeadFrameSource::kReprojected);
+  EXPECT_NE(few.warning.find("as asked"), std::string::npos) << few.warning;
+  EXPECT_LT(CompareHeadFrames(few.model_to_head, s.model_to_head).degrees, 1.0);
+  options.source = HeadFrameSource::kSilhouette;
+  const HeadAlignment outline = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(outline.source, HeadFrameSource::kSilhouette);
+  EXPECT_FALSE(outline.face_direction_from_landmarks);
+  EXPECT_NE(outline.warning.find("as asked (the silhouette)"), std::string::npos) << outline.warning;
+  EXPECT_LT(CompareHeadFrames(outline.model_to_head, s.model_to_head).centre_mm, 3.0);
+  // A chosen source that cannot be had is an error, not another source.
+  options.source = HeadFrameSource::kReprojected;
+  options.max_aim_offset = 1e-6;
+  try {
+    AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+    ADD_FAILURE() << "expected a ValueError";
+  } catch (const ValueError& error) {
+    EXPECT_NE(std::string(error.what()).find("landmarks of few frames were asked for"), std::string::npos) << error.what();
+  }
+  const FewFacesScene side = SideScene(10, 30);  // A face in two frames: too few to triangulate.
+  options = HeadAlignmentOptions();
+  options.source = HeadFrameSource::kTriangulated;
+  try {
+    AlignToHead(side.rig, side.faces, side.generic, options, evidence);
+    ADD_FAILURE() << "expected a ValueError";
+  } catch (const ValueError& error) {
+    EXPECT_NE(std::string(error.what()).find("triangulated landmarks were asked for"), std::string::npos) << error.what();
+  }
 }
 
 // Cameras from 20 to 130 degrees of azimuth every `step`, a face detected up to `last_face`.
@@ -658,22 +761,7 @@ TEST(HeadFrame, WithoutAFaceFromTheCamerasAimAndTheSilhouette) {
   for (int a = 120; a <= 240; a += 10) azimuths.push_back(a);
   FewFacesScene s = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), false));
   const double radius = 0.17;
-  std::vector<cv::Mat> masks;
-  const Similarity head_to_model = s.model_to_head.Inverse();
-  const std::array<double, 3> centre = head_to_model.Apply(kHeadCentre);
-  for (const CameraFrame& f : s.rig.frames) {
-    cv::Mat mask = cv::Mat::zeros(360, 480, CV_8U);
-    for (int y = 0; y < 360; ++y) {
-      for (int x = 0; x < 480; ++x) {
-        const auto ray = PixelRay(s.rig.intrinsics, f.world_to_camera, x, y);
-        const double oc[3] = {ray[0] - centre[0], ray[1] - centre[1], ray[2] - centre[2]};
-        const double b = oc[0] * ray[3] + oc[1] * ray[4] + oc[2] * ray[5];
-        const double r = radius / s.model_to_head.scale;
-        if (b * b - (oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - r * r) >= 0) mask.at<unsigned char>(y, x) = 255;
-      }
-    }
-    masks.push_back(mask);
-  }
+  const std::vector<cv::Mat> masks = BallMasks(s, radius);
   HeadAlignmentOptions options;
   options.level_with_camera_arc = false;
   options.silhouette_head_top = radius;

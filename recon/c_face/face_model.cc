@@ -78,8 +78,12 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   // close), and the generic head turned to it starts the fit (the back of the profile set: stage
   // A 103 degrees off, the network 2).
   double turn = 0;  // Radians about the head frame's vertical through the head centre.
-  bool start_from_generic = alignment.source == HeadFrameSource::kReprojected && options.fit_reprojected_frame;
-  if (start_landmarks.empty() && alignment.source == HeadFrameSource::kSilhouette && options.fit_silhouette_frame && strands_2d.hair.size() == rig.frames.size()) {
+  // A silhouette frame turned to loosely fitting landmarks (head_alignment.h, replace_loose_fit)
+  // has the face's direction from them, surer than skin's (wear-2 of the wear set: 7 degrees off,
+  // skin without hair 54), and is held as a few frames' fit is.
+  bool start_from_generic = (alignment.source == HeadFrameSource::kReprojected || alignment.face_direction_from_landmarks) && options.fit_reprojected_frame;
+  if (start_landmarks.empty() && alignment.source == HeadFrameSource::kSilhouette && !alignment.face_direction_from_landmarks && options.fit_silhouette_frame &&
+      strands_2d.hair.size() == rig.frames.size()) {
     std::vector<cv::Mat> images(rig.frames.size());
     for (std::size_t c = 0; c < images.size(); ++c) images[c] = head.images[head.camera_frame[c]];
     const FaceDirection direction = FaceDirectionFromSkin(rig, person, images, strands_2d.hair);
