@@ -154,6 +154,7 @@ struct HeadAlignment {
   std::vector<int> landmark_ids;        // dlib numbers of the landmarks used.
   std::vector<std::array<double, 3>> landmarks;  // Their triangulated positions, head frame.
   double landmark_rms = 0;              // Residual to the generic head's landmarks, metres.
+  double replaced_landmark_rms = 0;     // The loose triangulation's, where replace_loose_fit replaced it (else 0).
   double levelling_degrees = 0;         // Rotation applied by the levelling (0: none).
   std::vector<double> azimuths;         // Per camera of `cameras`, radians: atan2(x, z) of the centre about the head centre.
   double azimuth_min = 0, azimuth_max = 0;

@@ -449,6 +449,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["coverage_degrees"] = r.coverage_degrees;
     run["landmarks_used"] = r.alignment.landmarks.size();
     run["landmark_rms_m"] = r.alignment.landmark_rms;
+    if (r.alignment.replaced_landmark_rms > 0) run["replaced_landmark_rms_m"] = r.alignment.replaced_landmark_rms;
     run["levelling_degrees"] = r.alignment.levelling_degrees;
     run["head_scale"] = r.alignment.model_to_head.scale;
     run["hull"] = {{"occupied_voxels", r.hull.num_occupied()}, {"vertices", r.hull.mesh.num_vertices()}, {"faces", r.hull.mesh.num_faces()}};

@@ -608,6 +608,7 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   evidence.sparse_points = &s.sparse_points;
   const HeadAlignment replaced = AlignToHead(s.rig, s.faces, s.generic, strict, evidence);
   EXPECT_EQ(replaced.source, HeadFrameSource::kReprojected);
+  EXPECT_EQ(replaced.replaced_landmark_rms, h.landmark_rms);
   EXPECT_NE(replaced.warning.find("fit the generic head loosely"), std::string::npos) << replaced.warning;
   EXPECT_NE(replaced.warning.find("fitted to the landmarks of 9 registered frames"), std::string::npos) << replaced.warning;
   FrameError r = CompareHeadFrames(replaced.model_to_head, s.model_to_head);
