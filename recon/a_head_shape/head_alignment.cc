@@ -954,6 +954,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
         if (!rejected.empty()) out.warning = rejected + "; " + out.warning;
         out.source = HeadFrameSource::kSilhouette;
       } catch (const ValueError& e) {
+        if (options.source) throw ValueError(std::string(e.what()) + " (the silhouette's head frame was asked for)");
         if (!triangulated) throw ValueError(std::string(e.what()) + " (" + shortfall + ")");
         few.reset();  // The loose triangulation stays, with its warning.
       }

@@ -664,6 +664,14 @@ TEST(HeadFrame, TheUserMayChooseTheSource) {
   EXPECT_NE(outline.warning.find("as asked (the silhouette)"), std::string::npos) << outline.warning;
   EXPECT_LT(CompareHeadFrames(outline.model_to_head, s.model_to_head).centre_mm, 3.0);
   // A chosen source that cannot be had is an error, not another source.
+  HeadFrameEvidence no_masks = evidence;
+  no_masks.masks = nullptr;
+  try {
+    AlignToHead(s.rig, s.faces, s.generic, options, no_masks);
+    ADD_FAILURE() << "expected a ValueError";
+  } catch (const ValueError& error) {
+    EXPECT_NE(std::string(error.what()).find("silhouette's head frame was asked for"), std::string::npos) << error.what();
+  }
   options.source = HeadFrameSource::kReprojected;
   options.max_aim_offset = 1e-6;
   try {
