@@ -203,8 +203,8 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
       SceneOptions scene_options = s.Options();
       scene_options.render.face_landmarks = head.landmarks;
       const HairModel hair = GrowHairstyle(head, style, growth);
-      if (s.hat) scene_options.render.wear.push_back({"hat", HatMesh(head, hair), s.hat_colour});
-      if (s.glasses) scene_options.render.wear.push_back({"glasses", GlassesMesh(head), {0.02f, 0.02f, 0.02f}});
+      if (s.hat) scene_options.render.wear.push_back(WornHat(head, hair, s.hat_colour));
+      if (s.glasses) scene_options.render.wear.push_back(WornGlasses(head));
       RenderScene(hair, head.mesh, scene_options, output / s.name);
     }
     if (progress && !progress(i + 1, set.size())) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");

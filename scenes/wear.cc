@@ -281,4 +281,8 @@ TriangleMesh GlassesMesh(const ProceduralHead& head, double radius) {
   return mesh;
 }
 
+WornMesh WornHat(const ProceduralHead& head, const HairModel& hair, const std::array<float, 3>& colour) { return {"hat", HatMesh(head, hair), colour}; }
+
+WornMesh WornGlasses(const ProceduralHead& head) { return {"glasses", GlassesMesh(head), {0.02f, 0.02f, 0.02f}}; }
+
 }  // namespace hair

@@ -8,6 +8,7 @@
 
 #include "formats/hair_model.h"
 #include "formats/mesh.h"
+#include "scenes/render.h"
 #include "synth/procedural_head.h"
 
 namespace hair {
@@ -34,6 +35,11 @@ TriangleMesh HatMesh(const ProceduralHead& head, const HairModel& hair, const Ha
 /// bridge over the nose, and the temples back to the ears, as tubes of `radius` metres.
 /// Throws ValueError when the head has no landmarks.
 TriangleMesh GlassesMesh(const ProceduralHead& head, double radius = 0.0016);
+
+/// What the renderer draws: the hat of HatMesh in `colour` (linear RGB), and the glasses of
+/// GlassesMesh in near-black, named as the scenes' truth/wear-NAME.ply files are.
+WornMesh WornHat(const ProceduralHead& head, const HairModel& hair, const std::array<float, 3>& colour);
+WornMesh WornGlasses(const ProceduralHead& head);
 
 /// A tube of `radius` along `points` (metres; `closed`: the last joins the first), `sides`
 /// vertices around; its ends are left open.

@@ -20,11 +20,11 @@
 #include "recon/b_strands_2d/hair_training_crops.h"
 #include "recon/b_strands_2d/segment_images.h"
 #include "recon/pipeline.h"
-#include "scenes/wear.h"
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve.h"
 #include "scenes/render_scene.h"
 #include "scenes/scene_set.h"
+#include "scenes/wear.h"
 #include "synth/procedural_head.h"
 
 namespace hair {
@@ -164,8 +164,8 @@ int RunRender(int argc, char** argv) {
   if (head_path.empty()) {
     ProceduralHead procedural = BuildProceduralHead(ProceduralHeadOptions());
     // Drawn as the person, never as hair (scenes/wear.h); the scene writes them as truth/wear-*.ply.
-    if (!hat_colour.empty()) options.render.wear.push_back({"hat", HatMesh(procedural, hair), {hat_colour[0], hat_colour[1], hat_colour[2]}});
-    if (glasses) options.render.wear.push_back({"glasses", GlassesMesh(procedural), {0.02f, 0.02f, 0.02f}});
+    if (!hat_colour.empty()) options.render.wear.push_back(WornHat(procedural, hair, {hat_colour[0], hat_colour[1], hat_colour[2]}));
+    if (glasses) options.render.wear.push_back(WornGlasses(procedural));
     head = std::move(procedural.mesh);
     options.render.face_landmarks = std::move(procedural.landmarks);
   } else {
