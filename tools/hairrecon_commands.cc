@@ -197,11 +197,11 @@ int RunRender(int argc, char** argv) {
 }
 
 int RunRenderSet(int argc, char** argv) {
-  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480; heads; profile; "
-               "train: the hair network's rendered training frames) with its truth.",
+  CLI::App app("Render a fixed scene set (ci: 3 scenes of 40 frames at 320 x 240; benchmark: 12 of 80 at 640 x 480; heads; profile; wear; "
+               "phone: 4K at 60 fps and a long clip; train: the hair network's rendered training frames) with its truth.",
                argv[0]);
   std::string set, output, crops;
-  app.add_option("set", set, "ci, benchmark, heads, profile, wear or train")->required();
+  app.add_option("set", set, "ci, benchmark, heads, profile, wear, phone or train")->required();
   app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
   app.add_option("--crops", crops,
                  "Also write every frame as the hair network sees it (the square around the head, or the whole frame where the "
@@ -274,6 +274,9 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--graph-cut", graph_cut, "Hair masks by the seeded graph cut instead of a network");
   bool no_refine = false;
   app.add_flag("--no-refine", no_refine, "The network's probability as it is (no GrabCut redrawing its edge)");
+  app.add_option("--person-margin", images_options.segmentation.person_margin,
+                 "The network's hair is cut to the person mask grown by this many pixels per 640 of width (negative: not cut)")
+      ->capture_default_str();
   app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
@@ -516,7 +519,7 @@ std::span<const Command> HairreconCommands() {
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
       {"report", "Write a run folder's report.html again (frames beside the output, masks, strands, styles, a 3D viewer)", &RunReport},
       {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
-      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile, wear, train) that the benchmarks and end-to-end tests use", &RunRenderSet},
+      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile, wear, phone, train) that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;
 }

@@ -27,6 +27,7 @@ void HairSegmentationOptions::Check() const {
   if (!(head_crop >= 0 && head_crop <= 20)) throw ValueError("hair masks: the head crop must be in [0, 20] head radii (0: the whole image)");
   if (!(std::abs(head_crop_below) <= 10)) throw ValueError("hair masks: the head crop's shift must be in [-10, 10] head radii");
   if (!(crop_at_most > 0 && crop_at_most <= 10)) throw ValueError("hair masks: crop_at_most must be in (0, 10]");
+  if (!(person_margin < 100)) throw ValueError("hair masks: the person margin must be below 100 pixels (negative: not cut to the person)");
   orientation.Check();
 }
 
@@ -327,6 +328,20 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
   return {centre.x - half, centre.y - half, 2 * half, 2 * half};
 }
 
+namespace {
+
+// Zeroes `probability` outside `person` grown by `margin_per_640` pixels per 640 of its width.
+void CutToPerson(const cv::Mat& person, double margin_per_640, cv::Mat& probability) {
+  if (person.type() != CV_8U) throw ValueError("hair masks: the person mask must be 8-bit, one channel");
+  cv::Mat allowed;
+  cv::resize(person, allowed, probability.size(), 0, 0, cv::INTER_NEAREST);
+  const int radius = int(std::lround(margin_per_640 * probability.cols / 640.0));
+  if (radius > 0) cv::dilate(allowed, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+  probability.setTo(0, allowed == 0);
+}
+
+}  // namespace
+
 cv::Mat HeadCropPixels(const cv::Mat& image, const cv::Rect2d& crop) {
   if (image.empty()) throw ValueError("head crop: empty image");
   if (crop.empty()) return image.clone();
@@ -343,7 +358,9 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
     if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
     const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
     const cv::Mat p = crop.empty() ? NetworkProbability(net, image, options) : NetworkOnCrop(net, image, crop, options);
-    return options.refine_by_cut ? RefineByCut(image, p, options) : p;
+    cv::Mat hair = options.refine_by_cut ? RefineByCut(image, p, options) : p;
+    if (!cues.person.empty() && cues.person_is_sure && options.person_margin >= 0) CutToPerson(cues.person, options.person_margin, hair);
+    return hair;
   }
   const double scale = std::min(1.0, double(options.work_width) / image.cols);
   cv::Mat work;

@@ -68,6 +68,12 @@ struct HairSegmentationOptions {
   /// 0.824 -> 0.821 (CelebAMask-HQ), on the renderer's benchmark frames 0.707 -> 0.761, for
   /// about 0.1 s a 640 x 480 frame.
   bool refine_by_cut = true;
+  /// Hair is part of the person: where the person mask is sure (a video's frames), the network's
+  /// probability is cut to the mask grown by this many pixels per 640 of the frame's width (the
+  /// cut's edge may lie a little inside the hair's). The network alone takes hair-coloured things
+  /// in its crop for hair; on the 12 benchmark scenes' frames the run's masks went 0.779 -> 0.794
+  /// (benchmarks/RESULTS.md, "The network's masks cut to the person"). Negative: not cut.
+  double person_margin = 3;
   OrientationOptions orientation;  // For the texture seeds.
 
   void Check() const;

@@ -49,7 +49,8 @@ json Strands2dStageOptions::ToJson() const {
            {{"work_width", segmentation.work_width}, {"network", segmentation.network}, {"network_checksum", NetworkChecksum(segmentation.network)},
             {"network_input", segmentation.network_input},
             {"head_crop", segmentation.head_crop}, {"head_crop_below", segmentation.head_crop_below},
-            {"mirror_average", segmentation.mirror_average}, {"refine_by_cut", segmentation.refine_by_cut}}},
+            {"mirror_average", segmentation.mirror_average}, {"refine_by_cut", segmentation.refine_by_cut},
+            {"person_margin", segmentation.person_margin}}},
           {"orientation", {{"filters", orientation.orientations}, {"sigma", orientation.sigma}, {"wavelength", orientation.wavelength}}}};
 }
 

@@ -301,6 +301,57 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
   EXPECT_GT(iou, 0.65);  // Measured 0.808 (views 0.56 to 0.94; the frontal view is the worst).
 }
 
+// A video's person mask is sure, so the network's hair is cut to it: a copy of the head's hair
+// pasted onto the background beside the head (inside the crop the network sees) is hair to the
+// network alone and not once cut to the person.
+TEST(HairNetwork, HairIsCutToThePersonWhereTheMaskIsSure) {
+  const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_person_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  testing::RenderTestScene(testing::TestSceneOptions(), root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  double pasted_alone = 0, pasted_cut = 0, iou_alone = 0, iou_cut = 0;
+  int views = 0;
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    cv::Mat image = cv::imread((root / rig.frames[f].file).string(), cv::IMREAD_COLOR);
+    const cv::Mat truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat person = cv::imread((root / "truth" / NumberedPngName("person", long(f))).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(image.empty() || truth.empty() || person.empty());
+    HairCues cues;
+    ProjectCranium(rig, f, cues);
+    ASSERT_TRUE(cues.head_centre.has_value());
+    // The hair's box, copied beside the person where the background is free.
+    const cv::Rect hair_box = cv::boundingRect(truth > 127);
+    const cv::Rect person_box = cv::boundingRect(person > 127);
+    const int margin = 8;
+    cv::Rect target(person_box.x + person_box.width + margin, hair_box.y, std::min(hair_box.width, int(cues.head_radius)), hair_box.height / 2);
+    if (target.x + target.width > image.cols) target.x = person_box.x - margin - target.width;
+    if (target.x < 0 || target.width < 8 || target.height < 8) continue;
+    image(cv::Rect(hair_box.x, hair_box.y, target.width, target.height)).copyTo(image(target));
+    cv::Mat pasted = cv::Mat::zeros(image.size(), CV_8U);
+    pasted(target).setTo(255);
+    pasted.setTo(0, person > 0);
+    HairSegmentationOptions alone;
+    alone.person_margin = -1;
+    cues.person = person;
+    const cv::Mat p_alone = SegmentHair(image, cues, alone), p_cut = SegmentHair(image, cues, HairSegmentationOptions());
+    cv::Mat grown;  // The person grown by the default margin, and a pixel.
+    const int radius = int(std::lround(HairSegmentationOptions().person_margin * image.cols / 640.0)) + 1;
+    cv::dilate(person, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+    EXPECT_EQ(cv::countNonZero((p_cut > 0.f) & (grown == 0)), 0) << "view " << f;
+    const double area = cv::countNonZero(pasted);
+    pasted_alone += cv::countNonZero((p_alone > 0.5f) & pasted) / area;
+    pasted_cut += cv::countNonZero((p_cut > 0.5f) & pasted) / area;
+    iou_alone += ScoreHairMask(p_alone, truth).iou, iou_cut += ScoreHairMask(p_cut, truth).iou;
+    ++views;
+  }
+  std::filesystem::remove_all(root);
+  ASSERT_GE(views, 3);
+  std::printf("pasted hair taken for hair: %.3f alone, %.3f cut to the person; hair IoU %.3f -> %.3f over %d views\n",
+              pasted_alone / views, pasted_cut / views, iou_alone / views, iou_cut / views, views);
+  EXPECT_GT(pasted_alone / views, 0.2);
+  EXPECT_EQ(pasted_cut, 0);
+  EXPECT_GE(iou_cut, iou_alone - 1e-9);
+}
 
 }  // namespace
 }  // namespace hair
