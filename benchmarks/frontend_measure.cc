@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
       std::printf("  person-mask IoU mean %.4f, p10 %.4f, min %.4f\n", a.mask_iou_mean, a.mask_iou_p10, a.mask_iou_min);
       std::printf("  hull IoU above the chin: against the true-mask hull %.4f, against the true volume %.4f (the true-mask hull against it: %.4f)\n",
                   a.hull_iou_true_mask_hull, a.hull_iou_true_volume, a.true_mask_hull_iou_true_volume);
+      std::printf("  the hull's silhouettes cover %.4f of the person masks (within their rows)\n", a.hull_silhouette_coverage);
       if (a.hair_depth.pixels > 0) {
         std::printf("  depth error, median / mean mm: hair %.1f / %.1f, skin %.1f / %.1f; with the scale corrected: hair %.1f / %.1f, skin %.1f / %.1f\n",
                     a.hair_depth.median_mm, a.hair_depth.mean_mm, a.skin_depth.median_mm, a.skin_depth.mean_mm, a.hair_depth_scaled.median_mm,

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
 #include "formats/image_files.h"
+#include "formats/mesh.h"
 #include "formats/strand_formats.h"
 #include "formats/vec3.h"
 #include "recon/a_head_shape/depth_maps.h"
@@ -114,6 +116,19 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
     true_masks.push_back(ReadImageFile(scene / "truth" / NumberedPngName("person", f.index), cv::IMREAD_UNCHANGED));
   }
   VisualHull estimated = CarveVisualHull(estimate, masks, o), true_mask_hull = CarveVisualHull(true_registered, true_masks, o);
+  // How much of each person mask the run's hull's silhouette covers, within the rows it spans: how
+  // well the cameras explain the silhouettes (the hull keeps only what the views agree on).
+  std::vector<double> coverage;
+  const TriangleMesh run_hull = ReadTriangleMesh(run / "hull.ply");
+  for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+    const cv::Mat silhouette = RenderMeshDepth(estimate, c, run_hull) > 0.f;
+    const cv::Rect rows = cv::boundingRect(silhouette);
+    if (rows.empty()) continue;
+    const cv::Mat mask = masks[c](cv::Range(rows.y, rows.y + rows.height), cv::Range::all()) > 0;
+    const double pixels = cv::countNonZero(mask);
+    if (pixels > 0) coverage.push_back(cv::countNonZero(mask & silhouette(cv::Range(rows.y, rows.y + rows.height), cv::Range::all())) / pixels);
+  }
+  a.hull_silhouette_coverage = Mean(coverage);
   // The true volume: inside the procedural head, or within a voxel of a strand.
   VisualHull volume = true_mask_hull;
   std::fill(volume.occupied.begin(), volume.occupied.end(), 0);

@@ -34,6 +34,9 @@ struct FrontEndAccuracy {
   /// estimation alone), the estimate against the true head-and-hair volume, and the true-mask
   /// hull against that volume (the visual hull's own limit).
   double hull_iou_true_mask_hull = 0, hull_iou_true_volume = 0, true_mask_hull_iou_true_volume = 0;
+  /// Of each run's person mask, within the rows the run's hull projects to, the share the hull's
+  /// silhouette covers (mean over the cameras; 1: every silhouette explained by the cameras).
+  double hull_silhouette_coverage = 0;
   /// Depth on hair and skin pixels, as estimated and with the depths times alignment_scale.
   DepthAccuracy hair_depth, skin_depth, hair_depth_scaled, skin_depth_scaled;
 };
