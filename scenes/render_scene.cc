@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include <chrono>
@@ -43,7 +44,8 @@ json OptionsJson(const SceneOptions& o) {
                           {"fill_intensity", r.fill_intensity}, {"ambient", r.ambient}, {"shadows", r.shadows},
                           {"room_follows_camera", r.room_follows_camera}, {"samples_per_side", r.samples_per_side}, {"exposure", r.exposure},
                           {"face_landmarks", r.face_landmarks.size()}, {"wear", WearJson(r.wear)}}},
-              {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video}};
+              {"blur_samples", o.blur_samples}, {"shutter", o.shutter}, {"exposure_jitter", o.exposure_jitter}, {"noise", o.noise}, {"write_video", o.write_video},
+              {"video_width", o.video_width}, {"video_height", o.video_height}, {"still_seconds", o.still_seconds}};
 }
 
 }  // namespace
@@ -54,6 +56,10 @@ void SceneOptions::Check() const {
   if (blur_samples < 1 || blur_samples > 32) throw ValueError("render: blur samples must be in [1, 32]");
   if (!(exposure_jitter >= 0 && exposure_jitter < 0.9) || !(noise >= 0 && noise < 128)) throw ValueError("render: bad exposure jitter or noise");
   if (!(shutter >= 0 && shutter <= 1)) throw ValueError("render: the shutter must be a fraction of the frame interval, in [0, 1]");
+  if ((video_width == 0) != (video_height == 0) || video_width < 0 || video_height < 0 || video_width > 8192 || video_height > 8192) {
+    throw ValueError("render: the video size must be both 0 (the rendered size) or both in [1, 8192] pixels");
+  }
+  if (!(still_seconds >= 0 && still_seconds <= 3600)) throw ValueError("render: the still end must be in [0, 3600] seconds");
 }
 
 SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const SceneOptions& options, const fs::path& output, const ProgressCallback& progress) {
@@ -159,16 +165,24 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
   }
   report.seconds_per_frame = report.frames > 0 ? seconds / report.frames : 0;
 
+  long video_frames = 0;
   if (options.write_video) {
     // H.264 in MP4 through OpenCV's FFmpeg backend; OpenCV picks the container from the name.
     const fs::path video = partial / "video.partial.mp4";
-    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.path.fps, cv::Size(rig.intrinsics.width, rig.intrinsics.height));
+    const cv::Size rendered(rig.intrinsics.width, rig.intrinsics.height);
+    const cv::Size size = options.video_width > 0 ? cv::Size(options.video_width, options.video_height) : rendered;
+    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.path.fps, size);
     if (!writer.isOpened()) throw IoError(video.string() + ": OpenCV could not open an H.264 writer (is FFmpeg with libx264 installed? scripts/install-deps.sh)");
+    cv::Mat image;
     for (int i = 0; i < n; ++i) {
-      const cv::Mat image = cv::imread((partial / "frames" / NumberedPngName("frame", i)).string(), cv::IMREAD_COLOR);
+      image = cv::imread((partial / "frames" / NumberedPngName("frame", i)).string(), cv::IMREAD_COLOR);
       if (image.empty()) throw IoError((partial / "frames" / NumberedPngName("frame", i)).string() + ": cannot read the frame back for the video");
+      if (size != rendered) cv::resize(image, image, size, 0, 0, cv::INTER_CUBIC);
       writer.write(image);
     }
+    const long held = std::lround(options.still_seconds * options.path.fps);
+    for (long k = 0; k < held; ++k) writer.write(image);
+    video_frames = n + held;
     writer.release();
     fs::rename(video, partial / "video.mp4");
     report.video_codec = "h264";
@@ -180,6 +194,7 @@ SceneReport RenderScene(const HairModel& hair, const TriangleMesh& head, const S
              {"exposures", exposures},
              {"video", options.write_video ? "video.mp4" : ""},
              {"video_codec", report.video_codec},
+             {"video_frames", video_frames},
              {"truth",
               {{"hair_mask", "truth/hair-NNNNN.png: 255 where the first surface is hair"},
                {"person_mask", "truth/person-NNNNN.png: 255 where it is hair, head or something worn"},

@@ -40,6 +40,13 @@ struct SceneOptions {
   /// Sensor noise, 8-bit levels (standard deviation).
   double noise = 2.0;
   bool write_video = true;
+  /// The video's frame size, pixels (0: the rendered size): frames are scaled up to it (bicubic),
+  /// as a 4K phone clip of a scene rendered smaller; frames/ and the truth stay at the rendered
+  /// size, so a run scored against them works at that size (`hairrecon run --max-width`).
+  int video_width = 0, video_height = 0;
+  /// After the last frame the video holds it for this long, seconds: a clip that goes on after
+  /// the head has been filmed (issue 21's long clips; truth only for the rendered frames).
+  double still_seconds = 0;
 
   void Check() const;
 };

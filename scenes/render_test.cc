@@ -1,6 +1,7 @@
 #include "scenes/render.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <set>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <filesystem>
 
 #include "base/errors.h"
+#include "base/file_io.h"
 #include "formats/camera_summary.h"
 #include "formats/cameras.h"
 #include "scenes/camera_path.h"
@@ -40,6 +42,13 @@ TriangleMesh Sphere(double radius, int rings, int sectors) {
     }
   }
   return mesh;
+}
+
+// A sphere of a head's size where the procedural head's cranium is (its centre 1.72 m up).
+TriangleMesh SphereHead(int rings, int sectors) {
+  TriangleMesh head = Sphere(0.09, rings, sectors);
+  for (std::size_t i = 1; i < head.vertices.size(); i += 3) head.vertices[i] += 1.72f;
+  return head;
 }
 
 CameraIntrinsics Intrinsics(int width, int height, double fov_degrees) {
@@ -266,9 +275,7 @@ TEST(SceneSet, TheTrainSetUsesStylesNoOtherSetUsesAndSeesEverySideOfTheHead) {
 TEST(RenderScene, WritesFramesTruthCamerasAndAnH264VideoAndRefusesOtherFolders) {
   const fs::path root = fs::temp_directory_path() / ("hair_render_" + std::to_string(::getpid()));
   fs::remove_all(root);
-  const TriangleMesh head = Sphere(0.09, 20, 40);
-  TriangleMesh moved = head;
-  for (std::size_t i = 1; i < moved.vertices.size(); i += 3) moved.vertices[i] += 1.72f;
+  const TriangleMesh moved = SphereHead(20, 40);
   HairModel hair;
   for (int s = 0; s < 50; ++s) {
     const double a = 2 * M_PI * s / 50;
@@ -315,6 +322,66 @@ TEST(RenderScene, WritesFramesTruthCamerasAndAnH264VideoAndRefusesOtherFolders) 
   // A folder that is not a scene is not replaced.
   fs::create_directories(root / "other");
   EXPECT_THROW(RenderScene(hair, moved, options, root / "other"), IoError);
+  fs::remove_all(root);
+}
+
+
+TEST(SceneSet, ThePhoneSetIsFourKAtSixtyFramesASecondAndALongClipThatStaysStill) {
+  const std::vector<SceneSpec> set = SceneSet("phone");
+  ASSERT_EQ(set.size(), 2u);
+  const SceneOptions fourk = set[0].Options(), long_clip = set[1].Options();
+  EXPECT_EQ(fourk.video_width, 3840);
+  EXPECT_EQ(fourk.video_height, 2160);
+  EXPECT_EQ(fourk.path.fps, 60);
+  EXPECT_NEAR(fourk.path.frames / fourk.path.fps, 20, 1e-9);  // The 20 s clip.
+  EXPECT_EQ(fourk.blur_samples, 1);
+  EXPECT_EQ(long_clip.video_width, 0);
+  EXPECT_NEAR(long_clip.path.frames / long_clip.path.fps, 20, 1e-9);
+  EXPECT_GE(long_clip.still_seconds, 4 * long_clip.path.frames / long_clip.path.fps);  // Mostly still.
+  for (const SceneOptions& o : {fourk, long_clip}) EXPECT_NO_THROW(o.Check());
+}
+
+// A 4K phone clip of a scene rendered small: the video is scaled up and may go on still after the
+// last frame; frames/ and the truth keep the rendered size and count.
+TEST(RenderScene, AVideoLargerThanTheFramesAndAStillEnd) {
+  const fs::path root = fs::temp_directory_path() / ("hair_render_video_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const TriangleMesh head = SphereHead(12, 24);
+  HairModel hair;
+  for (int v = 0; v < 5; ++v) hair.points.insert(hair.points.end(), {0.0f, float(1.82 - 0.02 * v), 0.09f});
+  hair.strand_offsets.push_back(std::uint32_t(hair.points.size() / 3));
+  SceneOptions options;
+  options.path.frames = 4, options.path.fps = 20;
+  options.path.width = 64, options.path.height = 48;
+  options.render.samples_per_side = 1;
+  options.blur_samples = 1;
+  options.video_width = 256, options.video_height = 192;
+  options.still_seconds = 0.5;  // 10 more frames at 20 fps.
+  RenderScene(hair, head, options, root / "scene");
+  cv::VideoCapture video((root / "scene" / "video.mp4").string());
+  ASSERT_TRUE(video.isOpened());
+  int frames = 0;
+  cv::Mat image, rendered_last, video_last;
+  for (; video.read(image); ++frames) {
+    EXPECT_EQ(image.cols, 256);
+    EXPECT_EQ(image.rows, 192);
+    if (frames == 3) rendered_last = image.clone();
+    video_last = image.clone();
+  }
+  EXPECT_EQ(frames, 14);
+  ASSERT_FALSE(rendered_last.empty() || video_last.empty());
+  // The end holds the last rendered frame (up to the codec's noise).
+  EXPECT_LT(cv::norm(video_last, rendered_last, cv::NORM_L1) / double(video_last.total() * 3), 2.0);
+  EXPECT_EQ(cv::imread((root / "scene" / "frames" / "frame-00003.png").string()).cols, 64);
+  EXPECT_FALSE(fs::exists(root / "scene" / "frames" / "frame-00004.png"));
+  const auto bytes = ReadFileBytes(root / "scene" / "scene.json");
+  const nlohmann::json scene = nlohmann::json::parse(bytes.begin(), bytes.end());
+  EXPECT_EQ(scene["frames"], 4);
+  EXPECT_EQ(scene["video_frames"], 14);
+  options.video_width = 256, options.video_height = 0;
+  EXPECT_THROW(options.Check(), ValueError);
+  options.video_height = 192, options.still_seconds = -1;
+  EXPECT_THROW(options.Check(), ValueError);
   fs::remove_all(root);
 }
 

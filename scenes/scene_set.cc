@@ -25,6 +25,10 @@ SceneOptions SceneSpec::Options() const {
   options.render.root_colour = root_colour, options.render.tip_colour = tip_colour;
   options.render.light_direction = light;
   options.render.room_follows_camera = path == CameraPathKind::kInterview;
+  options.path.fps = fps;
+  if (!blur) options.blur_samples = 1;
+  options.video_width = video_width, options.video_height = video_height;
+  options.still_seconds = still_seconds;
   return options;
 }
 
@@ -139,6 +143,29 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
+  if (name == "phone") {
+    // Phone footage (issue 21): a bob (dlib finds its face in few frames), selfie paths from -75
+    // to 75 degrees. phone-0 is 20 s at 60 fps in 4K (rendered at 640 x 360 and scaled up; no
+    // motion blur at a phone's short shutter); phone-1 films the head for 20 s at 30 fps and then
+    // goes on for 100 s with nothing moving, so frames sampled by time would mostly be still.
+    std::vector<SceneSpec> set(2);
+    for (SceneSpec& s : set) {
+      s.style_index = 2;
+      s.path = K::kSelfie;
+      s.width = 640, s.height = 360;
+      s.view_range = 150;
+      s.root_colour = brown_root, s.tip_colour = brown_tip;
+      s.blur = false;
+    }
+    set[0].name = "phone-0-bob-4k-60fps-selfie";
+    set[0].frames = 1200, set[0].fps = 60;
+    set[0].video_width = 3840, set[0].video_height = 2160;
+    set[1].name = "phone-1-bob-long-still-selfie";
+    set[1].frames = 600, set[1].fps = 30;
+    set[1].still_seconds = 100;
+    set[1].root_colour = black_root, set[1].tip_colour = black_tip;
+    return set;
+  }
   if (name == "train") {
     // Training frames for the hair network (issue 17): styles the other sets never use (1000 on),
     // hair colours drawn between black and blond or red, lights, paths, pitches, any side of the
@@ -171,7 +198,7 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile, wear or train");
+  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile, wear, phone or train");
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {
@@ -181,11 +208,15 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
   ProceduralHead head;
   int head_roots = -1;
   HeadShape head_shape;
+  // Progress counts frames, so a set of long scenes shows it within each scene.
+  std::size_t total = 0, done = 0;
+  for (const SceneSpec& s : set) total += std::size_t(s.frames);
   for (std::size_t i = 0; i < set.size(); ++i) {
     const SceneSpec& s = set[i];
     const HairstyleParameters style = DefaultDatabaseStyle(1, s.style_index);
     listing["scenes"].push_back({{"name", s.name}, {"style_index", s.style_index}, {"category", style.category}, {"path", CameraPathKindName(s.path)},
-                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"view_centre", s.view_centre}, {"strands", s.strands}, {"hat", s.hat}, {"glasses", s.glasses}});
+                                 {"frames", s.frames}, {"width", s.width}, {"height", s.height}, {"view_range", s.view_range}, {"view_centre", s.view_centre}, {"strands", s.strands}, {"hat", s.hat}, {"glasses", s.glasses}, {"fps", s.fps},
+                                 {"video_width", s.video_width}, {"video_height", s.video_height}, {"still_seconds", s.still_seconds}});
     if (!std::filesystem::exists(output / s.name / "scene.json")) {
       const auto same_shape = [](const HeadShape& a, const HeadShape& b) {
         return a.width == b.width && a.height == b.height && a.depth == b.depth && a.forehead == b.forehead && a.jaw == b.jaw && a.chin == b.chin && a.neck == b.neck;
@@ -205,9 +236,10 @@ void RenderSceneSet(const std::string& name, const std::filesystem::path& output
       const HairModel hair = GrowHairstyle(head, style, growth);
       if (s.hat) scene_options.render.wear.push_back(WornHat(head, hair, s.hat_colour));
       if (s.glasses) scene_options.render.wear.push_back(WornGlasses(head));
-      RenderScene(hair, head.mesh, scene_options, output / s.name);
+      RenderScene(hair, head.mesh, scene_options, output / s.name, [&](std::size_t frame, std::size_t) { return !progress || progress(done + frame, total); });
     }
-    if (progress && !progress(i + 1, set.size())) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");
+    done += std::size_t(s.frames);
+    if (progress && !progress(done, total)) throw IoError(output.string() + ": stopped after scene " + s.name + "; rerun to go on");
   }
   WriteJsonFile(output / "set.json", listing, 1);
 }

@@ -9,6 +9,8 @@
 //              past profile, a turning and nodding head, the back, the other side;
 //   wear:      4 scenes of a person in a hat, glasses or both (issue 21), and one without for
 //              comparison, 48 frames at 480 x 360;
+//   phone:     2 scenes of phone footage (issue 21), 640 x 360 rendered: 20 s at 60 fps written
+//              as a 3840 x 2160 video, and a 30 fps selfie of 20 s that goes on still for 100 s;
 //   train:     30 scenes of 12 frames at 640 x 480 of styles no other set uses: the hair network's
 //              rendered training frames (issue 17), with `hairrecon render-set train --crops`.
 #pragma once
@@ -42,16 +44,22 @@ struct SceneSpec {
   /// (linear RGB), and black glasses.
   bool hat = false, glasses = false;
   std::array<float, 3> hat_colour{0.10f, 0.13f, 0.32f};
+  /// Phone footage (issue 21): the frame rate, motion blur, the video's size (0: the rendered
+  /// size; frames scaled up to it) and seconds the video holds its last frame.
+  double fps = 10;
+  bool blur = true;
+  int video_width = 0, video_height = 0;
+  double still_seconds = 0;
 
   SceneOptions Options() const;
 };
 
-/// "ci", "benchmark", "heads", "profile", "wear" or "train"; throws ValueError otherwise.
+/// "ci", "benchmark", "heads", "profile", "wear", "phone" or "train"; throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene
 /// whose folder already holds a scene.json is kept (delete it to render it again). Progress:
-/// scenes done / total.
+/// frames done / total over the set.
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress = {});
 
 }  // namespace hair
