@@ -5,7 +5,8 @@ add_library(hair_measures STATIC
   measures/frontend_accuracy.cc measures/frontend_accuracy.h
   measures/hair_accuracy.cc measures/hair_accuracy.h
   measures/head_accuracy.cc measures/head_accuracy.h
-  measures/landmark_accuracy.cc measures/landmark_accuracy.h)
+  measures/landmark_accuracy.cc measures/landmark_accuracy.h
+  measures/scene_frames.cc measures/scene_frames.h)
 target_link_libraries(hair_measures PUBLIC hair_recon PRIVATE nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 if(HAIR_BUILD_TESTS)
   add_executable(hair_measures_tests measures/measures_test.cc)

@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "base/errors.h"
+#include "benchmarks/measures/scene_frames.h"
 #include "benchmarks/measures/statistics.h"
 #include "base/json_file.h"
 #include "formats/camera_summary.h"
@@ -63,13 +64,14 @@ DepthAccuracy Summarise(const std::vector<double>& errors) { return {Quantile(er
 FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   FrontEndAccuracy a;
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
-  const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
+  const SceneFrames scene_frames(scene);
+  const CameraRig estimate = scene_frames.RunCameras(run);  // Frames of a still end: the last rendered frame's truth.
   const json run_json = ReadJsonFile(run / "run.json"), frames_json = ReadJsonFile(run / "frames.json");
   std::map<int, std::size_t> truth_of_index;
   for (std::size_t i = 0; i < truth.frames.size(); ++i) truth_of_index[truth.frames[i].index] = i;
   std::vector<int> kept_index;
   for (const json& f : frames_json.at("frames")) {
-    if (!f.at("blurred").get<bool>()) kept_index.push_back(f.at("index").get<int>());
+    if (!f.at("blurred").get<bool>()) kept_index.push_back(scene_frames.TruthOf(f.at("index").get<int>()));
   }
   a.sampled = int(frames_json.at("frames").size()), a.kept = int(kept_index.size()), a.registered = int(estimate.frames.size());
   a.frames_with_face = run_json.value("frames_with_face", 0);

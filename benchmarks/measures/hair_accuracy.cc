@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "base/errors.h"
+#include "benchmarks/measures/scene_frames.h"
 #include "benchmarks/measures/statistics.h"
 #include "base/json_file.h"
 #include "formats/camera_summary.h"
@@ -112,7 +113,8 @@ PrecisionRecall OrientedPointScore(const HairModel& estimate, const HairModel& t
 HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::optional<std::uint64_t> true_style, const OrientationOptions& orientation) {
   HairAccuracy a;
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
-  const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
+  const SceneFrames scene_frames(scene);
+  const CameraRig estimate = scene_frames.RunCameras(run);  // Frames of a still end: the last rendered frame's truth.
   const json report = ReadJsonFile(run / "run.json");
   if (!report.contains("hair")) throw FormatError((run / "run.json").string() + ": no \"hair\" section (stage B did not run)");
   const json& hair = report.at("hair");

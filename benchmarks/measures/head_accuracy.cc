@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "benchmarks/measures/scene_frames.h"
 #include "base/errors.h"
 #include "base/json_file.h"
 #include "formats/camera_geometry.h"
@@ -89,7 +90,8 @@ std::vector<cv::Mat> ReadPersonMasks(const fs::path& run, const CameraRig& rig) 
 
 HeadAccuracy MeasureHead(const fs::path& scene, const fs::path& run, const HeadFitOptions* refit, bool refit_skin) {
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
-  const CameraRig estimate = ReadCamerasJson(run / "cameras.json");
+  const SceneFrames scene_frames(scene);
+  const CameraRig estimate = scene_frames.RunCameras(run);  // Frames of a still end: the last rendered frame's truth.
   std::map<int, std::size_t> truth_of_index;
   for (std::size_t i = 0; i < truth.frames.size(); ++i) truth_of_index[truth.frames[i].index] = i;
   std::vector<std::array<double, 3>> from, to;

@@ -10,6 +10,7 @@
 #include "base/json_file.h"
 #include "benchmarks/measures/hair_accuracy.h"
 #include "benchmarks/measures/landmark_accuracy.h"
+#include "benchmarks/measures/scene_frames.h"
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
 #include "synth/procedural_head.h"
@@ -99,6 +100,28 @@ TEST(LandmarkAccuracy, FindsTheFrontalFaceCloseToTheTruthAndSeesAWrongTruth) {
   fs::remove(scene / "truth" / "landmarks.json");
   EXPECT_THROW(MeasureLandmarks(scene), IoError);
   fs::remove_all(dir);
+}
+
+
+// A video that holds its last rendered frame shows that frame: its truth is that frame's.
+TEST(SceneFrames, AStillEndTakesTheLastRenderedFramesTruth) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("hair_scene_frames_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  WriteJsonFile(dir / "scene.json", json{{"frames", 4}, {"video_frames", 14}}, 1);
+  const SceneFrames held(dir);
+  EXPECT_EQ(held.TruthOf(2), 2);
+  EXPECT_EQ(held.TruthOf(3), 3);
+  EXPECT_EQ(held.TruthOf(4), 3);
+  EXPECT_EQ(held.TruthOf(13), 3);
+  EXPECT_EQ(held.TruthOf(14), 14);  // Past the video: not in the scene, as before.
+  WriteJsonFile(dir / "scene.json", json{{"frames", 4}}, 1);
+  EXPECT_EQ(SceneFrames(dir).TruthOf(5), 5);
+  WriteJsonFile(dir / "scene.json", json{{"frames", "four"}}, 1);
+  EXPECT_THROW(SceneFrames{dir}, FormatError);
+  fs::remove_all(dir);
+  EXPECT_THROW(SceneFrames{dir}, IoError);
 }
 
 }  // namespace
