@@ -32,6 +32,8 @@ SceneOptions SceneSpec::Options() const {
   return options;
 }
 
+std::string SceneSetNames() { return "ci, benchmark, heads, profile, wear, phone, train"; }
+
 std::vector<SceneSpec> SceneSet(const std::string& name) {
   const std::array<float, 3> black_root{0.02f, 0.015f, 0.012f}, black_tip{0.05f, 0.04f, 0.03f};
   const std::array<float, 3> brown_root{0.09f, 0.055f, 0.03f}, brown_tip{0.30f, 0.20f, 0.10f};
@@ -198,7 +200,7 @@ std::vector<SceneSpec> SceneSet(const std::string& name) {
     }
     return set;
   }
-  throw ValueError("scene set \"" + name + "\": expected ci, benchmark, heads, profile, wear, phone or train");
+  throw ValueError("scene set \"" + name + "\": expected one of " + SceneSetNames());
 }
 
 void RenderSceneSet(const std::string& name, const std::filesystem::path& output, const ProgressCallback& progress) {

@@ -54,7 +54,10 @@ struct SceneSpec {
   SceneOptions Options() const;
 };
 
-/// "ci", "benchmark", "heads", "profile", "wear", "phone" or "train"; throws ValueError otherwise.
+/// The sets' names, as SceneSet takes them: "ci, benchmark, heads, profile, wear, phone, train".
+std::string SceneSetNames();
+
+/// One of SceneSetNames(); throws ValueError otherwise.
 std::vector<SceneSpec> SceneSet(const std::string& name);
 
 /// Renders every scene of the set into output/<scene name>/, with set.json listing them. A scene

@@ -201,7 +201,7 @@ int RunRenderSet(int argc, char** argv) {
                "phone: 4K at 60 fps and a long clip; train: the hair network's rendered training frames) with its truth.",
                argv[0]);
   std::string set, output, crops;
-  app.add_option("set", set, "ci, benchmark, heads, profile, wear, phone or train")->required();
+  app.add_option("set", set, SceneSetNames())->required();
   app.add_option("-o,--output", output, "Folder of the scenes (one folder each, and set.json)")->required();
   app.add_option("--crops", crops,
                  "Also write every frame as the hair network sees it (the square around the head, or the whole frame where the "
@@ -519,7 +519,7 @@ std::span<const Command> HairreconCommands() {
       {"run", "Reconstruct the hair from a video: cameras, hull, depth (stage A); hair masks, strands, retrieval, hair files (stage B)", &RunRun},
       {"report", "Write a run folder's report.html again (frames beside the output, masks, strands, styles, a 3D viewer)", &RunReport},
       {"segment", "Hair masks for photos, a folder of photos or a video's frames (the project's network by default)", &RunSegment},
-      {"render-set", "Render a fixed scene set (ci, benchmark, heads, profile, wear, phone, train) that the benchmarks and end-to-end tests use", &RunRenderSet},
+      {"render-set", "Render a fixed scene set that the benchmarks and end-to-end tests use", &RunRenderSet},
   };
   return commands;
 }
