@@ -58,3 +58,8 @@ target_link_libraries(head_measure PRIVATE hair_measures)
 # Stage B against a rendered scene's truth: `hair_measure SCENE RUN` (RESULTS.md).
 add_executable(hair_measure hair_measure.cc)
 target_link_libraries(hair_measure PRIVATE hair_measures nlohmann_json::nlohmann_json)
+
+# The focal length's refit on COLMAP's best-fitting points against the truth:
+# `focal_refit_measure MODEL TRUE_FOCAL ...` (RESULTS.md, "The focal length on the points that fit best").
+add_executable(focal_refit_measure focal_refit_measure.cc)
+target_link_libraries(focal_refit_measure PRIVATE hair_recon)

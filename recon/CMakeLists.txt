@@ -15,6 +15,7 @@ add_library(hair_recon STATIC
   a_head_shape/face_landmarks.cc a_head_shape/face_landmarks.h
   a_head_shape/face_tracking.cc a_head_shape/face_tracking.h
   a_head_shape/feature_matching.cc a_head_shape/feature_matching.h
+  a_head_shape/focal_refit.cc a_head_shape/focal_refit.h
   a_head_shape/head_alignment.cc a_head_shape/head_alignment.h
   a_head_shape/head_shape.cc a_head_shape/head_shape.h
   a_head_shape/person_mask.cc a_head_shape/person_mask.h
@@ -57,7 +58,7 @@ target_compile_definitions(hair_recon PRIVATE HAIR_DEFAULT_HAIR_NETWORK="${CMAKE
 set_source_files_properties(a_head_shape/depth_maps.cc a_head_shape/visual_hull.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
 if(HAIR_BUILD_TESTS)
-  add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc a_head_shape/face_tracking_test.cc
+  add_executable(hair_recon_tests stage_runner_test.cc a_head_shape/feature_matching_test.cc a_head_shape/head_shape_test.cc a_head_shape/face_tracking_test.cc a_head_shape/focal_refit_test.cc
                  b_strands_2d/strands_2d_test.cc d_hair_strands/query_strands_test.cc
                  c_face/face_model_test.cc d_hair_strands/deformation_test.cc d_hair_strands/regrowth_test.cc d_hair_strands/hair_silhouette_test.cc
                  report/run_report_test.cc)

@@ -93,10 +93,11 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   // 2.15 to 2.29 degrees and 9.8 to 10.5 mm).
   EXPECT_LT(a.aligned.rotation_mean_deg, 3.0);
   EXPECT_LT(a.aligned.position_mean_mm, 25.0);
-  // The head frame from the landmarks: within 25% in scale (measured 1.14 to 1.18: COLMAP's focal
-  // length comes out 11 to 14% short on this small, short video, and the cameras' distance with
-  // it), 8 degrees in rotation (4.5 to 4.7) and 8 degrees at each end of the arc (0.6 to 6.4).
-  EXPECT_NEAR(a.alignment_scale, 1.0, 0.25);
+  // The head frame from the landmarks: within 10% in scale (measured 1.024 to 1.037 with the focal
+  // length refitted on COLMAP's best-fitting points, 3 to 4% short; 1.14 to 1.18 before, with
+  // COLMAP's own 11 to 14% short), 8 degrees in rotation (5.5 to 6.1) and 8 degrees at each end of
+  // the arc (0.6 to 6.4).
+  EXPECT_NEAR(a.alignment_scale, 1.0, 0.10);
   EXPECT_LT(a.head_frame.rotation_mean_deg, 8.0);
   EXPECT_NEAR(a.azimuth_min_deg, a.true_azimuth_min_deg, 8.0);
   EXPECT_NEAR(a.azimuth_max_deg, a.true_azimuth_max_deg, 8.0);
@@ -121,6 +122,11 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_FALSE(run.contains("error"));
   EXPECT_EQ(run["stages"].size(), 6u);
   EXPECT_NE(run["colmap"].value("version", std::string()).find("COLMAP"), std::string::npos) << run["colmap"].dump();
+  // COLMAP's focal length was refitted on its best-fitting points (focal_refit.h), and moved: it
+  // comes out 11 to 14% short without (433.6 px on seed 1), 3 to 4% with (479.9; the truth 494.5).
+  ASSERT_TRUE(run["colmap"].contains("focal_refit")) << run["colmap"].dump();
+  EXPECT_TRUE(run["colmap"]["focal_refit"].value("refitted", false)) << run["colmap"]["focal_refit"].dump();
+  EXPECT_GT(run["colmap"]["focal_refit"].value("focal_after_px", 0.0), run["colmap"]["focal_refit"].value("focal_before_px", 0.0));
   EXPECT_GT(run["coverage_degrees"].get<double>(), 120);
 
   // Stage B: the hair files, the query strands and X_h read back with the project's readers.

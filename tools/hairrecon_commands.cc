@@ -247,6 +247,9 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--fast", fast, "COLMAP on every core with its own matcher: feature extraction in parallel, but two runs of one video give different cameras and hair");
   app.add_option("--seed", options.colmap.random_seed, "COLMAP's random seed")->capture_default_str();
   app.add_option("--focal", options.colmap.focal_length, "The frames' focal length in pixels, when known (held fixed; 0: estimated)")->capture_default_str();
+  app.add_option("--focal-refit", options.colmap.focal_refit.trusted_fraction,
+                 "The estimated focal length fitted again on this fraction of COLMAP's sparse points, those that fit best (0: COLMAP's own)")
+      ->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
   app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();

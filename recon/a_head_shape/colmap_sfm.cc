@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "base/errors.h"
+#include "base/json_file.h"
 #include "base/timer.h"
 #include "recon/a_head_shape/feature_matching.h"
 
@@ -26,6 +27,7 @@ void ColmapOptions::Check() const {
   if (!(peak_threshold > 0 && peak_threshold < 0.1)) throw ValueError("colmap: the peak threshold must be in (0, 0.1)");
   if (!(focal_length == 0 || (focal_length > 0 && std::isfinite(focal_length)))) throw ValueError("colmap: the focal length must be positive pixels, or 0 to estimate it");
   if (init_min_inliers < 10 || !(init_min_tri_angle > 0 && init_min_tri_angle < 60)) throw ValueError("colmap: bad mapper initialisation thresholds");
+  focal_refit.Check();
 }
 
 namespace {
@@ -253,9 +255,23 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
     throw ValueError("colmap: no frame could be registered (too few features match between frames: the person needs texture and the video "
                      "needs overlap between consecutive frames); see " + (work / "mapping.log").string());
   }
-  Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(text.string()) + " --output_type TXT",
-       work / "convert.log");
+  FocalRefitReport refit;
+  if (options.focal_length > 0 || options.focal_refit.trusted_fraction <= 0 || options.focal_refit.trusted_fraction >= 1) {
+    Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(text.string()) + " --output_type TXT",
+         work / "convert.log");
+    refit.why_not = options.focal_length > 0 ? "the focal length was given" : "off";
+  } else {
+    const fs::path mapped = work / "model_mapped";
+    fs::create_directories(mapped);
+    Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(mapped.string()) + " --output_type TXT",
+         work / "convert.log");
+    ColmapSparseModel sparse_model = ReadColmapSparseModel(mapped);
+    refit = RefitFocalOnTrustedPoints(sparse_model, options.focal_refit);
+    WriteColmapSparseModel(sparse_model, text);
+  }
+  WriteJsonFile(work / "focal_refit.json", refit.ToJson(), 1);
   ColmapResult model = ReadColmapTextModel(text, names);
+  model.focal_refit = refit;
   model.seconds_features = result.seconds_features, model.seconds_matching = result.seconds_matching, model.seconds_mapping = result.seconds_mapping;
   model.version = ColmapVersion(options.binary);
   return model;

@@ -10,6 +10,7 @@
 
 #include "base/progress.h"
 #include "formats/cameras.h"
+#include "recon/a_head_shape/focal_refit.h"
 
 namespace hair {
 
@@ -37,6 +38,10 @@ struct ColmapOptions {
   /// The frames' focal length in pixels when it is known (a calibrated camera): it is then held
   /// fixed instead of refined by bundle adjustment. 0: estimated.
   double focal_length = 0;
+  /// Where the focal length is estimated: after mapping, fitted again on the sparse points that
+  /// fit best, then every camera and point adjusted with it held (focal_refit.h).
+  /// `trusted_fraction` 0: COLMAP's own.
+  FocalRefitOptions focal_refit;
   /// Whether features are limited to the person masks.
   bool use_masks = true;
   /// SIFT's peak threshold (COLMAP's default 0.0067): lower finds features on low-contrast skin
@@ -59,10 +64,12 @@ struct ColmapResult {
   double seconds_features = 0, seconds_matching = 0, seconds_mapping = 0;
   std::string version;           // COLMAP's own first line of help ("COLMAP 3.8 -- ..."): other versions give other cameras.
   std::vector<std::array<double, 3>> points;  // The sparse points (model frame).
+  FocalRefitReport focal_refit;  // What the refit did (not refitted where the focal length was given).
 };
 
 /// Runs COLMAP in `work_folder` on `images` (paths) with `masks` (same count, or empty): feature
-/// extraction, sequential matching, mapping; reads the largest model back. Throws IoError when the
+/// extraction, sequential matching, mapping; the largest model's focal length refitted (the
+/// mapper's model kept as model_mapped/, the refit's report in focal_refit.json); reads it back. Throws IoError when the
 /// binary is missing or a step fails (naming the step and its log file), ValueError when no model
 /// was made.
 ColmapResult RunColmap(const std::vector<std::filesystem::path>& images, const std::vector<std::filesystem::path>& masks, const ColmapOptions& options,

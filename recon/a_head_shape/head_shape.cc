@@ -108,7 +108,8 @@ json OptionsJson(const HeadShapeOptions& o) {
           {"colmap", {{"binary", o.colmap.binary}, {"max_features", o.colmap.max_features}, {"sequential_overlap", o.colmap.sequential_overlap},
                       {"max_image_size", o.colmap.max_image_size}, {"use_masks", o.colmap.use_masks}, {"peak_threshold", o.colmap.peak_threshold},
                       {"init_min_inliers", o.colmap.init_min_inliers}, {"init_min_tri_angle", o.colmap.init_min_tri_angle},
-                      {"reproducible", o.colmap.reproducible}, {"random_seed", o.colmap.random_seed}, {"focal_length", o.colmap.focal_length}}},
+                      {"reproducible", o.colmap.reproducible}, {"random_seed", o.colmap.random_seed}, {"focal_length", o.colmap.focal_length},
+                      {"focal_refit_trusted_fraction", o.colmap.focal_refit.trusted_fraction}}},
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"min_triangulation_frames", o.alignment.min_triangulation_frames}, {"far_side_yaw", o.alignment.far_side_yaw}, {"max_landmark_yaw", o.alignment.max_landmark_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
@@ -419,6 +420,8 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
                      {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
                      {"version", r.sfm.version}};
+    // The focal length's refit on the points that fit best (focal_refit.h), read back on a rerun too.
+    if (const fs::path refit = runner.folder() / "colmap" / "focal_refit.json"; fs::exists(refit)) run["colmap"]["focal_refit"] = ReadJsonFile(refit);
     if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept)) {
       throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept) +
                        " frames; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / "colmap" / "mapping.log").string() + ")");
