@@ -166,6 +166,9 @@ ColmapSparseModel ReadColmapSparseModel(const fs::path& folder) {
       for (double p; s >> p;) c.params.push_back(p);
       const std::size_t needed = c.model == "SIMPLE_PINHOLE" ? 3 : c.model == "PINHOLE" ? 4 : 3;
       if (c.params.size() < needed) throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": too few parameters for " + c.model);
+      if (!std::all_of(c.params.begin(), c.params.end(), [](double v) { return std::isfinite(v); }) || !(c.params[0] > 0)) {
+        throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": the parameters must be finite and the focal length positive");
+      }
       model.cameras.push_back(std::move(c));
     }
     if (model.cameras.empty()) throw FormatError(file.string() + ": no camera");
@@ -180,10 +183,17 @@ ColmapSparseModel ReadColmapSparseModel(const fs::path& folder) {
       if (!(s >> image.id >> image.q[0] >> image.q[1] >> image.q[2] >> image.q[3] >> image.t[0] >> image.t[1] >> image.t[2] >> image.camera >> image.name)) {
         throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME");
       }
+      const double norm = std::sqrt(image.q[0] * image.q[0] + image.q[1] * image.q[1] + image.q[2] * image.q[2] + image.q[3] * image.q[3]);
+      if (!(norm > 0.5 && norm < 2) || !std::all_of(image.t.begin(), image.t.end(), [](double v) { return std::isfinite(v); })) {
+        throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": expected a unit quaternion and a finite translation");
+      }
+      for (double& v : image.q) v /= norm;
       if (i + 1 < lines.text.size()) {
         std::istringstream p(lines.text[i + 1]);
         for (ColmapSparseModel::Observation o; p >> o.x;) {
-          if (!(p >> o.y >> o.point)) throw FormatError(file.string() + ":" + std::to_string(lines.number[i + 1]) + ": expected X Y POINT3D_ID triples");
+          if (!(p >> o.y >> o.point) || !std::isfinite(o.x) || !std::isfinite(o.y)) {
+            throw FormatError(file.string() + ":" + std::to_string(lines.number[i + 1]) + ": expected X Y POINT3D_ID triples, finite");
+          }
           image.observations.push_back(o);
         }
       }
@@ -199,6 +209,9 @@ ColmapSparseModel ReadColmapSparseModel(const fs::path& folder) {
       ColmapSparseModel::Point p;
       if (!(s >> p.id >> p.xyz[0] >> p.xyz[1] >> p.xyz[2] >> p.rgb[0] >> p.rgb[1] >> p.rgb[2] >> p.error)) {
         throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": expected POINT3D_ID X Y Z R G B ERROR TRACK");
+      }
+      if (!std::all_of(p.xyz.begin(), p.xyz.end(), [](double v) { return std::isfinite(v); }) || !std::isfinite(p.error)) {
+        throw FormatError(file.string() + ":" + std::to_string(lines.number[i]) + ": the point and its error must be finite");
       }
       std::getline(s >> std::ws, p.track);
       model.points.push_back(std::move(p));

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <random>
 #include <unistd.h>
@@ -134,7 +136,7 @@ TEST(FocalRefit, ExactObservationsHaveNoErrorAndTheModelFilesRoundTrip) {
   ASSERT_EQ(back.images.size(), model.images.size());
   ASSERT_EQ(back.points.size(), model.points.size());
   EXPECT_EQ(back.cameras[0].params[0], model.cameras[0].params[0]);
-  EXPECT_EQ(back.images[3].q, model.images[3].q);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(back.images[3].q[k], model.images[3].q[k], 1e-15);  // Normalised as read.
   EXPECT_EQ(back.images[3].observations.size(), model.images[3].observations.size());
   EXPECT_EQ(back.points[5].xyz, model.points[5].xyz);
   EXPECT_EQ(back.points[5].track, model.points[5].track);
@@ -153,6 +155,58 @@ TEST(FocalRefit, ExactObservationsHaveNoErrorAndTheModelFilesRoundTrip) {
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("points3D.txt:2"), std::string::npos) << e.what();
   }
+  fs::remove_all(folder);
+}
+
+// The reader refuses a mutated model with a FormatError naming it, or reads one that the refit
+// takes without crashing and leaves finite.
+TEST(FocalRefit, MutatedModelsGiveFormatErrorsNotCrashes) {
+  const fs::path folder = fs::temp_directory_path() / ("hair_focal_refit_fuzz_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  ColmapSparseModel small = Scene(0.3, 0.2);
+  small.points.resize(150);  // Observations of the points left out stay: the refit skips them.
+  WriteColmapSparseModel(small, folder);
+  std::string texts[3];
+  const char* names[3] = {"cameras.txt", "images.txt", "points3D.txt"};
+  for (int k = 0; k < 3; ++k) {
+    std::ifstream in(folder / names[k]);
+    texts[k].assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> uniform(0, 1);
+  int parsed = 0, refused = 0;
+  FocalRefitOptions options;
+  options.min_trusted_points = 20;
+  options.max_iterations = 10;
+  for (int round = 0; round < 120; ++round) {
+    std::string mutated[3] = {texts[0], texts[1], texts[2]};
+    std::string& victim = mutated[round % 3];
+    for (int edit = 0; edit < 1 + round % 4; ++edit) {
+      // Near the start, where the cameras and the first images and points are.
+      const std::size_t at = std::size_t(uniform(random) * double(std::min<std::size_t>(victim.size(), 2000)));
+      const int kind = int(uniform(random) * 3);
+      const char c = " 0123456789.-e\nxNAN#"[std::size_t(uniform(random) * 21)];
+      if (kind == 0 && at < victim.size()) victim[at] = c;
+      if (kind == 1 && at < victim.size()) victim.erase(at, 1 + std::size_t(uniform(random) * 8));
+      if (kind == 2) victim.insert(at, 1, c);
+    }
+    for (int k = 0; k < 3; ++k) std::ofstream(folder / names[k]) << mutated[k];
+    try {
+      ColmapSparseModel model = ReadColmapSparseModel(folder);
+      const FocalRefitReport r = RefitFocalOnTrustedPoints(model, options);
+      ASSERT_TRUE(std::isfinite(r.focal_after));
+      if (r.refitted) {
+        for (const auto& image : model.images)
+          for (double v : image.t) ASSERT_TRUE(std::isfinite(v));
+      }
+      ++parsed;
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find(".txt"), std::string::npos) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_GT(parsed, 0);
+  EXPECT_GT(refused, 0);
   fs::remove_all(folder);
 }
 
