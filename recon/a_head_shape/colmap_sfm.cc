@@ -255,19 +255,19 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
     throw ValueError("colmap: no frame could be registered (too few features match between frames: the person needs texture and the video "
                      "needs overlap between consecutive frames); see " + (work / "mapping.log").string());
   }
+  // With the refit, the mapper's model is kept beside the refit one (model_mapped/, model/).
+  const bool refit_focal = options.focal_length == 0 && options.focal_refit.trusted_fraction > 0 && options.focal_refit.trusted_fraction < 1;
+  const fs::path converted = refit_focal ? work / "model_mapped" : text;
+  fs::create_directories(converted);
+  Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(converted.string()) + " --output_type TXT",
+       work / "convert.log");
   FocalRefitReport refit;
-  if (options.focal_length > 0 || options.focal_refit.trusted_fraction <= 0 || options.focal_refit.trusted_fraction >= 1) {
-    Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(text.string()) + " --output_type TXT",
-         work / "convert.log");
-    refit.why_not = options.focal_length > 0 ? "the focal length was given" : "off";
-  } else {
-    const fs::path mapped = work / "model_mapped";
-    fs::create_directories(mapped);
-    Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(mapped.string()) + " --output_type TXT",
-         work / "convert.log");
-    ColmapSparseModel sparse_model = ReadColmapSparseModel(mapped);
+  if (refit_focal) {
+    ColmapSparseModel sparse_model = ReadColmapSparseModel(converted);
     refit = RefitFocalOnTrustedPoints(sparse_model, options.focal_refit);
     WriteColmapSparseModel(sparse_model, text);
+  } else {
+    refit.why_not = options.focal_length > 0 ? "the focal length was given" : "off";
   }
   WriteJsonFile(work / "focal_refit.json", refit.ToJson(), 1);
   ColmapResult model = ReadColmapTextModel(text, names);
