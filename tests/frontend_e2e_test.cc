@@ -459,6 +459,11 @@ TEST_F(FrontEnd, AHatOverTheHairIsFoundAndWhatItCoversCountsAsUnseenHair) {
   EXPECT_GE(2 * covered.value("frames_covered", 0), covered.value("frames_showing_crown", 0)) << covered.dump();
   EXPECT_NE(run["hair"]["warnings"].dump().find("a hat?"), std::string::npos) << run["hair"]["warnings"].dump();
   EXPECT_NE(r.output.find("warning: the crown is covered"), std::string::npos) << r.output;
+  // The person masks keep the hair below the brim (the hair network's sure hair seeds the first
+  // cut): measured 0.949.
+  const FrontEndAccuracy a = MeasureFrontEnd(scene, out);
+  std::printf("hat: person mask IoU %.3f\n", a.mask_iou_mean);
+  EXPECT_GT(a.mask_iou_mean, 0.9);
   int covered_masks = 0;
   for (const auto& entry : fs::directory_iterator(out / "hair_masks")) covered_masks += entry.path().filename().string().rfind("covered-", 0) == 0;
   EXPECT_EQ(covered_masks, covered.value("frames_covered", -1));

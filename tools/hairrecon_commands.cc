@@ -280,6 +280,11 @@ int RunRun(int argc, char** argv) {
   app.add_option("--person-margin", images_options.segmentation.person_margin,
                  "The network's hair is cut to the person mask grown by this many pixels per 640 of width (negative: not cut)")
       ->capture_default_str();
+  bool no_hair_seeds = false;
+  app.add_flag("--no-hair-seeds", no_hair_seeds, "The person masks' first cut seeded by the face alone (not also by the hair network's sure hair)");
+  bool plain_person_cut = false;
+  app.add_flag("--plain-person-cut", plain_person_cut,
+               "Cut the network's hair to the person mask alone (by default hair outside it is kept where it joins the hair inside and has its colour)");
   app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
@@ -355,6 +360,11 @@ int RunRun(int argc, char** argv) {
   options.masks.seed_without_face = !frontal_faces;
   if (graph_cut) images_options.segmentation.network.clear();
   if (no_refine) images_options.segmentation.refine_by_cut = false;
+  // The person masks' sure hair comes from the same network as the hair masks (none with --graph-cut).
+  options.masks.hair_network = no_hair_seeds ? std::string() : images_options.segmentation.network;
+  options.masks.hair_input = images_options.segmentation.network_input;
+  options.masks.hair_class = images_options.segmentation.hair_class;
+  if (plain_person_cut) images_options.segmentation.keep_hair_coloured_outside_person = false;
   images_options.crown_cover.enabled = !no_hat_check;
   options.colmap.reproducible = !fast;
   hair_options.deformation.enabled = !no_deform;

@@ -844,6 +844,50 @@ TEST(PersonMask, GrabCutSeededByTheFaceFindsThePersonAndNoFaceIsAnError) {
   EXPECT_THROW(ComputePersonMasks({image}, {std::nullopt}, required), ValueError);
 }
 
+// The first cut's seeds take the hair network's sure hair as person (a hat's brim, or strands
+// that show the background through them, otherwise lose the hair to the background): what the
+// network is sure of must be on the person, and the cut must take the hair in.
+TEST(PersonMask, TheHairNetworksSureHairIsHairAndSeedsTheFirstCut) {
+  const fs::path dir = TestFolder("sure_hair"), root = dir / "scene";
+  testing::TestSceneOptions scene;
+  scene.frames = 3, scene.azimuth_min = -10, scene.azimuth_max = 10, scene.paint_face = true, scene.style_index = 3;  // Shoulder length.
+  testing::RenderTestScene(scene, root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  std::vector<cv::Mat> images;
+  for (const CameraFrame& f : rig.frames) images.push_back(ReadImageFile(root / f.file, cv::IMREAD_COLOR));
+  const auto faces = DetectFaces(images, FaceOptions());
+  std::size_t frame = 0;
+  while (frame < faces.size() && !faces[frame]) ++frame;
+  ASSERT_LT(frame, faces.size()) << "dlib found the painted face in no frame";
+  const cv::Mat hair = ReadImageFile(root / "truth" / NumberedPngName("hair", long(frame)), cv::IMREAD_GRAYSCALE) > 127;
+  const cv::Mat person = ReadImageFile(root / "truth" / NumberedPngName("person", long(frame)), cv::IMREAD_GRAYSCALE) > 127;
+  const PersonMaskOptions with_hair;
+  const cv::Mat sure = SureHairSeeds(images[frame], *faces[frame], images[frame].size(), with_hair);
+  ASSERT_FALSE(sure.empty());
+  const double seeds = cv::countNonZero(sure), on_hair = cv::countNonZero(sure & hair), on_person = cv::countNonZero(sure & person);
+  std::printf("sure hair: %.0f pixels, %.3f of them on the person, %.3f hair; %.3f of the hair\n", seeds, on_person / seeds, on_hair / seeds,
+              on_hair / cv::countNonZero(hair));
+  EXPECT_GT(on_person / seeds, 0.97);
+  EXPECT_GT(on_hair / cv::countNonZero(hair), 0.3);
+  PersonMaskOptions face_only;
+  face_only.hair_network.clear();
+  EXPECT_TRUE(SureHairSeeds(images[frame], *faces[frame], images[frame].size(), face_only).empty());
+  const std::vector<std::optional<FaceDetection>> one_face{faces[frame]};
+  const double iou_with = MaskIoU(ComputePersonMasks({images[frame]}, one_face, with_hair)[0], person);
+  const double iou_without = MaskIoU(ComputePersonMasks({images[frame]}, one_face, face_only)[0], person);
+  std::printf("person IoU: the face's seeds %.3f, and the sure hair %.3f\n", iou_without, iou_with);
+  // Measured: 0.439 -> 0.847; the face's seeds alone leave the hair below the ears out here.
+  EXPECT_GT(iou_with, 0.75);
+  EXPECT_GT(iou_with, iou_without + 0.2);
+  PersonMaskOptions missing;
+  missing.hair_network = (dir / "no-such-network.onnx").string();
+  EXPECT_THROW(SureHairSeeds(images[frame], *faces[frame], images[frame].size(), missing), IoError);
+  PersonMaskOptions bad;
+  bad.sure_hair = 1;
+  EXPECT_THROW(bad.Check(), ValueError);
+  fs::remove_all(dir);
+}
+
 TEST(PersonMask, AGraphCutIsTheSameWhateverTheThreadAndWhateverRanBeforeIt) {
   // Pure noise: GrabCut's k-means start decides the cut.
   cv::Mat image(120, 160, CV_8UC3);

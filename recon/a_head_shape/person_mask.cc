@@ -16,6 +16,8 @@ void PersonMaskOptions::Check() const {
   if (work_width < 64 || work_width > 4096) throw ValueError("masks: the work width must be in [64, 4096] pixels");
   if (iterations < 1 || iterations > 20) throw ValueError("masks: GrabCut iterations must be in [1, 20]");
   if (!(propagation_band > 0 && propagation_band < 0.5)) throw ValueError("masks: the propagation band must be in (0, 0.5)");
+  if (hair_input < 16 || hair_input > 4096) throw ValueError("masks: the hair network's input must be in [16, 4096] pixels");
+  if (!(sure_hair > 0.5 && sure_hair < 1)) throw ValueError("masks: the sure hair probability must be in (0.5, 1)");
 }
 
 double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
@@ -111,6 +113,24 @@ std::vector<cv::Mat> NetworkMasks(const std::vector<cv::Mat>& images, const Pers
 
 }  // namespace
 
+cv::Mat SureHairSeeds(const cv::Mat& image, const FaceDetection& face, const cv::Size& work_size, const PersonMaskOptions& options) {
+  options.Check();
+  if (options.hair_network.empty()) return {};
+  cv::Point2d centre;
+  double radius = 0;
+  if (!CraniumFromFace(std::vector<cv::Point2f>(face.landmarks.begin(), face.landmarks.end()), &centre, &radius) || !(radius > 0)) return {};
+  constexpr double kHalfSide = 3.0, kBelow = 1.0;  // Head radii, as HairSegmentationOptions' head_crop and head_crop_below.
+  const cv::Rect2d crop(centre.x - kHalfSide * radius, centre.y + (kBelow - kHalfSide) * radius, 2 * kHalfSide * radius, 2 * kHalfSide * radius);
+  cv::dnn::Net net = ReadSegmentationNetwork(options.hair_network);
+  const cv::Mat p = NetworkClassProbabilityOnCrop(net, image, crop, options.hair_input, options.hair_class, options.hair_network, true);
+  cv::Mat small, sure;
+  cv::resize(p, small, work_size, 0, 0, cv::INTER_AREA);
+  sure = small > options.sure_hair;
+  const int shrink = std::max(1, int(std::lround(crop.width * work_size.width / image.cols / options.hair_input)));
+  cv::erode(sure, sure, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * shrink + 1, 2 * shrink + 1)));
+  return sure;
+}
+
 std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, const std::vector<std::optional<FaceDetection>>& faces,
                                         const PersonMaskOptions& options, const ProgressCallback& progress) {
   options.Check();
@@ -144,7 +164,12 @@ std::vector<cv::Mat> ComputePersonMasks(const std::vector<cv::Mat>& images, cons
   const cv::Size seed_size = small[seed].size();
   const int side = std::max(4, seed_size.height / 4);
   const cv::Rect seed_box = no_face ? cv::Rect(seed_size.width / 2 - side / 2, seed_size.height / 2 - side / 2, side, side) : face_at_work_scale(seed);
-  work[seed] = Cut(small[seed], SeedsFromFace(seed_size, seed_box), options.iterations);
+  cv::Mat seed_seeds = SeedsFromFace(seed_size, seed_box);
+  if (!no_face && !options.hair_network.empty()) {
+    const cv::Mat sure = SureHairSeeds(images[seed], *faces[seed], seed_size, options);
+    if (!sure.empty()) seed_seeds.setTo(cv::GC_FGD, sure);
+  }
+  work[seed] = Cut(small[seed], seed_seeds, options.iterations);
   std::size_t done = 1;
   if (progress) progress(done, n);
   const int band = std::max(2, int(std::lround(options.propagation_band * small[0].cols)));

@@ -6,6 +6,7 @@
 #include <opencv2/dnn.hpp>
 
 #include <string>
+#include <vector>
 
 namespace hair {
 
@@ -17,6 +18,34 @@ cv::dnn::Net ReadSegmentationNetwork(const std::string& path);
 /// is scaled to input x input, RGB in [0, 1]. Throws FormatError when the output is not
 /// 1 x classes x height x width.
 cv::Mat NetworkClassProbability(cv::dnn::Net& net, const cv::Mat& image, int input, int channel, const std::string& name);
+
+/// The project's trained hair network (b_strands_2d/hair_network/hair_unet.onnx in the source
+/// tree, or $HAIR_NETWORK when set): stage B's hair masks, and the person cut's sure hair.
+std::string DefaultHairNetwork();
+
+/// A network file's content hash ("" when there is no such file), for the stage keys: a rerun
+/// after the model changed (the same path, new weights) runs it again.
+std::string NetworkChecksum(const std::string& path);
+
+/// NetworkClassProbability, with `mirror_average` averaged with the mirror image's (the project's
+/// network was trained on mirrored photos as well).
+cv::Mat NetworkClassProbabilityMirrored(cv::dnn::Net& net, const cv::Mat& image, int input, int channel, const std::string& name,
+                                        bool mirror_average);
+
+/// The image padded so that the square `crop` (pixels, may extend past the image) lies inside it;
+/// `inside` is the square in the padded image. Reflection where the pad is smaller than the
+/// image, the border repeated past that.
+cv::Mat PaddedForCrop(const cv::Mat& image, const cv::Rect2d& crop, cv::Rect* inside);
+
+/// NetworkClassProbabilityMirrored on the square `crop` of `image` (padded by PaddedForCrop,
+/// resized to input x input), the probability put back in place at the image's size.
+cv::Mat NetworkClassProbabilityOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, int input, int channel,
+                                      const std::string& name, bool mirror_average);
+
+/// The cranium's centre and radius in an image from a face's 68 landmarks (dlib numbering): the
+/// brows' mean, and the generic head's cranium radius over its jaw width (0.095 m / 0.14 m)
+/// times the jaw's (landmarks 0 and 16). false without 68 landmarks.
+bool CraniumFromFace(const std::vector<cv::Point2f>& landmarks, cv::Point2d* centre, double* radius);
 
 /// cv::grabCut with a mask of seeds (GC_BGD, GC_FGD, GC_PR_BGD, GC_PR_FGD; updated in place),
 /// reproducibly: GrabCut's k-means initialisation draws from cv::theRNG(), one generator per

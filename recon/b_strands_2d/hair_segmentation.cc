@@ -12,11 +12,6 @@
 
 namespace hair {
 
-std::string DefaultHairNetwork() {
-  if (const char* path = std::getenv("HAIR_NETWORK"); path && *path) return path;
-  return HAIR_DEFAULT_HAIR_NETWORK;
-}
-
 void HairSegmentationOptions::Check() const {
   if (work_width < 64 || work_width > 4096) throw ValueError("hair masks: the work width must be in [64, 4096] pixels");
   if (iterations < 1 || iterations > 20) throw ValueError("hair masks: GrabCut iterations must be in [1, 20]");
@@ -28,6 +23,7 @@ void HairSegmentationOptions::Check() const {
   if (!(std::abs(head_crop_below) <= 10)) throw ValueError("hair masks: the head crop's shift must be in [-10, 10] head radii");
   if (!(crop_at_most > 0 && crop_at_most <= 10)) throw ValueError("hair masks: crop_at_most must be in (0, 10]");
   if (!(person_margin < 100)) throw ValueError("hair masks: the person margin must be below 100 pixels (negative: not cut to the person)");
+  if (hair_colour_levels < 2 || hair_colour_levels > 64) throw ValueError("hair masks: the hair colour histogram must have 2 to 64 levels per channel");
   orientation.Check();
 }
 
@@ -190,21 +186,6 @@ bool HeadSeeds(const cv::Mat& work, const HairCues& cues, double scale, const Ha
 
 namespace {
 
-// The generic head's cranium radius over its jaw width (landmarks 0 and 16): 0.095 m / 0.14 m.
-constexpr double kCraniumRadiusPerJawWidth = 0.68;
-
-// The network's probability for `image` at its size, averaged with its mirror image's.
-cv::Mat NetworkProbability(cv::dnn::Net& net, const cv::Mat& image, const HairSegmentationOptions& options) {
-  cv::Mat p = NetworkClassProbability(net, image, options.network_input, options.hair_class, options.network);
-  if (options.mirror_average) {
-    cv::Mat mirrored, q;
-    cv::flip(image, mirrored, 1);
-    cv::flip(NetworkClassProbability(net, mirrored, options.network_input, options.hair_class, options.network), q, 1);
-    p = 0.5 * (p + q);
-  }
-  return p;
-}
-
 // GrabCut's colour models seeded by the network: above `sure` hair, below 1 - `sure` not, the
 // rest probable by the 0.5 threshold.
 cv::Mat RefineByCut(const cv::Mat& image, const cv::Mat& probability, const HairSegmentationOptions& options) {
@@ -227,34 +208,6 @@ cv::Mat RefineByCut(const cv::Mat& image, const cv::Mat& probability, const Hair
   cv::resize(refined, refined, image.size(), 0, 0, cv::INTER_LINEAR);
   if (options.edge_softness > 0) cv::GaussianBlur(refined, refined, cv::Size(), options.edge_softness);
   return refined;
-}
-
-// The network on `crop` of `image` (padded by reflection where the crop leaves the image), its
-// probability put back in place; zero outside the crop.
-// The image padded so that the crop's square lies inside it (`inside`: the square in the padded
-// image). Reflection needs a pad smaller than the image; past that the border is repeated.
-cv::Mat PaddedForCrop(const cv::Mat& image, const cv::Rect2d& crop, cv::Rect* inside) {
-  const cv::Rect square(int(std::floor(crop.x)), int(std::floor(crop.y)), std::max(1, int(std::lround(crop.width))),
-                        std::max(1, int(std::lround(crop.height))));
-  const int left = std::max(0, -square.x), top = std::max(0, -square.y);
-  const int right = std::max(0, square.br().x - image.cols), bottom = std::max(0, square.br().y - image.rows);
-  const bool reflect = left < image.cols && right < image.cols && top < image.rows && bottom < image.rows;
-  cv::Mat padded;
-  cv::copyMakeBorder(image, padded, top, bottom, left, right, reflect ? cv::BORDER_REFLECT_101 : cv::BORDER_REPLICATE);
-  *inside = cv::Rect(square.x + left, square.y + top, square.width, square.height);
-  return padded;
-}
-
-cv::Mat NetworkOnCrop(cv::dnn::Net& net, const cv::Mat& image, const cv::Rect2d& crop, const HairSegmentationOptions& options) {
-  cv::Rect inside;
-  const cv::Mat padded = PaddedForCrop(image, crop, &inside);
-  cv::Mat small;
-  cv::resize(padded(inside), small, cv::Size(options.network_input, options.network_input), 0, 0, cv::INTER_AREA);
-  const cv::Mat p = NetworkProbability(net, small, options);
-  cv::Mat full(padded.size(), CV_32F, cv::Scalar(0));
-  cv::resize(p, full(inside), inside.size(), 0, 0, cv::INTER_LINEAR);
-  const int left = inside.x - int(std::floor(crop.x)), top = inside.y - int(std::floor(crop.y));
-  return full(cv::Rect(left, top, image.cols, image.rows)).clone();
 }
 
 }  // namespace
@@ -317,9 +270,8 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
   double radius = 0;
   if (cues.head_centre && cues.head_radius > 0) {
     centre = *cues.head_centre, radius = cues.head_radius;
-  } else if (cues.face.size() == 68) {
-    radius = kCraniumRadiusPerJawWidth * cv::norm(cues.face[16] - cues.face[0]);
-    for (int i = 17; i <= 26; ++i) centre += cv::Point2d(cues.face[i]) / 10.0;  // The brows: near the cranium's centre.
+  } else {
+    CraniumFromFace(cues.face, &centre, &radius);
   }
   if (!(radius > 0)) return {};
   const double half = options.head_crop * radius;
@@ -330,13 +282,58 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
 
 namespace {
 
-// Zeroes `probability` outside `person` grown by `margin_per_640` pixels per 640 of its width.
-void CutToPerson(const cv::Mat& person, double margin_per_640, cv::Mat& probability) {
+// Zeroes `probability` outside `person` grown by `margin_per_640` pixels per 640 of its width,
+// except (with `keep_hair_coloured`) the hair there that connects to the hair inside and whose
+// colour in `image` is more frequent in that hair than in the background (neither person nor
+// hair): the person mask missing hair, not the network taking the background for it.
+void CutToPerson(const cv::Mat& image, const cv::Mat& person, const HairSegmentationOptions& options, cv::Mat& probability) {
   if (person.type() != CV_8U) throw ValueError("hair masks: the person mask must be 8-bit, one channel");
   cv::Mat allowed;
   cv::resize(person, allowed, probability.size(), 0, 0, cv::INTER_NEAREST);
-  const int radius = int(std::lround(margin_per_640 * probability.cols / 640.0));
+  const int radius = int(std::lround(options.person_margin * probability.cols / 640.0));
   if (radius > 0) cv::dilate(allowed, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+  if (options.keep_hair_coloured_outside_person) {
+    const int levels = options.hair_colour_levels;
+    const cv::Mat hair = probability > 0.5f;
+    std::vector<double> inside_hair(std::size_t(levels * levels * levels), 0.0), background(inside_hair.size(), 0.0);
+    cv::Mat colour(image.size(), CV_32S);
+    double inside_count = 0, background_count = 0;
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const cv::Vec3b& bgr = image.at<cv::Vec3b>(y, x);
+        const int code = ((bgr[0] * levels / 256) * levels + bgr[1] * levels / 256) * levels + bgr[2] * levels / 256;
+        colour.at<int>(y, x) = code;
+        const bool in_hair = hair.at<std::uint8_t>(y, x) != 0, in_person = allowed.at<std::uint8_t>(y, x) != 0;
+        if (in_hair && in_person) inside_hair[std::size_t(code)] += 1, inside_count += 1;
+        if (!in_hair && !in_person) background[std::size_t(code)] += 1, background_count += 1;
+      }
+    }
+    if (inside_count > 0) {
+      cv::Mat kept = hair & allowed;
+      for (int y = 0; y < image.rows; ++y) {
+        for (int x = 0; x < image.cols; ++x) {
+          if (!hair.at<std::uint8_t>(y, x) || allowed.at<std::uint8_t>(y, x)) continue;
+          const std::size_t code = std::size_t(colour.at<int>(y, x));
+          // Frequencies, so that the two regions' sizes do not weigh.
+          if (inside_hair[code] * std::max(background_count, 1.0) > background[code] * inside_count) kept.at<std::uint8_t>(y, x) = 255;
+        }
+      }
+      cv::Mat labels;
+      const int n = cv::connectedComponents(kept, labels, 8, CV_32S);
+      std::vector<std::uint8_t> touches_inside(std::size_t(n), 0);
+      for (int y = 0; y < image.rows; ++y) {
+        for (int x = 0; x < image.cols; ++x) {
+          if (hair.at<std::uint8_t>(y, x) && allowed.at<std::uint8_t>(y, x)) touches_inside[std::size_t(labels.at<int>(y, x))] = 1;
+        }
+      }
+      for (int y = 0; y < image.rows; ++y) {
+        for (int x = 0; x < image.cols; ++x) {
+          const int label = labels.at<int>(y, x);
+          if (label > 0 && touches_inside[std::size_t(label)]) allowed.at<std::uint8_t>(y, x) = 255;
+        }
+      }
+    }
+  }
   probability.setTo(0, allowed == 0);
 }
 
@@ -357,9 +354,10 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
     static thread_local cv::dnn::Net net;
     if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
     const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
-    const cv::Mat p = crop.empty() ? NetworkProbability(net, image, options) : NetworkOnCrop(net, image, crop, options);
+    const cv::Mat p = crop.empty() ? NetworkClassProbabilityMirrored(net, image, options.network_input, options.hair_class, options.network, options.mirror_average)
+                                    : NetworkClassProbabilityOnCrop(net, image, crop, options.network_input, options.hair_class, options.network, options.mirror_average);
     cv::Mat hair = options.refine_by_cut ? RefineByCut(image, p, options) : p;
-    if (!cues.person.empty() && cues.person_is_sure && options.person_margin >= 0) CutToPerson(cues.person, options.person_margin, hair);
+    if (!cues.person.empty() && cues.person_is_sure && options.person_margin >= 0) CutToPerson(image, cues.person, options, hair);
     return hair;
   }
   const double scale = std::min(1.0, double(options.work_width) / image.cols);

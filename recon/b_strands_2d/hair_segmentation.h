@@ -22,15 +22,12 @@
 #include <string>
 #include <vector>
 
+#include "recon/a_head_shape/segmentation_network.h"  // DefaultHairNetwork
 #include "recon/b_strands_2d/orientation_map.h"
 
 namespace hair {
 
 struct CameraRig;
-
-/// The project's trained hair network (hair_network/hair_unet.onnx in the source tree, or
-/// $HAIR_NETWORK when set).
-std::string DefaultHairNetwork();
 
 struct HairSegmentationOptions {
   /// The cut runs at this width, pixels (the probability is scaled back up).
@@ -74,6 +71,15 @@ struct HairSegmentationOptions {
   /// in its crop for hair; on the 12 benchmark scenes' frames the run's masks went 0.779 -> 0.794
   /// (benchmarks/RESULTS.md, "The network's masks cut to the person"). Negative: not cut.
   double person_margin = 3;
+  /// Where the person mask misses hair (a hat's brim stops the person cut short of the hair
+  /// below it), the network's hair outside the grown mask is kept when it connects to the hair
+  /// inside and its colour is more frequent in that hair than in the background (histograms of
+  /// `hair_colour_levels` levels per BGR channel). On the hat scenes the masks halved by the cut
+  /// come back (wear-1 0.462 -> 0.824, wear-3 0.439 -> 0.909), and hair-coloured things apart
+  /// from the hair stay cut (benchmarks/RESULTS.md, "Hair the person mask misses"). false: a
+  /// plain cut.
+  bool keep_hair_coloured_outside_person = true;
+  int hair_colour_levels = 16;
   OrientationOptions orientation;  // For the texture seeds.
 
   void Check() const;

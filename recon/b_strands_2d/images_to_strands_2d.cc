@@ -30,19 +30,6 @@ void Strands2dStageOptions::Check() const {
   crown_cover.Check();
 }
 
-namespace {
-
-// The network file's content hash, so that a rerun after the model changed (the same path, new
-// weights) cuts the masks again instead of reusing them.
-std::string NetworkChecksum(const std::string& path) {
-  std::error_code error;
-  if (path.empty() || !fs::is_regular_file(path, error)) return "";
-  const std::vector<std::uint8_t> bytes = ReadFileBytes(path);
-  return ChecksumHex(Checksum64(bytes));
-}
-
-}  // namespace
-
 json Strands2dStageOptions::ToJson() const {
   return {{"min_hair_area", min_hair_area}, {"strand_frame_step_degrees", strand_frame_step},
           {"segmentation",
@@ -50,7 +37,8 @@ json Strands2dStageOptions::ToJson() const {
             {"network_input", segmentation.network_input},
             {"head_crop", segmentation.head_crop}, {"head_crop_below", segmentation.head_crop_below},
             {"mirror_average", segmentation.mirror_average}, {"refine_by_cut", segmentation.refine_by_cut},
-            {"person_margin", segmentation.person_margin}}},
+            {"person_margin", segmentation.person_margin},
+            {"keep_hair_coloured_outside_person", segmentation.keep_hair_coloured_outside_person}, {"hair_colour_levels", segmentation.hair_colour_levels}}},
           {"orientation", {{"filters", orientation.orientations}, {"sigma", orientation.sigma}, {"wavelength", orientation.wavelength}}}};
 }
 

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -301,6 +302,22 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
   EXPECT_GT(iou, 0.65);  // Measured 0.808 (views 0.56 to 0.94; the frontal view is the worst).
 }
 
+// One view of a rendered test scene: the frame, its true hair and person masks, and the cranium
+// placed by the true cameras.
+struct TestView {
+  cv::Mat image, truth, person;
+  HairCues cues;
+};
+
+void ReadTestView(const std::filesystem::path& root, const CameraRig& rig, std::size_t f, TestView* view) {
+  view->image = cv::imread((root / rig.frames[f].file).string(), cv::IMREAD_COLOR);
+  view->truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
+  view->person = cv::imread((root / "truth" / NumberedPngName("person", long(f))).string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(view->image.empty() || view->truth.empty() || view->person.empty());
+  ProjectCranium(rig, f, view->cues);
+  ASSERT_TRUE(view->cues.head_centre.has_value());
+}
+
 // A video's person mask is sure, so the network's hair is cut to it: a copy of the head's hair
 // pasted onto the background beside the head (inside the crop the network sees) is hair to the
 // network alone and not once cut to the person.
@@ -312,13 +329,11 @@ TEST(HairNetwork, HairIsCutToThePersonWhereTheMaskIsSure) {
   double pasted_alone = 0, pasted_cut = 0, iou_alone = 0, iou_cut = 0;
   int views = 0;
   for (std::size_t f = 0; f < rig.frames.size(); ++f) {
-    cv::Mat image = cv::imread((root / rig.frames[f].file).string(), cv::IMREAD_COLOR);
-    const cv::Mat truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
-    const cv::Mat person = cv::imread((root / "truth" / NumberedPngName("person", long(f))).string(), cv::IMREAD_GRAYSCALE);
-    ASSERT_FALSE(image.empty() || truth.empty() || person.empty());
-    HairCues cues;
-    ProjectCranium(rig, f, cues);
-    ASSERT_TRUE(cues.head_centre.has_value());
+    TestView view;
+    ASSERT_NO_FATAL_FAILURE(ReadTestView(root, rig, f, &view));
+    cv::Mat& image = view.image;
+    const cv::Mat &truth = view.truth, &person = view.person;
+    HairCues& cues = view.cues;
     // The hair's box, copied beside the person where the background is free.
     const cv::Rect hair_box = cv::boundingRect(truth > 127);
     const cv::Rect person_box = cv::boundingRect(person > 127);
@@ -337,7 +352,9 @@ TEST(HairNetwork, HairIsCutToThePersonWhereTheMaskIsSure) {
     cv::Mat grown;  // The person grown by the default margin, and a pixel.
     const int radius = int(std::lround(HairSegmentationOptions().person_margin * image.cols / 640.0)) + 1;
     cv::dilate(person, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
-    EXPECT_EQ(cv::countNonZero((p_cut > 0.f) & (grown == 0)), 0) << "view " << f;
+    HairSegmentationOptions plain;
+    plain.keep_hair_coloured_outside_person = false;
+    EXPECT_EQ(cv::countNonZero((SegmentHair(image, cues, plain) > 0.f) & (grown == 0)), 0) << "view " << f;
     const double area = cv::countNonZero(pasted);
     pasted_alone += cv::countNonZero((p_alone > 0.5f) & pasted) / area;
     pasted_cut += cv::countNonZero((p_cut > 0.5f) & pasted) / area;
@@ -351,6 +368,44 @@ TEST(HairNetwork, HairIsCutToThePersonWhereTheMaskIsSure) {
   EXPECT_GT(pasted_alone / views, 0.2);
   EXPECT_EQ(pasted_cut, 0);
   EXPECT_GE(iou_cut, iou_alone - 1e-9);
+}
+
+// A hat's brim can stop the person cut short of the hair below it (the wear scenes). Here the
+// person mask misses the hair below the head's centre: a plain cut loses that hair; hair outside
+// the mask that joins the hair inside and has its colour is kept, and the masks come back.
+TEST(HairNetwork, HairThePersonMaskMissesIsKeptWhereItHasTheHairsColour) {
+  const std::filesystem::path root = std::filesystem::temp_directory_path() / ("hair_missed_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  testing::RenderTestScene(testing::TestSceneOptions(), root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  double iou_whole = 0, iou_plain = 0, iou_kept = 0;
+  int views = 0;
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) {
+    TestView view;
+    ASSERT_NO_FATAL_FAILURE(ReadTestView(root, rig, f, &view));
+    const cv::Mat &image = view.image, &truth = view.truth, &person = view.person;
+    HairCues& cues = view.cues;
+    const int centre_row = std::clamp(int(cues.head_centre->y), 0, image.rows);
+    cv::Mat missed = (truth > 127) & (person > 0);
+    missed.rowRange(0, centre_row).setTo(0);
+    if (cv::countNonZero(missed) < 0.1 * cv::countNonZero(truth > 127)) continue;  // Little hair below the centre in this view.
+    cues.person = person.clone();
+    const HairSegmentationOptions kept;
+    HairSegmentationOptions plain;
+    plain.keep_hair_coloured_outside_person = false;
+    iou_whole += ScoreHairMask(SegmentHair(image, cues, kept), truth).iou;
+    cues.person.setTo(0, missed);
+    iou_plain += ScoreHairMask(SegmentHair(image, cues, plain), truth).iou;
+    iou_kept += ScoreHairMask(SegmentHair(image, cues, kept), truth).iou;
+    ++views;
+  }
+  std::filesystem::remove_all(root);
+  ASSERT_GE(views, 3);
+  iou_whole /= views, iou_plain /= views, iou_kept /= views;
+  std::printf("hair IoU with the whole person %.3f; the person missing the hair below the head's centre: plain cut %.3f, hair kept by colour %.3f (%d views)\n",
+              iou_whole, iou_plain, iou_kept, views);
+  EXPECT_LT(iou_plain, iou_whole - 0.1);
+  EXPECT_GT(iou_kept, iou_whole - 0.05);
 }
 
 }  // namespace
