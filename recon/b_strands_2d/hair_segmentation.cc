@@ -284,8 +284,9 @@ namespace {
 
 // Zeroes `probability` outside `person` grown by `margin_per_640` pixels per 640 of its width,
 // except (with `keep_hair_coloured`) the hair there that connects to the hair inside and whose
-// colour in `image` is more frequent in that hair than in the background (neither person nor
-// hair): the person mask missing hair, not the network taking the background for it.
+// colour in `image` is more frequent in that hair than outside the person: the person mask
+// missing hair, not the network taking the background for it. (Left out of the background's
+// histogram, the network's false hair, a board beside the head, would pass as hair.)
 void CutToPerson(const cv::Mat& image, const cv::Mat& person, const HairSegmentationOptions& options, cv::Mat& probability) {
   if (person.type() != CV_8U) throw ValueError("hair masks: the person mask must be 8-bit, one channel");
   cv::Mat allowed;
@@ -305,7 +306,7 @@ void CutToPerson(const cv::Mat& image, const cv::Mat& person, const HairSegmenta
         colour.at<int>(y, x) = code;
         const bool in_hair = hair.at<std::uint8_t>(y, x) != 0, in_person = allowed.at<std::uint8_t>(y, x) != 0;
         if (in_hair && in_person) inside_hair[std::size_t(code)] += 1, inside_count += 1;
-        if (!in_hair && !in_person) background[std::size_t(code)] += 1, background_count += 1;
+        if (!in_person) background[std::size_t(code)] += 1, background_count += 1;
       }
     }
     if (inside_count > 0) {

@@ -73,11 +73,11 @@ struct HairSegmentationOptions {
   double person_margin = 3;
   /// Where the person mask misses hair (a hat's brim stops the person cut short of the hair
   /// below it), the network's hair outside the grown mask is kept when it connects to the hair
-  /// inside and its colour is more frequent in that hair than in the background (histograms of
-  /// `hair_colour_levels` levels per BGR channel). On the hat scenes the masks halved by the cut
-  /// come back (wear-1 0.462 -> 0.824, wear-3 0.439 -> 0.909), and hair-coloured things apart
-  /// from the hair stay cut (benchmarks/RESULTS.md, "Hair the person mask misses"). false: a
-  /// plain cut.
+  /// inside and its colour is more frequent in that hair than outside the person (histograms of
+  /// `hair_colour_levels` levels per BGR channel). On the hat scenes' earlier person masks, the
+  /// hair masks halved by the cut came back (wear-1 0.462 -> 0.753, wear-3 0.439 -> 0.906), and
+  /// the benchmark scenes' stayed as cut or better (benchmarks/RESULTS.md, "Hair the person mask
+  /// misses"). false: a plain cut.
   bool keep_hair_coloured_outside_person = true;
   int hair_colour_levels = 16;
   OrientationOptions orientation;  // For the texture seeds.
