@@ -282,59 +282,65 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
 
 namespace {
 
-// Zeroes `probability` outside `person` grown by `margin_per_640` pixels per 640 of its width,
-// except (with `keep_hair_coloured`) the hair there that connects to the hair inside and whose
-// colour in `image` is more frequent in that hair than outside the person: the person mask
-// missing hair, not the network taking the background for it. (Left out of the background's
-// histogram, the network's false hair, a board beside the head, would pass as hair.)
+// The hair (`hair`, CV_8U) outside `person` (CV_8U, the grown mask) that joins the hair inside
+// and whose colour in `image` (`levels` per BGR channel) is more frequent in the hair inside than
+// outside the person: the person mask missing hair, not the network taking the background for it.
+// (With the network's own hair left out of the background's histogram, a board beside the head
+// that the network called hair passed as hair.)
+cv::Mat HairColouredOutsidePerson(const cv::Mat& image, const cv::Mat& hair, const cv::Mat& person, int levels) {
+  std::vector<double> inside_hair(std::size_t(levels * levels * levels), 0.0), outside(inside_hair.size(), 0.0);
+  cv::Mat colour(image.size(), CV_32S);
+  double inside_count = 0, outside_count = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b& bgr = image.at<cv::Vec3b>(y, x);
+      const int code = ((bgr[0] * levels / 256) * levels + bgr[1] * levels / 256) * levels + bgr[2] * levels / 256;
+      colour.at<int>(y, x) = code;
+      if (!person.at<std::uint8_t>(y, x)) {
+        outside[std::size_t(code)] += 1, outside_count += 1;
+      } else if (hair.at<std::uint8_t>(y, x)) {
+        inside_hair[std::size_t(code)] += 1, inside_count += 1;
+      }
+    }
+  }
+  cv::Mat kept = hair & person;
+  if (inside_count == 0) return kept;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      if (!hair.at<std::uint8_t>(y, x) || person.at<std::uint8_t>(y, x)) continue;
+      const std::size_t code = std::size_t(colour.at<int>(y, x));
+      // Frequencies, so that the two regions' sizes do not weigh.
+      if (inside_hair[code] * std::max(outside_count, 1.0) > outside[code] * inside_count) kept.at<std::uint8_t>(y, x) = 255;
+    }
+  }
+  cv::Mat labels;
+  const int n = cv::connectedComponents(kept, labels, 8, CV_32S);
+  std::vector<std::uint8_t> joins_inside(std::size_t(n), 0);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      if (hair.at<std::uint8_t>(y, x) && person.at<std::uint8_t>(y, x)) joins_inside[std::size_t(labels.at<int>(y, x))] = 1;
+    }
+  }
+  cv::Mat joined = cv::Mat::zeros(image.size(), CV_8U);
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const int label = labels.at<int>(y, x);
+      if (label > 0 && joins_inside[std::size_t(label)]) joined.at<std::uint8_t>(y, x) = 255;
+    }
+  }
+  return joined;
+}
+
+// Zeroes `probability` outside `person` grown by options.person_margin pixels per 640 of its
+// width, except, with options.keep_hair_coloured_outside_person, the hair of
+// HairColouredOutsidePerson.
 void CutToPerson(const cv::Mat& image, const cv::Mat& person, const HairSegmentationOptions& options, cv::Mat& probability) {
   if (person.type() != CV_8U) throw ValueError("hair masks: the person mask must be 8-bit, one channel");
   cv::Mat allowed;
   cv::resize(person, allowed, probability.size(), 0, 0, cv::INTER_NEAREST);
   const int radius = int(std::lround(options.person_margin * probability.cols / 640.0));
   if (radius > 0) cv::dilate(allowed, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
-  if (options.keep_hair_coloured_outside_person) {
-    const int levels = options.hair_colour_levels;
-    const cv::Mat hair = probability > 0.5f;
-    std::vector<double> inside_hair(std::size_t(levels * levels * levels), 0.0), background(inside_hair.size(), 0.0);
-    cv::Mat colour(image.size(), CV_32S);
-    double inside_count = 0, background_count = 0;
-    for (int y = 0; y < image.rows; ++y) {
-      for (int x = 0; x < image.cols; ++x) {
-        const cv::Vec3b& bgr = image.at<cv::Vec3b>(y, x);
-        const int code = ((bgr[0] * levels / 256) * levels + bgr[1] * levels / 256) * levels + bgr[2] * levels / 256;
-        colour.at<int>(y, x) = code;
-        const bool in_hair = hair.at<std::uint8_t>(y, x) != 0, in_person = allowed.at<std::uint8_t>(y, x) != 0;
-        if (in_hair && in_person) inside_hair[std::size_t(code)] += 1, inside_count += 1;
-        if (!in_person) background[std::size_t(code)] += 1, background_count += 1;
-      }
-    }
-    if (inside_count > 0) {
-      cv::Mat kept = hair & allowed;
-      for (int y = 0; y < image.rows; ++y) {
-        for (int x = 0; x < image.cols; ++x) {
-          if (!hair.at<std::uint8_t>(y, x) || allowed.at<std::uint8_t>(y, x)) continue;
-          const std::size_t code = std::size_t(colour.at<int>(y, x));
-          // Frequencies, so that the two regions' sizes do not weigh.
-          if (inside_hair[code] * std::max(background_count, 1.0) > background[code] * inside_count) kept.at<std::uint8_t>(y, x) = 255;
-        }
-      }
-      cv::Mat labels;
-      const int n = cv::connectedComponents(kept, labels, 8, CV_32S);
-      std::vector<std::uint8_t> touches_inside(std::size_t(n), 0);
-      for (int y = 0; y < image.rows; ++y) {
-        for (int x = 0; x < image.cols; ++x) {
-          if (hair.at<std::uint8_t>(y, x) && allowed.at<std::uint8_t>(y, x)) touches_inside[std::size_t(labels.at<int>(y, x))] = 1;
-        }
-      }
-      for (int y = 0; y < image.rows; ++y) {
-        for (int x = 0; x < image.cols; ++x) {
-          const int label = labels.at<int>(y, x);
-          if (label > 0 && touches_inside[std::size_t(label)]) allowed.at<std::uint8_t>(y, x) = 255;
-        }
-      }
-    }
-  }
+  if (options.keep_hair_coloured_outside_person) allowed |= HairColouredOutsidePerson(image, probability > 0.5f, allowed, options.hair_colour_levels);
   probability.setTo(0, allowed == 0);
 }
 
