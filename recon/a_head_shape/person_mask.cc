@@ -120,7 +120,7 @@ cv::Mat SureHairSeeds(const cv::Mat& image, const FaceDetection& face, const cv:
   double radius = 0;
   if (!CraniumFromFace(std::vector<cv::Point2f>(face.landmarks.begin(), face.landmarks.end()), &centre, &radius) || !(radius > 0)) return {};
   constexpr double kHalfSide = 3.0, kBelow = 1.0;  // Head radii, as HairSegmentationOptions' head_crop and head_crop_below.
-  const cv::Rect2d crop(centre.x - kHalfSide * radius, centre.y + (kBelow - kHalfSide) * radius, 2 * kHalfSide * radius, 2 * kHalfSide * radius);
+  const cv::Rect2d crop = HeadSquare(centre, radius, kHalfSide, kBelow);
   cv::dnn::Net net = ReadSegmentationNetwork(options.hair_network);
   const cv::Mat p = NetworkClassProbabilityOnCrop(net, image, crop, options.hair_input, options.hair_class, options.hair_network, true);
   cv::Mat small, sure;

@@ -5,8 +5,8 @@
 // neighbour's mask, outwards in time (eroded: person; dilated: unknown), its own face, when found,
 // held as person: the temporal model. The first cut also holds the hair network's sure hair as
 // person (strands that show the background through them, and hair below a hat's brim, otherwise
-// fall to the background, and every later cut inherits the loss). Optionally a user-supplied segmentation network (ONNX or
-// Caffe, through OpenCV's dnn module) replaces the cut.
+// fall to the background, and every later cut inherits the loss). Optionally a user-supplied
+// segmentation network (ONNX or Caffe, through OpenCV's dnn module) replaces the cut.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -108,6 +108,12 @@ bool CraniumFromFace(const std::vector<cv::Point2f>& landmarks, cv::Point2d* cen
   return true;
 }
 
+cv::Rect2d HeadSquare(cv::Point2d centre, double radius, double half_side, double below) {
+  const double half = half_side * radius;
+  centre.y += below * radius;
+  return {centre.x - half, centre.y - half, 2 * half, 2 * half};
+}
+
 void ReproducibleGrabCut(const cv::Mat& image, cv::Mat& seeds, int iterations) {
   cv::theRNG().state = 0x9e3779b97f4a7c15ull;
   cv::Mat background, foreground;

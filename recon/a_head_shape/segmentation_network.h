@@ -47,6 +47,10 @@ cv::Mat NetworkClassProbabilityOnCrop(cv::dnn::Net& net, const cv::Mat& image, c
 /// times the jaw's (landmarks 0 and 16). false without 68 landmarks.
 bool CraniumFromFace(const std::vector<cv::Point2f>& landmarks, cv::Point2d* centre, double* radius);
 
+/// The square a hair network sees around a head of `radius` at `centre` (pixels): `half_side`
+/// radii each side, its centre `below` radii below the head's (the hair falls down).
+cv::Rect2d HeadSquare(cv::Point2d centre, double radius, double half_side, double below);
+
 /// cv::grabCut with a mask of seeds (GC_BGD, GC_FGD, GC_PR_BGD, GC_PR_FGD; updated in place),
 /// reproducibly: GrabCut's k-means initialisation draws from cv::theRNG(), one generator per
 /// thread whose state carries over from call to call, so the same seeds gave different cuts on

@@ -276,8 +276,7 @@ cv::Rect2d HeadCrop(const cv::Size& image, const HairCues& cues, const HairSegme
   if (!(radius > 0)) return {};
   const double half = options.head_crop * radius;
   if (2 * half >= options.crop_at_most * std::min(image.width, image.height)) return {};
-  centre.y += options.head_crop_below * radius;
-  return {centre.x - half, centre.y - half, 2 * half, 2 * half};
+  return HeadSquare(centre, radius, options.head_crop, options.head_crop_below);
 }
 
 namespace {
