@@ -63,6 +63,7 @@ ReconstructionResult RunReconstruction(const std::filesystem::path& video, const
       result.face = RunFaceModel(head, *result.strands_2d, options.face, runner);
       HairStrandsOptions hair_options = options.hair_strands;
       hair_options.write_generic_head = !result.face.fit;  // The fitted head is written instead.
+      hair_options.orientation = options.strands_2d.orientation;  // The masks' choice is checked against stage B's orientation maps.
       if (result.face.fit && options.face.refine_head_frame) {
         // Part D in the head frame the fitted head implies, its files moved back into stage A's.
         const Similarity to_head_frame = ImpliedHeadFrame(*result.face.fit);

@@ -315,6 +315,9 @@ int RunRun(int argc, char** argv) {
   app.add_option("--judge-margin", hair_options.deformation.switch_standard_errors,
                  "Another style replaces retrieval's best only where the hair masks prefer it by more than this many standard errors (0: by any margin)")
       ->capture_default_str();
+  bool masks_alone = false;
+  app.add_flag("--masks-alone", masks_alone,
+               "The style the hair masks prefer to retrieval's best goes on without checking that its strands follow the frames' orientation maps as well");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
@@ -370,6 +373,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.deformation.choose_by_hair_masks = !deform_by_distance;
+  hair_options.deformation.check_orientation = !masks_alone;
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
   hair_options.trim.enabled = !no_trim;

@@ -414,6 +414,37 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_EQ(kept.preferred_rank, 3u);
   EXPECT_EQ(kept.finished_agreement_preferred, 0.0);
   EXPECT_LT(kept.finished_agreement_first, 0.0);
+  // The strands' direction checks the masks' choice: a judge whose every frame finds the strands
+  // running more like the first style's keeps the first; one that cannot tell them apart, or no
+  // check, lets the third go on.
+  const HairFinisher keep = [](const HairModel& hair, const HairModel&, const Vec3&) { return hair; };
+  const Vec3 first_aim = mean_point(retrieved);
+  const HairOrientationJudge runs_like_the_first = [&](const HairModel& m) {
+    const Vec3 d = mean_point(m) - first_aim;
+    return std::vector<double>(4, -std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+  };
+  const HairDeformationResult checked = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
+                                                              runs_like_the_first);
+  EXPECT_EQ(checked.styles[0].retrieval_rank, 1u);
+  EXPECT_EQ(checked.preferred_rank, 3u);
+  EXPECT_GT(checked.finished_orientation_first, checked.finished_orientation_preferred);
+  EXPECT_EQ(checked.finished_agreement_preferred, 0.0);  // The masks still preferred the third.
+  const HairDeformationResult alike = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
+                                                            [](const HairModel&) { return std::vector<double>(4, 0.5); });
+  EXPECT_EQ(alike.styles[0].retrieval_rank, 3u);
+  EXPECT_EQ(alike.finished_orientation_first, 0.5);
+  options.check_orientation = false;
+  const HairDeformationResult unchecked = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
+                                                                runs_like_the_first);
+  EXPECT_EQ(unchecked.styles[0].retrieval_rank, 3u);
+  EXPECT_TRUE(std::isnan(unchecked.finished_orientation_first));
+  options.check_orientation = true;
+  // The check's outcome is cached with the rest.
+  WriteDeformationCache(checked, root / "cache");
+  const HairDeformationResult back = ReadDeformationCache(root / "cache");
+  EXPECT_EQ(back.finished_orientation_first, checked.finished_orientation_first);
+  EXPECT_EQ(back.finished_orientation_preferred, checked.finished_orientation_preferred);
+
   const HairDeformationResult undone = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
                                                              near_the_third, [&](const HairModel&, const HairModel&, const Vec3&) { return retrieved; });
   EXPECT_EQ(undone.styles[0].retrieval_rank, 1u);
@@ -443,6 +474,8 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   options.judged_styles = 0;
   EXPECT_THROW(options.Check(), ValueError);
   options.judged_styles = 1, options.switch_standard_errors = -1;
+  EXPECT_THROW(options.Check(), ValueError);
+  options.switch_standard_errors = 2, options.orientation_confidence = 1;
   EXPECT_THROW(options.Check(), ValueError);
   fs::remove_all(root);
 }

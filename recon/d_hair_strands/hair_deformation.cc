@@ -33,6 +33,7 @@ void HairDeformationOptions::Check() const {
   if (!(head_clearance < 0.05)) throw ValueError("deformation: the head clearance must be below 0.05 metres");
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
   if (judge_every_frames < 1) throw ValueError("deformation: the judge's frame step must be at least 1");
+  if (!(orientation_confidence >= 0 && orientation_confidence < 1)) throw ValueError("deformation: the orientation maps' confidence must be in [0, 1)");
   if (judged_styles < 1) throw ValueError("deformation: the hair masks must judge at least 1 style");
   if (!(switch_standard_errors >= 0 && switch_standard_errors < 100)) throw ValueError("deformation: the standard errors a style must win by must be in [0, 100)");
 }
@@ -54,6 +55,8 @@ json HairDeformationOptions::ToJson() const {
           {"judge_every_frames", judge_every_frames},
           {"judged_styles", judged_styles},
           {"switch_standard_errors", switch_standard_errors},
+          {"check_orientation", check_orientation},
+          {"orientation_confidence", orientation_confidence},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
 }
@@ -125,7 +128,8 @@ std::size_t PushOutOfHead(std::vector<float>& points, const HeadDistance& head, 
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head,
-                                            const ProgressCallback& progress, const HairMaskJudge& judge, const HairFinisher& finish) {
+                                            const ProgressCallback& progress, const HairMaskJudge& judge, const HairFinisher& finish,
+                                            const HairOrientationJudge& orientation) {
   options.Check();
   const Stopwatch clock;
   const std::vector<RankedStyle>& ranked = retrieval.retrieval.ranked;
@@ -257,6 +261,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   // noise (switch_standard_errors); each style as retrieved or deformed by which agrees better
   // (deformed only where strictly better).
   std::size_t chosen = 0, preferred_rank = 0;
+  double out_orientation_first = std::numeric_limits<double>::quiet_NaN(), out_orientation_preferred = std::numeric_limits<double>::quiet_NaN();
   double finished_preferred = std::numeric_limits<double>::quiet_NaN(), finished_first = std::numeric_limits<double>::quiet_NaN();
   bool use_deformed = deformed[order[0]].measures.deformed;
   if (judging) {
@@ -286,16 +291,25 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
     if (chosen != 0 && finish) {
       // Both finished as they would go on, and judged again: the other style must still win.
       preferred_rank = deformed[order[chosen]].measures.retrieval_rank;
-      std::vector<double> finished[2];
+      std::vector<double> finished[2], followed[2];
       const std::size_t candidates[2] = {0, chosen};
+      const bool checking = orientation && options.check_orientation;
       tbb::parallel_for(0, 2, [&](int i) {
         const StyleDeformation& d = deformed[order[candidates[i]]];
         const HairModel undeformed = undeformed_of(candidates[i]);
         const bool as_deformed = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved;
-        finished[i] = judge(finish(as_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed, undeformed, d.shift));
+        const HairModel hair = finish(as_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed, undeformed, d.shift);
+        finished[i] = judge(hair);
+        if (checking) followed[i] = orientation(hair);
       });
       finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
       if (!(finished_preferred > finished_first && BeatsBy(finished[1], finished[0], options.switch_standard_errors))) chosen = 0;
+      if (checking) {
+        if (followed[0].size() != followed[1].size()) throw ValueError("deformation: the orientation judge gave a different number of frames for another style");
+        out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
+        // The strands inside the outline: the other style's must not run worse than the first's.
+        if (BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0;
+      }
     }
     DeformedStyle& m = deformed[order[chosen]].measures;
     use_deformed = m.mask_agreement_deformed > m.mask_agreement_retrieved;
@@ -316,6 +330,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   HairModel deformed_hair = order[0] == 0 ? out.retrieved_corrected : transferred(best, best.corrected_transforms, out.hair_undeformed);
   out.preferred_rank = preferred_rank;
   out.finished_agreement_preferred = finished_preferred, out.finished_agreement_first = finished_first;
+  out.finished_orientation_preferred = out_orientation_preferred, out.finished_orientation_first = out_orientation_first;
   if (judging) {
     out.chosen_by = "hair masks";
     out.mask_agreement_undeformed = best.measures.mask_agreement_retrieved;
@@ -388,8 +403,11 @@ void WriteDeformationCache(const HairDeformationResult& r, const fs::path& folde
   // NaN (no judge) is not JSON: the agreements are written only where they were measured.
   if (!std::isnan(r.mask_agreement_undeformed)) out["mask_agreement_undeformed"] = r.mask_agreement_undeformed;
   if (!std::isnan(r.mask_agreement_deformed)) out["mask_agreement_deformed"] = r.mask_agreement_deformed;
-  if (r.preferred_rank > 0)
+  if (r.preferred_rank > 0) {
     out["preferred"] = {{"rank", r.preferred_rank}, {"finished_agreement", r.finished_agreement_preferred}, {"finished_agreement_first", r.finished_agreement_first}};
+    if (!std::isnan(r.finished_orientation_first))
+      out["preferred"]["finished_orientation"] = r.finished_orientation_preferred, out["preferred"]["finished_orientation_first"] = r.finished_orientation_first;
+  }
   WriteJsonFile(folder / "result.json", out, 1);  // Last: the folder is whole once it is there.
 }
 
@@ -410,6 +428,8 @@ HairDeformationResult ReadDeformationCache(const fs::path& folder) {
       const json& p = in["preferred"];
       r.preferred_rank = p.at("rank").get<std::size_t>();
       r.finished_agreement_preferred = p.at("finished_agreement").get<double>(), r.finished_agreement_first = p.at("finished_agreement_first").get<double>();
+      if (p.contains("finished_orientation"))
+        r.finished_orientation_preferred = p.at("finished_orientation").get<double>(), r.finished_orientation_first = p.at("finished_orientation_first").get<double>();
     }
     const std::vector<std::string> strands = in.at("strands").get<std::vector<std::string>>();
     for (const auto& [member, name] : kCachedStrands) {

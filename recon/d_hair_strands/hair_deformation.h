@@ -92,6 +92,17 @@ struct HairDeformationOptions {
   /// little is as often worse as better (benchmarks/RESULTS.md, "The masks choose among the 20").
   /// 0: the one that agrees best, however little.
   double switch_standard_errors = 2;
+  /// With an orientation judge given to DeformRetrievedStyles: the style the masks prefer goes on
+  /// only where, finished, its strands do not follow the frames' orientation maps worse than the
+  /// first's by more than switch_standard_errors. The masks see the outline, not the strands
+  /// inside it, and once deformed a style whose strands run elsewhere fills the outline as well:
+  /// on wear-4 the masks chose retrieval's 6th over the true style (the first), and the output's
+  /// F1 at (3 mm, 30 deg) fell 0.565 -> 0.147 (benchmarks/RESULTS.md, "The strands' direction
+  /// checks the masks' choice"). false: the masks alone.
+  bool check_orientation = true;
+  /// The orientation maps' pixels the check looks at: those at least this confident (as
+  /// hair_measure's "confident" orientation error).
+  double orientation_confidence = 0.3;
 
   void Check() const;
   nlohmann::json ToJson() const;
@@ -142,6 +153,9 @@ struct HairDeformationResult {
   /// finished, and whether it went on (0 and NaN where no other style was preferred).
   std::size_t preferred_rank = 0;
   double finished_agreement_preferred = std::numeric_limits<double>::quiet_NaN(), finished_agreement_first = std::numeric_limits<double>::quiet_NaN();
+  /// With the orientation judge, the same two finished styles' agreement with the frames'
+  /// orientation maps (NaN where it did not judge).
+  double finished_orientation_preferred = std::numeric_limits<double>::quiet_NaN(), finished_orientation_first = std::numeric_limits<double>::quiet_NaN();
   double seconds = 0;
 };
 
@@ -149,6 +163,10 @@ struct HairDeformationResult {
 /// is better; the same frames, in the same order, on every call): HairMaskAgreements with the
 /// run's cameras and head. Called from several threads at once.
 using HairMaskJudge = std::function<std::vector<double>(const HairModel&)>;
+
+/// How well the strands of a hair in the head frame follow the frames' orientation maps, per
+/// judged frame (higher is better; HairOrientationAgreements). Called from several threads at once.
+using HairOrientationJudge = std::function<std::vector<double>(const HairModel&)>;
 
 /// The output hair as part D finishes a deformed style (its strands `deformed` in the head
 /// frame, the same `undeformed`, and the shift that placed it): the regrowth from the scalp and
@@ -164,12 +182,15 @@ using HairFinisher = std::function<HairModel(const HairModel& deformed, const Ha
 /// (options.choose_by_hair_masks); the chosen style is styles[0]. `finish` (may be empty): where
 /// the masks prefer another style to the first, both are finished and judged again, and the other
 /// goes on only where it still wins by the margin (what the masks see of the deformed strands is
-/// not what the regrowth makes of them). Deterministic.
+/// not what the regrowth makes of them). `orientation` (may be empty; with options.check_orientation):
+/// the finished preferred style is also judged by how its strands run, and stays out where they
+/// follow the frames significantly worse than the first's. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
                                             const HairModel& retrieved, const HairDeformationOptions& options, const HeadDistance* head = nullptr,
-                                            const ProgressCallback& progress = {}, const HairMaskJudge& judge = {}, const HairFinisher& finish = {});
+                                            const ProgressCallback& progress = {}, const HairMaskJudge& judge = {}, const HairFinisher& finish = {},
+                                            const HairOrientationJudge& orientation = {});
 
 /// The whole result in `folder` (created; every file written atomically), so that a rerun whose
 /// inputs did not change reads it back instead of deforming again: result.json (the ranked styles,

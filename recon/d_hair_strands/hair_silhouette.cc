@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <string>
 
 #include "base/errors.h"
@@ -48,6 +50,81 @@ cv::Mat DrawStrandLines(const HairModel& model, const CameraRig& rig, std::size_
     }
   }
   return mask;
+}
+
+cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Mat& head_depth) {
+  const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
+  if (!head_depth.empty() && (head_depth.type() != CV_32F || head_depth.rows != in.height || head_depth.cols != in.width))
+    throw ValueError("strand orientation: the head's depth must be CV_32F of the frame's size (" + std::to_string(in.width) + " x " + std::to_string(in.height) + ")");
+  cv::Mat theta(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  cv::Mat nearest(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  const cv::Rect frame(0, 0, in.width, in.height);
+  for (std::size_t s = 0; s < model.num_strands(); ++s) {
+    std::array<double, 3> previous{};
+    bool have_previous = false;
+    for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
+      const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
+      if (p[2] <= 0) continue;  // Behind the camera: the line joins the vertices either side.
+      if (have_previous) {
+        // The segment's direction from the unrounded projections; undirected, in [0, pi).
+        double angle = std::atan2(p[1] - previous[1], p[0] - previous[0]);
+        if (angle < 0) angle += std::numbers::pi;
+        if (angle >= std::numbers::pi) angle -= std::numbers::pi;
+        const cv::Point a0(int(std::lround(previous[0])), int(std::lround(previous[1]))), b0(int(std::lround(p[0])), int(std::lround(p[1])));
+        cv::Point a = a0, b = b0;
+        if (cv::clipLine(frame, a, b)) {
+          // Depth along the whole segment, by where each pixel lies between its ends.
+          const double length = std::hypot(double(b0.x - a0.x), double(b0.y - a0.y));
+          cv::LineIterator it(theta, a, b, 8);
+          const int count = it.count;
+          for (int i = 0; i < count; ++i, ++it) {
+            const cv::Point q = it.pos();
+            const double t = length > 0 ? std::clamp(std::hypot(double(q.x - a0.x), double(q.y - a0.y)) / length, 0.0, 1.0) : 0.0;
+            const double z = previous[2] + t * (p[2] - previous[2]);
+            if (!head_depth.empty()) {
+              const float head = head_depth.at<float>(q);
+              if (head > 0 && z >= head) continue;
+            }
+            if (z < nearest.at<float>(q)) nearest.at<float>(q) = float(z), theta.at<float>(q) = float(angle);
+          }
+        }
+      }
+      previous = p, have_previous = true;
+    }
+  }
+  return theta;
+}
+
+std::vector<double> HairOrientationAgreements(const HairModel& model, const CameraRig& rig, const std::vector<OrientationMap>& orientation, const std::vector<cv::Mat>& masks,
+                                              const std::vector<cv::Mat>& head_depths, const std::vector<std::size_t>& cameras, double min_confidence,
+                                              const std::vector<cv::Mat>& ignored) {
+  if (orientation.size() != rig.frames.size() || masks.size() != rig.frames.size() || (!head_depths.empty() && head_depths.size() != rig.frames.size()) ||
+      (!ignored.empty() && ignored.size() != rig.frames.size()))
+    throw ValueError("hair orientation agreement: one orientation map and one mask (and one head depth and one ignored mask, if any) per camera is needed");
+  std::vector<double> agreements;
+  for (std::size_t c : cameras) {
+    const OrientationMap& map = orientation.at(c);
+    const cv::Mat& m = masks.at(c);
+    if (map.theta.size() != m.size() || map.confidence.size() != m.size() || map.theta.type() != CV_32F || map.confidence.type() != CV_32F)
+      throw ValueError("hair orientation agreement: camera " + std::to_string(c) + "'s orientation map is not CV_32F of its mask's size");
+    const cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    if (!ignored.empty() && !ignored[c].empty() && (ignored[c].size() != m.size() || ignored[c].type() != CV_8U))
+      throw ValueError("hair orientation agreement: camera " + std::to_string(c) + "'s ignored mask is not CV_8U of its mask's size");
+    const cv::Mat strands = DrawStrandOrientation(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]);
+    double sum = 0;
+    std::size_t pixels = 0;
+    for (int y = 0; y < m.rows; ++y) {
+      for (int x = 0; x < m.cols; ++x) {
+        const float drawn = strands.at<float>(y, x);
+        if (std::isnan(drawn) || !hair.at<std::uint8_t>(y, x) || map.confidence.at<float>(y, x) < min_confidence) continue;
+        if (!ignored.empty() && !ignored[c].empty() && ignored[c].at<std::uint8_t>(y, x)) continue;
+        sum += std::cos(2.0 * (double(drawn) - double(map.theta.at<float>(y, x))));
+        ++pixels;
+      }
+    }
+    agreements.push_back(pixels ? sum / double(pixels) : 0.0);
+  }
+  return agreements;
 }
 
 std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head) {

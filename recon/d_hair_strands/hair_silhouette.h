@@ -16,6 +16,7 @@
 #include "formats/cameras.h"
 #include "formats/hair_model.h"
 #include "formats/mesh.h"
+#include "recon/b_strands_2d/orientation_map.h"
 
 namespace hair {
 
@@ -38,6 +39,24 @@ std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& 
 /// Their mean (0 without cameras).
 double HairMaskAgreement(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
                          const std::vector<std::size_t>& cameras);
+
+/// The direction of the strands a camera sees in front: per pixel, the 2D orientation of the
+/// nearest strand segment drawn there (radians in [0, pi), x right, y down, as
+/// OrientationMap::theta), NaN where no strand is drawn or only behind the head (`head_depth` as
+/// in DrawStrandLines). CV_32F of the frame's size. Throws ValueError as DrawStrandLines.
+cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Mat& head_depth = {});
+
+/// For each of the cameras `cameras` of `rig`: how well the strands seen in front
+/// (DrawStrandOrientation) follow the frame's orientation map (`orientation`, one per camera of
+/// `rig`; those of `cameras` computed from their images) where the map is confident (at least
+/// `min_confidence`) and `masks` (as in HairMaskAgreements) is hair: the mean of cos(2 d) over
+/// those pixels, d the angle between the two; 1 where they run alike, 0 for unrelated directions,
+/// -1 crosswise; 0 in a frame without such a pixel. The masks see a hair's outline; this sees how
+/// its strands run inside it. `ignored` as in HairMaskAgreements. Throws ValueError on mismatched
+/// inputs.
+std::vector<double> HairOrientationAgreements(const HairModel& model, const CameraRig& rig, const std::vector<OrientationMap>& orientation, const std::vector<cv::Mat>& masks,
+                                              const std::vector<cv::Mat>& head_depths, const std::vector<std::size_t>& cameras, double min_confidence,
+                                              const std::vector<cv::Mat>& ignored = {});
 
 /// Trimming strands to masks of where they may be: a strand's tip that most frames seeing it put
 /// off their mask is hair the person does not have. Part D trims to the person masks, not the

@@ -3,6 +3,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
+#include <numbers>
+
 #include "base/errors.h"
 #include "recon/d_hair_strands/hair_silhouette.h"
 
@@ -61,6 +64,61 @@ TEST(HairSilhouette, AgreementIsTheMeanIoUOfTheVisibleLinesAgainstTheMasks) {
   head.colRange(0, 50).setTo(0.5f);
   EXPECT_NEAR(HairMaskAgreement(strand, rig, {own}, {head}, {0}), 30.0 / 61.0, 1e-9);
   EXPECT_THROW(HairMaskAgreement(strand, rig, {}, {}, {0}), ValueError);
+}
+
+// The strands' direction as a camera sees it: the horizontal strand's 0 along its line, NaN off
+// it; where a vertical strand crosses it, the nearer one's direction; behind the head, nothing.
+TEST(HairSilhouette, TheDrawnOrientationIsTheNearestStrandsDirection) {
+  const CameraRig rig = OneCamera();
+  HairModel strands = HorizontalStrand();
+  const cv::Mat alone = DrawStrandOrientation(strands, rig, 0);
+  ASSERT_EQ(alone.type(), CV_32F);
+  EXPECT_EQ(cv::countNonZero(alone == alone), 61);  // NaN is not equal to itself.
+  EXPECT_FLOAT_EQ(alone.at<float>(49, 30), 0.0f);
+  EXPECT_TRUE(std::isnan(alone.at<float>(40, 30)));
+  // A vertical strand through x = 0 (column 49), from y = -0.2 to 0.2 at depth `z`.
+  auto with_vertical = [&](float z) {
+    HairModel both = strands;
+    for (int i = 0; i <= 4; ++i) both.points.insert(both.points.end(), {0.0f, (-0.2f + 0.1f * float(i)) * z, z});
+    both.strand_offsets.push_back(std::uint32_t(both.num_points()));
+    return DrawStrandOrientation(both, rig, 0);
+  };
+  const float half_pi = float(std::numbers::pi / 2);
+  EXPECT_NEAR(with_vertical(0.8f).at<float>(49, 49), half_pi, 1e-6);  // In front: its direction.
+  EXPECT_NEAR(with_vertical(0.8f).at<float>(40, 49), half_pi, 1e-6);
+  EXPECT_FLOAT_EQ(with_vertical(1.2f).at<float>(49, 49), 0.0f);       // Behind: the horizontal one's.
+  cv::Mat head(100, 100, CV_32F, cv::Scalar(0));
+  head.colRange(0, 50).setTo(0.9f);
+  const cv::Mat hidden = DrawStrandOrientation(strands, rig, 0, head);
+  EXPECT_TRUE(std::isnan(hidden.at<float>(49, 30)));
+  EXPECT_FLOAT_EQ(hidden.at<float>(49, 60), 0.0f);
+  EXPECT_THROW(DrawStrandOrientation(strands, rig, 0, cv::Mat(10, 10, CV_32F, cv::Scalar(0))), ValueError);
+}
+
+// Agreement with an orientation map: 1 where the map runs along the strand, -1 across it, 0 at
+// 45 degrees; only the confident pixels of the mask count, and a frame without any scores 0.
+TEST(HairSilhouette, OrientationAgreementIsTheMeanCosineOfTwiceTheAngle) {
+  const CameraRig rig = OneCamera();
+  const HairModel strand = HorizontalStrand();
+  cv::Mat hair(100, 100, CV_8U, cv::Scalar(255));
+  auto map_at = [](double theta, float confidence) {
+    return OrientationMap{cv::Mat(100, 100, CV_32F, cv::Scalar(theta)), cv::Mat(100, 100, CV_32F, cv::Scalar(confidence))};
+  };
+  auto agreement = [&](const OrientationMap& map, const cv::Mat& mask) { return HairOrientationAgreements(strand, rig, {map}, {mask}, {}, {0}, 0.3).at(0); };
+  EXPECT_NEAR(agreement(map_at(0, 1), hair), 1.0, 1e-6);
+  EXPECT_NEAR(agreement(map_at(std::numbers::pi - 0.01, 1), hair), std::cos(0.02), 1e-5);  // Undirected: pi is 0.
+  EXPECT_NEAR(agreement(map_at(std::numbers::pi / 2, 1), hair), -1.0, 1e-6);
+  EXPECT_NEAR(agreement(map_at(std::numbers::pi / 4, 1), hair), 0.0, 1e-6);
+  EXPECT_EQ(agreement(map_at(0, 0.2f), hair), 0.0);  // Not confident: no pixel counts.
+  // The map crosswise on the right half and along on the left, the mask on the left only: 1.
+  OrientationMap half = map_at(0, 1);
+  half.theta.colRange(50, 100).setTo(std::numbers::pi / 2);
+  cv::Mat left(100, 100, CV_8U, cv::Scalar(0));
+  left.colRange(0, 50).setTo(255);
+  EXPECT_NEAR(agreement(half, left), 1.0, 1e-6);
+  EXPECT_NEAR(agreement(half, hair), (31.0 - 30.0) / 61.0, 1e-6);  // Columns 19..49 along, 50..79 across.
+  EXPECT_THROW(HairOrientationAgreements(strand, rig, {}, {hair}, {}, {0}, 0.3), ValueError);
+  EXPECT_THROW(HairOrientationAgreements(strand, rig, {map_at(0, 1)}, {cv::Mat(10, 10, CV_8U, cv::Scalar(0))}, {}, {0}, 0.3), ValueError);
 }
 
 // Trimming to the masks: the strand (x = -0.3 to 0.3, pixels 19 to 79, root on the left) against

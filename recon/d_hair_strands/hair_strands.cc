@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <mutex>
+
+#include <tbb/parallel_for.h>
 
 #include "base/checksum.h"
 #include "base/errors.h"
@@ -14,6 +17,7 @@
 #include "formats/strand_formats.h"
 #include "index/hair_index.h"
 #include "recon/a_head_shape/depth_maps.h"
+#include "recon/b_strands_2d/orientation_map.h"
 #include "recon/d_hair_strands/hair_hull.h"
 #include "recon/d_hair_strands/hair_silhouette.h"
 #include "recon/d_hair_strands/surface_queries.h"
@@ -39,6 +43,7 @@ void HairStrandsOptions::Check() const {
   query.Check();
   retrieval.Check();
   deformation.Check();
+  orientation.Check();
   colouring.Check();
   field.Check();
   regrowth.Check();
@@ -84,6 +89,8 @@ json DeformationJson(const HairDeformationResult& d) {
   if (d.preferred_rank > 0)
     out["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
                                  {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
+  if (d.preferred_rank > 0 && !std::isnan(d.finished_orientation_first))
+    out["preferred_by_masks"]["finished_orientation"] = {{"preferred", d.finished_orientation_preferred}, {"first", d.finished_orientation_first}};
   return out;
 }
 
@@ -274,6 +281,10 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
                      database.string()};
       if (strands_2d.head_covered) inputs.push_back({{"covered_frames", strands_2d.covered_frames}});
+      if (options.deformation.check_orientation)
+        inputs.push_back({{"orientation", {{"filters", options.orientation.orientations}, {"sigma", options.orientation.sigma}, {"aspect", options.orientation.aspect},
+                                           {"wavelength", options.orientation.wavelength}, {"kernel_size", options.orientation.kernel_size},
+                                           {"response_smoothing", options.orientation.response_smoothing}}}});
       runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
                     // The judge of the styles, deformed and as retrieved: their lines in front of
                     // the run's head (part C's, or the generic one where the style grew) against the
@@ -289,6 +300,20 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     }
                     // What a hat covers is neither hair nor not: left out of the judgement.
                     const HairMaskJudge judge = [&](const HairModel& hair) { return HairMaskAgreements(hair, rig, strands_2d.hair, head_depths, judged, strands_2d.covered); };
+                    // And how the strands run inside the outline: the judged frames' orientation
+                    // maps, computed only where a style the masks prefer is to be checked.
+                    std::vector<OrientationMap> orientation_maps(rig.frames.size());
+                    std::once_flag orientation_maps_made;
+                    const HairOrientationJudge follows = [&](const HairModel& hair) {
+                      std::call_once(orientation_maps_made, [&] {
+                        tbb::parallel_for(std::size_t(0), judged.size(), [&](std::size_t i) {
+                          const std::size_t c = judged[i];
+                          orientation_maps[c] = ComputeOrientationMap(head.images[head.camera_frame[c]], options.orientation);
+                        });
+                      });
+                      return HairOrientationAgreements(hair, rig, orientation_maps, strands_2d.hair, head_depths, judged, options.deformation.orientation_confidence,
+                                                       strands_2d.covered);
+                    };
                     generic();  // Built here, before the finisher's threads need it.
                     // The head frame is the generic head's: with a clearance the deformed strands stay out of it.
                     r.deformation = DeformRetrievedStyles(*index, database, *r.retrieval, r.hair_hull, head.alignment.confident_ranges, r.query, r.best, options.deformation,
@@ -298,7 +323,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                                                             Regrown grown = regrow(hair, undeformed, shift, false);
                                                             return grown.hair.num_strands() > 0 ? std::move(grown.hair) : hair;
                                                           })
-                                                                         : HairFinisher());
+                                                                         : HairFinisher(),
+                                                          judged.empty() ? HairOrientationJudge() : follows);
                     const HairDeformationResult& d = *r.deformation;
                     r.best = d.hair;
                     r.head_shift = d.hair_shift;
@@ -309,8 +335,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                                              {"best_invalid_fraction", best.invalid_fraction}, {"output_deformed", best.deformed}, {"chosen_by", d.chosen_by},
                                              {"seconds", d.seconds}};
                     if (d.preferred_rank > 0)
-                      report["deformation"]["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
-                                                                     {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
+                      report["deformation"]["preferred_by_masks"] = DeformationJson(d)["preferred_by_masks"];
                     if (d.chosen_by == "hair masks")
                       report["deformation"]["mask_agreement"] = {{"undeformed", d.mask_agreement_undeformed}, {"deformed", d.mask_agreement_deformed}, {"frames", judged.size()},
                                                                  {"styles", std::min<std::size_t>(d.styles.size(), std::size_t(options.deformation.judged_styles))}};
