@@ -237,6 +237,14 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     if (went_on) {
       EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
     }
+    // Its strands' direction was checked against the frames' orientation maps: where that kept the
+    // first, the first's strands followed them better.
+    ASSERT_TRUE(preferred.contains("finished_orientation")) << preferred.dump();
+    const json& followed = preferred["finished_orientation"];
+    if (followed["kept_the_first"].get<bool>()) {
+      EXPECT_FALSE(went_on);
+      EXPECT_GT(followed["first"].get<double>(), followed["preferred"].get<double>());
+    }
   } else {
     EXPECT_EQ(output_style["retrieval_rank"].get<int>(), 1);
   }

@@ -428,11 +428,13 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_EQ(checked.styles[0].retrieval_rank, 1u);
   EXPECT_EQ(checked.preferred_rank, 3u);
   EXPECT_GT(checked.finished_orientation_first, checked.finished_orientation_preferred);
+  EXPECT_TRUE(checked.kept_by_orientation);
   EXPECT_EQ(checked.finished_agreement_preferred, 0.0);  // The masks still preferred the third.
   const HairDeformationResult alike = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
                                                             [](const HairModel&) { return std::vector<double>(4, 0.5); });
   EXPECT_EQ(alike.styles[0].retrieval_rank, 3u);
   EXPECT_EQ(alike.finished_orientation_first, 0.5);
+  EXPECT_FALSE(alike.kept_by_orientation);
   options.check_orientation = false;
   const HairDeformationResult unchecked = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
                                                                 runs_like_the_first);
@@ -444,6 +446,7 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   const HairDeformationResult back = ReadDeformationCache(root / "cache");
   EXPECT_EQ(back.finished_orientation_first, checked.finished_orientation_first);
   EXPECT_EQ(back.finished_orientation_preferred, checked.finished_orientation_preferred);
+  EXPECT_TRUE(back.kept_by_orientation);
 
   const HairDeformationResult undone = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
                                                              near_the_third, [&](const HairModel&, const HairModel&, const Vec3&) { return retrieved; });

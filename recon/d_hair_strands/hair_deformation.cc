@@ -262,6 +262,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   // (deformed only where strictly better).
   std::size_t chosen = 0, preferred_rank = 0;
   double out_orientation_first = std::numeric_limits<double>::quiet_NaN(), out_orientation_preferred = std::numeric_limits<double>::quiet_NaN();
+  bool kept_by_orientation = false;
   double finished_preferred = std::numeric_limits<double>::quiet_NaN(), finished_first = std::numeric_limits<double>::quiet_NaN();
   bool use_deformed = deformed[order[0]].measures.deformed;
   if (judging) {
@@ -308,7 +309,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
         if (followed[0].size() != followed[1].size()) throw ValueError("deformation: the orientation judge gave a different number of frames for another style");
         out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
         // The strands inside the outline: the other style's must not run worse than the first's.
-        if (BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0;
+        if (chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0, kept_by_orientation = true;
       }
     }
     DeformedStyle& m = deformed[order[chosen]].measures;
@@ -331,6 +332,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   out.preferred_rank = preferred_rank;
   out.finished_agreement_preferred = finished_preferred, out.finished_agreement_first = finished_first;
   out.finished_orientation_preferred = out_orientation_preferred, out.finished_orientation_first = out_orientation_first;
+  out.kept_by_orientation = kept_by_orientation;
   if (judging) {
     out.chosen_by = "hair masks";
     out.mask_agreement_undeformed = best.measures.mask_agreement_retrieved;
@@ -406,7 +408,8 @@ void WriteDeformationCache(const HairDeformationResult& r, const fs::path& folde
   if (r.preferred_rank > 0) {
     out["preferred"] = {{"rank", r.preferred_rank}, {"finished_agreement", r.finished_agreement_preferred}, {"finished_agreement_first", r.finished_agreement_first}};
     if (!std::isnan(r.finished_orientation_first))
-      out["preferred"]["finished_orientation"] = r.finished_orientation_preferred, out["preferred"]["finished_orientation_first"] = r.finished_orientation_first;
+      out["preferred"]["finished_orientation"] = r.finished_orientation_preferred, out["preferred"]["finished_orientation_first"] = r.finished_orientation_first,
+      out["preferred"]["kept_by_orientation"] = r.kept_by_orientation;
   }
   WriteJsonFile(folder / "result.json", out, 1);  // Last: the folder is whole once it is there.
 }
@@ -429,7 +432,8 @@ HairDeformationResult ReadDeformationCache(const fs::path& folder) {
       r.preferred_rank = p.at("rank").get<std::size_t>();
       r.finished_agreement_preferred = p.at("finished_agreement").get<double>(), r.finished_agreement_first = p.at("finished_agreement_first").get<double>();
       if (p.contains("finished_orientation"))
-        r.finished_orientation_preferred = p.at("finished_orientation").get<double>(), r.finished_orientation_first = p.at("finished_orientation_first").get<double>();
+        r.finished_orientation_preferred = p.at("finished_orientation").get<double>(), r.finished_orientation_first = p.at("finished_orientation_first").get<double>(),
+        r.kept_by_orientation = p.at("kept_by_orientation").get<bool>();
     }
     const std::vector<std::string> strands = in.at("strands").get<std::vector<std::string>>();
     for (const auto& [member, name] : kCachedStrands) {

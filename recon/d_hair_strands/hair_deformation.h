@@ -156,6 +156,8 @@ struct HairDeformationResult {
   /// With the orientation judge, the same two finished styles' agreement with the frames'
   /// orientation maps (NaN where it did not judge).
   double finished_orientation_preferred = std::numeric_limits<double>::quiet_NaN(), finished_orientation_first = std::numeric_limits<double>::quiet_NaN();
+  /// Whether the masks' preferred style would have gone on but for its strands' direction.
+  bool kept_by_orientation = false;
   double seconds = 0;
 };
 

@@ -90,7 +90,7 @@ json DeformationJson(const HairDeformationResult& d) {
     out["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
                                  {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
   if (d.preferred_rank > 0 && !std::isnan(d.finished_orientation_first))
-    out["preferred_by_masks"]["finished_orientation"] = {{"preferred", d.finished_orientation_preferred}, {"first", d.finished_orientation_first}};
+    out["preferred_by_masks"]["finished_orientation"] = {{"preferred", d.finished_orientation_preferred}, {"first", d.finished_orientation_first}, {"kept_the_first", d.kept_by_orientation}};
   return out;
 }
 
