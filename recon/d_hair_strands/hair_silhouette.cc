@@ -18,80 +18,77 @@
 
 namespace hair {
 
-cv::Mat DrawStrandLines(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Mat& head_depth) {
-  const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
-  if (!head_depth.empty() && (head_depth.type() != CV_32F || head_depth.rows != in.height || head_depth.cols != in.width))
-    throw ValueError("strand lines: the head's depth must be CV_32F of the frame's size (" + std::to_string(in.width) + " x " + std::to_string(in.height) + ")");
-  cv::Mat mask = cv::Mat::zeros(in.height, in.width, CV_8U);
-  const cv::Rect frame(0, 0, in.width, in.height);
+namespace {
+
+// Every pixel of every strand segment that camera `c` sees inside its frame (`size`), in drawing
+// order: visit(pixel, i, count, from, to), the pixel the i-th of the `count` on the segment's part
+// inside the frame, `from` and `to` its ends' projections (x, y, camera depth). Vertices behind the
+// camera are skipped: the segment joins the vertices either side.
+template <class Visit>
+void ForEachStrandPixel(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Size& size, Visit&& visit) {
+  const cv::Rect frame(0, 0, size.width, size.height);
   for (std::size_t s = 0; s < model.num_strands(); ++s) {
     std::array<double, 3> previous{};
     bool have_previous = false;
     for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
       const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
-      if (p[2] <= 0) continue;  // Behind the camera: the line joins the vertices either side.
+      if (p[2] <= 0) continue;
       if (have_previous) {
         cv::Point a(int(std::lround(previous[0])), int(std::lround(previous[1]))), b(int(std::lround(p[0])), int(std::lround(p[1])));
         if (cv::clipLine(frame, a, b)) {
-          cv::LineIterator it(mask, a, b, 8);
+          cv::LineIterator it(size, a, b, 8);
           const int count = it.count;
-          for (int i = 0; i < count; ++i, ++it) {
-            const cv::Point q = it.pos();
-            if (!head_depth.empty()) {
-              const double z = previous[2] + (count > 1 ? double(i) / double(count - 1) : 0.0) * (p[2] - previous[2]);
-              const float head = head_depth.at<float>(q);
-              if (head > 0 && z >= head) continue;
-            }
-            mask.at<std::uint8_t>(q) = 255;
-          }
+          for (int i = 0; i < count; ++i, ++it) visit(it.pos(), i, count, previous, p);
         }
       }
       previous = p, have_previous = true;
     }
   }
+}
+
+void CheckHeadDepth(const cv::Mat& head_depth, const CameraIntrinsics& in, const char* what) {
+  if (!head_depth.empty() && (head_depth.type() != CV_32F || head_depth.rows != in.height || head_depth.cols != in.width))
+    throw ValueError(std::string(what) + ": the head's depth must be CV_32F of the frame's size (" + std::to_string(in.width) + " x " + std::to_string(in.height) + ")");
+}
+
+}  // namespace
+
+cv::Mat DrawStrandLines(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Mat& head_depth) {
+  const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
+  CheckHeadDepth(head_depth, in, "strand lines");
+  cv::Mat mask = cv::Mat::zeros(in.height, in.width, CV_8U);
+  ForEachStrandPixel(model, rig, c, mask.size(), [&](const cv::Point& q, int i, int count, const std::array<double, 3>& from, const std::array<double, 3>& to) {
+    if (!head_depth.empty()) {
+      const double z = from[2] + (count > 1 ? double(i) / double(count - 1) : 0.0) * (to[2] - from[2]);
+      const float head = head_depth.at<float>(q);
+      if (head > 0 && z >= head) return;
+    }
+    mask.at<std::uint8_t>(q) = 255;
+  });
   return mask;
 }
 
 cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Mat& head_depth) {
   const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
-  if (!head_depth.empty() && (head_depth.type() != CV_32F || head_depth.rows != in.height || head_depth.cols != in.width))
-    throw ValueError("strand orientation: the head's depth must be CV_32F of the frame's size (" + std::to_string(in.width) + " x " + std::to_string(in.height) + ")");
+  CheckHeadDepth(head_depth, in, "strand orientation");
   cv::Mat theta(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   cv::Mat nearest(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
-  const cv::Rect frame(0, 0, in.width, in.height);
-  for (std::size_t s = 0; s < model.num_strands(); ++s) {
-    std::array<double, 3> previous{};
-    bool have_previous = false;
-    for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
-      const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
-      if (p[2] <= 0) continue;  // Behind the camera: the line joins the vertices either side.
-      if (have_previous) {
-        // The segment's direction from the unrounded projections; undirected, in [0, pi).
-        double angle = std::atan2(p[1] - previous[1], p[0] - previous[0]);
-        if (angle < 0) angle += std::numbers::pi;
-        if (angle >= std::numbers::pi) angle -= std::numbers::pi;
-        const cv::Point a0(int(std::lround(previous[0])), int(std::lround(previous[1]))), b0(int(std::lround(p[0])), int(std::lround(p[1])));
-        cv::Point a = a0, b = b0;
-        if (cv::clipLine(frame, a, b)) {
-          // Depth along the whole segment, by where each pixel lies between its ends.
-          const double length = std::hypot(double(b0.x - a0.x), double(b0.y - a0.y));
-          cv::LineIterator it(theta, a, b, 8);
-          const int count = it.count;
-          for (int i = 0; i < count; ++i, ++it) {
-            const cv::Point q = it.pos();
-            const double t = length > 0 ? std::clamp(std::hypot(double(q.x - a0.x), double(q.y - a0.y)) / length, 0.0, 1.0) : 0.0;
-            const double z = previous[2] + t * (p[2] - previous[2]);
-            if (!head_depth.empty()) {
-              const float head = head_depth.at<float>(q);
-              if (head > 0 && z >= head) continue;
-            }
-            if (z < nearest.at<float>(q)) nearest.at<float>(q) = float(z), theta.at<float>(q) = float(angle);
-          }
-        }
-      }
-      previous = p, have_previous = true;
+  ForEachStrandPixel(model, rig, c, theta.size(), [&](const cv::Point& q, int, int, const std::array<double, 3>& from, const std::array<double, 3>& to) {
+    // The segment's direction from the unrounded projections, undirected, in [0, pi); its depth
+    // at the pixel by where the pixel lies between the segment's rounded ends.
+    double angle = std::atan2(to[1] - from[1], to[0] - from[0]);
+    if (angle < 0) angle += std::numbers::pi;
+    if (angle >= std::numbers::pi) angle -= std::numbers::pi;
+    const double ax = std::lround(from[0]), ay = std::lround(from[1]), bx = std::lround(to[0]), by = std::lround(to[1]);
+    const double length = std::hypot(bx - ax, by - ay);
+    const double t = length > 0 ? std::clamp(std::hypot(q.x - ax, q.y - ay) / length, 0.0, 1.0) : 0.0;
+    const double z = from[2] + t * (to[2] - from[2]);
+    if (!head_depth.empty()) {
+      const float head = head_depth.at<float>(q);
+      if (head > 0 && z >= head) return;
     }
-  }
+    if (z < nearest.at<float>(q)) nearest.at<float>(q) = float(z), theta.at<float>(q) = float(angle);
+  });
   return theta;
 }
 
