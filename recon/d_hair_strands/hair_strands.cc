@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "base/checksum.h"
 #include "base/errors.h"
@@ -305,10 +306,14 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
                     std::vector<OrientationMap> orientation_maps(rig.frames.size());
                     std::once_flag orientation_maps_made;
                     const HairOrientationJudge follows = [&](const HairModel& hair) {
+                      // Isolated: a thread waiting here for the maps must not take up another
+                      // candidate's judging, which would wait on this same call_once.
                       std::call_once(orientation_maps_made, [&] {
-                        tbb::parallel_for(std::size_t(0), judged.size(), [&](std::size_t i) {
-                          const std::size_t c = judged[i];
-                          orientation_maps[c] = ComputeOrientationMap(head.images[head.camera_frame[c]], options.orientation);
+                        tbb::this_task_arena::isolate([&] {
+                          tbb::parallel_for(std::size_t(0), judged.size(), [&](std::size_t i) {
+                            const std::size_t c = judged[i];
+                            orientation_maps[c] = ComputeOrientationMap(head.images[head.camera_frame[c]], options.orientation);
+                          });
                         });
                       });
                       return HairOrientationAgreements(hair, rig, orientation_maps, strands_2d.hair, head_depths, judged, options.deformation.orientation_confidence,
