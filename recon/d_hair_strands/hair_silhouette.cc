@@ -46,6 +46,9 @@ void ForEachStrandPixel(const HairModel& model, const CameraRig& rig, std::size_
   }
 }
 
+// A mask's set pixels: a CV_32F probability above 0.5, an 8-bit mask above 127.
+cv::Mat AboveHalfItsRange(const cv::Mat& m) { return m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127); }
+
 void CheckHeadDepth(const cv::Mat& head_depth, const CameraIntrinsics& in, const char* what) {
   if (!head_depth.empty() && (head_depth.type() != CV_32F || head_depth.rows != in.height || head_depth.cols != in.width))
     throw ValueError(std::string(what) + ": the head's depth must be CV_32F of the frame's size (" + std::to_string(in.width) + " x " + std::to_string(in.height) + ")");
@@ -104,7 +107,7 @@ std::vector<double> HairOrientationAgreements(const HairModel& model, const Came
     const cv::Mat& m = masks.at(c);
     if (map.theta.size() != m.size() || map.confidence.size() != m.size() || map.theta.type() != CV_32F || map.confidence.type() != CV_32F)
       throw ValueError("hair orientation agreement: camera " + std::to_string(c) + "'s orientation map is not CV_32F of its mask's size");
-    const cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    const cv::Mat hair = AboveHalfItsRange(m);
     if (!ignored.empty() && !ignored[c].empty() && (ignored[c].size() != m.size() || ignored[c].type() != CV_8U))
       throw ValueError("hair orientation agreement: camera " + std::to_string(c) + "'s ignored mask is not CV_8U of its mask's size");
     const cv::Mat strands = DrawStrandOrientation(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]);
@@ -137,7 +140,7 @@ std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& 
   std::vector<double> agreements;
   for (std::size_t c : cameras) {
     const cv::Mat& m = masks.at(c);
-    cv::Mat hair = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    cv::Mat hair = AboveHalfItsRange(m);
     cv::Mat lines = DrawStrandLines(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]);
     if (!ignored.empty() && !ignored[c].empty()) {
       if (ignored[c].size() != hair.size() || ignored[c].type() != CV_8U) throw ValueError("hair mask agreement: camera " + std::to_string(c) + "'s ignored mask is not CV_8U of its mask's size");
@@ -188,7 +191,7 @@ HairModel TrimStrandsToMasks(const HairModel& hair, const CameraRig& rig, const 
     const cv::Mat& m = masks.at(c);
     const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
     if (m.rows != in.height || m.cols != in.width) throw ValueError("trimming: camera " + std::to_string(c) + "'s mask is not of its frame's size");
-    cv::Mat binary = m.depth() == CV_32F ? cv::Mat(m > 0.5f) : cv::Mat(m > 127);
+    cv::Mat binary = AboveHalfItsRange(m);
     if (options.tolerance_pixels > 0) cv::dilate(binary, binary, grow);
     hair_masks[c] = binary;
   }
