@@ -70,6 +70,9 @@ int main(int argc, char** argv) {
         for (const hair::PrecisionRecall& p : s.strands) std::printf(" %.3f", p.f1);
         std::printf("; %.4f\n", s.inside_head_fraction);
       }
+      const hair::HairAccuracy::StepScore& out = a.steps.back();
+      std::printf("  %s: of the lines behind the head that are not true hair, %.3f over the true head, %.3f over the rest of the person, %.3f over the background\n",
+                  out.step.c_str(), out.behind_head_false_on_head, out.behind_head_false_on_person, out.behind_head_false_on_background);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hair_measure: %s\n", e.what());

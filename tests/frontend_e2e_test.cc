@@ -226,21 +226,26 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   const double agree_deformed = deformation["mask_agreement"]["deformed"].get<double>();
   EXPECT_EQ(deformation["output_deformed"].get<bool>(), agree_deformed > agree_undeformed);
   const json& output_style = deformation["ranked"][0];
+  // Every judged style's strands were judged by the frames' orientation maps as well.
+  for (const json& style : deformation["ranked"])
+    if (style.contains("mask_agreement")) EXPECT_TRUE(style.contains("orientation_agreement")) << style.dump();
   EXPECT_DOUBLE_EQ(output_style["ranked_by_m"].get<double>(),
                    output_style["mean_distance_m"][agree_deformed > agree_undeformed ? "corrected" : "retrieved"].get<double>());
-  // The output is retrieval's best unless the masks preferred another and still did once both
-  // were regrown (the finisher): then that one, and deformation.json says by how much.
+  // The output is retrieval's best unless the judge (the masks and the strands' direction
+  // together, weight 1) preferred another and still did once both were regrown (the finisher):
+  // then that one, and deformation.json says by how much.
   if (deformation.contains("preferred_by_masks")) {
     const json& preferred = deformation["preferred_by_masks"];
     const bool went_on = preferred["went_on"].get<bool>();
     EXPECT_EQ(output_style["retrieval_rank"].get<int>(), went_on ? preferred["retrieval_rank"].get<int>() : 1);
-    if (went_on) {
-      EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
-    }
-    // Its strands' direction was checked against the frames' orientation maps: where that kept the
-    // first, the first's strands followed them better.
     ASSERT_TRUE(preferred.contains("finished_orientation")) << preferred.dump();
     const json& followed = preferred["finished_orientation"];
+    if (went_on) {
+      EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>() + followed["preferred"].get<double>(),
+                preferred["finished_agreement"]["first"].get<double>() + followed["first"].get<double>());
+    }
+    // Where the check of the strands' direction kept the first, the first's strands followed the
+    // frames' orientation maps better.
     if (followed["kept_the_first"].get<bool>()) {
       EXPECT_FALSE(went_on);
       EXPECT_GT(followed["first"].get<double>(), followed["preferred"].get<double>());

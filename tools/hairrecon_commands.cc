@@ -317,10 +317,18 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   bool masks_alone = false;
   app.add_flag("--masks-alone", masks_alone,
-               "The style the hair masks prefer to retrieval's best goes on without checking that its strands follow the frames' orientation maps as well");
+               "The hair masks alone choose among the styles (default: the masks and how the strands follow the frames' orientation maps, together)");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
+  app.add_option("--orientation-weight", hair_options.deformation.orientation_weight,
+                 "Deformation: each judged style's score is its agreement with the hair masks plus this times its strands' agreement with the orientation maps (0: the masks alone)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_flag("--measure-judged-styles", hair_options.deformation.measure_judged_styles,
+               "Deformation: finish every judged style and record its agreements (with --deform-steps, steps/judged-RR.hair), for the measures; the choice is the same");
+  app.add_flag("--trim-to-hair-over-head", hair_options.trim.hair_over_head,
+               "Regrowth: over the head, cut the strands' tips the frames see off the hair masks too (default: the person masks alone)");
   bool no_hat_check = false;
   app.add_flag("--no-hat-check", no_hat_check, "Do not look for a hat over the crown (default: what covers the crown counts as unseen hair)");
   bool no_regrow = false;
@@ -374,6 +382,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.deformation.choose_by_hair_masks = !deform_by_distance;
   hair_options.deformation.check_orientation = !masks_alone;
+  if (masks_alone) hair_options.deformation.orientation_weight = 0;
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
   hair_options.trim.enabled = !no_trim;

@@ -209,16 +209,35 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
   if (a.wear_hidden) {
     for (std::size_t c = 0; c < run_head_depth.size(); ++c) run_head_depth[c] = nearer(run_head_depth[c], RenderMeshDepth(estimate, c, wear_in_run));
   }
-  for (const auto& [step, file] : std::vector<std::pair<std::string, fs::path>>{
-           {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
-           {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"regrown", fs::path("steps") / "regrown.hair"},
-           {"output", "hair.hair"}}) {
+  // The truth's head in the run's frame and the true person masks, for where the lines go wrong.
+  std::vector<cv::Mat> true_head_in_run_drawn, true_person;
+  if (!run_head_depth.empty()) {
+    TriangleMesh head_in_run = ReadTriangleMesh(scene / "truth" / "head.ply");
+    align.Inverse().ApplyTo(head_in_run);
+    for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
+      true_head_in_run_drawn.push_back(RenderMeshDepth(estimate, c, head_in_run) > 0);
+      true_person.push_back(ReadImageFile(scene / "truth" / NumberedPngName("person", estimate.frames[c].index), cv::IMREAD_GRAYSCALE) > 127);
+    }
+  }
+  std::vector<std::pair<std::string, fs::path>> step_files = {
+      {"retrieved", "retrieved.hair"}, {"global", fs::path("steps") / "global.hair"}, {"corrected", fs::path("steps") / "corrected.hair"},
+      {"deformed", fs::path("steps") / "deformed.hair"}, {"local", fs::path("steps") / "local.hair"}, {"regrown", fs::path("steps") / "regrown.hair"}};
+  // The styles the deformation judged, where it wrote them (--orientation-of-every-style), by rank.
+  std::vector<std::string> judged;
+  if (fs::is_directory(run / "steps"))
+    for (const fs::directory_entry& e : fs::directory_iterator(run / "steps"))
+      if (e.path().filename().string().rfind("judged-", 0) == 0 && e.path().extension() == ".hair") judged.push_back(e.path().stem().string());
+  std::sort(judged.begin(), judged.end());
+  for (const std::string& j : judged) step_files.emplace_back(j, fs::path("steps") / (j + ".hair"));
+  step_files.emplace_back("output", "hair.hair");
+  for (const auto& [step, file] : step_files) {
     if (!fs::exists(run / file)) continue;
     const HairModel output = ReadHairModel(run / file);
     HairAccuracy::StepScore score;
     score.step = step;
     // Table 1: the output hair's lines against the true masks, with the estimated cameras.
     std::vector<double> table, precision, recall, behind, behind_precision, behind_recall, behind_run;
+    std::vector<double> false_on_head, false_on_person, false_on_background;
     for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
       const Overlap lines = OverlapOf(DrawStrandLines(output, estimate, c), true_masks[c]);
       table.push_back(lines.iou), precision.push_back(lines.precision), recall.push_back(lines.recall);
@@ -227,6 +246,15 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
         const Overlap shown = OverlapOf(in_front, true_masks[c]);
         behind.push_back(shown.iou), behind_precision.push_back(shown.precision), behind_recall.push_back(shown.recall);
         behind_run.push_back(MaskIoU(in_front, run_masks[c]));  // As part D's judge sees it.
+        const cv::Mat wrong = (in_front > 0) & (true_masks[c] == 0);
+        const double wrong_pixels = cv::countNonZero(wrong);
+        if (wrong_pixels > 0) {
+          const cv::Mat on_head = wrong & true_head_in_run_drawn[c];
+          const cv::Mat on_person = wrong & ~true_head_in_run_drawn[c] & true_person[c];
+          false_on_head.push_back(cv::countNonZero(on_head) / wrong_pixels);
+          false_on_person.push_back(cv::countNonZero(on_person) / wrong_pixels);
+          false_on_background.push_back(1 - false_on_head.back() - false_on_person.back());
+        }
       }
     }
     score.table1_precision = Mean(precision), score.table1_recall = Mean(recall);
@@ -235,6 +263,9 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
     score.table1_behind_head_precision = behind.empty() ? none : Mean(behind_precision);
     score.table1_behind_head_recall = behind.empty() ? none : Mean(behind_recall);
     score.run_masks_behind_head_iou = behind.empty() ? none : Mean(behind_run);
+    score.behind_head_false_on_head = false_on_head.empty() ? none : Mean(false_on_head);
+    score.behind_head_false_on_person = false_on_person.empty() ? none : Mean(false_on_person);
+    score.behind_head_false_on_background = false_on_background.empty() ? none : Mean(false_on_background);
     score.table1_iou_mean = Mean(table);
     double variance = 0;
     for (double v : table) variance += (v - score.table1_iou_mean) * (v - score.table1_iou_mean);

@@ -61,6 +61,11 @@ struct HairAccuracy {
     double table1_behind_head_iou_mean = 0, table1_behind_head_precision = 0, table1_behind_head_recall = 0;
     /// The same against the run's own hair masks: what the run can see of its fit, no truth used.
     double run_masks_behind_head_iou = 0;
+    /// Where the head-hidden precision goes: of the drawn pixels that are not true hair, the
+    /// fraction over the true head (face, ears, neck: the truth's head.ply moved into the run's
+    /// frame), over the rest of the true person (the body, what the person wears), and over the
+    /// background (means over frames of each frame's fractions; NaN without head.ply).
+    double behind_head_false_on_head = 0, behind_head_false_on_person = 0, behind_head_false_on_background = 0;
     std::vector<PrecisionRecall> strands;
     /// Vertices more than 2 mm inside the scene's head (the default procedural head), after the
     /// camera-centre similarity into the truth's frame.

@@ -38,8 +38,9 @@ json Strands2dStageOptions::ToJson() const {
             {"head_crop", segmentation.head_crop}, {"head_crop_below", segmentation.head_crop_below},
             {"mirror_average", segmentation.mirror_average}, {"refine_by_cut", segmentation.refine_by_cut},
             {"person_margin", segmentation.person_margin},
-            {"keep_hair_coloured_outside_person", segmentation.keep_hair_coloured_outside_person}, {"hair_colour_levels", segmentation.hair_colour_levels}}},
-          {"orientation", {{"filters", orientation.orientations}, {"sigma", orientation.sigma}, {"wavelength", orientation.wavelength}}}};
+            {"keep_hair_coloured_outside_person", segmentation.keep_hair_coloured_outside_person}, {"hair_colour_levels", segmentation.hair_colour_levels},
+            {"texture_orientation", segmentation.orientation.ToJson()}}},
+          {"orientation", orientation.ToJson()}};
 }
 
 namespace {

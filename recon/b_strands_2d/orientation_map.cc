@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <nlohmann/json.hpp>
+
 #include "base/errors.h"
 
 namespace hair {
@@ -16,6 +18,11 @@ void OrientationOptions::Check() const {
   if (!(wavelength >= 2 && wavelength < 60)) throw ValueError("orientation: the wavelength must be in [2, 60) pixels");
   if (kernel_size < 3 || kernel_size > 99 || kernel_size % 2 == 0) throw ValueError("orientation: the kernel size must be odd, in [3, 99]");
   if (!(response_smoothing >= 0 && response_smoothing < 20)) throw ValueError("orientation: the response smoothing must be in [0, 20) pixels");
+}
+
+nlohmann::json OrientationOptions::ToJson() const {
+  return {{"filters", orientations}, {"sigma", sigma},           {"aspect", aspect},
+          {"wavelength", wavelength}, {"kernel_size", kernel_size}, {"response_smoothing", response_smoothing}};
 }
 
 double OrientationDifference(double a, double b) {

@@ -4,6 +4,7 @@
 // stands out of the others (Paris et al. 2004).
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
 #include <opencv2/core.hpp>
 
 namespace hair {
@@ -21,6 +22,8 @@ struct OrientationOptions {
   double response_smoothing = 2.0;
 
   void Check() const;
+  /// Every field: what a stage that computes the maps keys its cache on.
+  nlohmann::json ToJson() const;
 };
 
 struct OrientationMap {

@@ -1,6 +1,7 @@
 // Unit tests of part B (images to 2D strands): orientation maps, 2D tracing, hair segmentation;
 // and the segmentation on the real labelled photos of ../shared/data/hair_masks when they are there.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <numbers>
 #include <unistd.h>
+#include <vector>
 
 #include "base/errors.h"
 #include "benchmarks/measures/hair_accuracy.h"
@@ -47,6 +49,20 @@ TEST(OrientationMap, FindsTheStripesAngleAndIsUnsureOnAFlatImage) {
   const OrientationMap flat = ComputeOrientationMap(cv::Mat(64, 64, CV_8UC3, cv::Scalar(90, 90, 90)), OrientationOptions());
   EXPECT_LT(flat.confidence.at<float>(32, 32), 0.05f);
   EXPECT_NEAR(OrientationDifference(0.1, std::numbers::pi - 0.1), 0.2, 1e-12);
+}
+
+// A stage keys its cache on ToJson: every option that changes the maps must change it (stage B's
+// key once held only the filter count, sigma and wavelength, so a changed kernel reused old maps).
+TEST(OrientationMap, EveryOptionChangesTheOptionsJson) {
+  const OrientationOptions base;
+  std::vector<OrientationOptions> changed(6, base);
+  changed[0].orientations = 16, changed[1].sigma = 1.8, changed[2].aspect = 0.5, changed[3].wavelength = 4;
+  changed[4].kernel_size = 15, changed[5].response_smoothing = 1;
+  for (std::size_t i = 0; i < changed.size(); ++i) {
+    changed[i].Check();
+    EXPECT_NE(changed[i].ToJson(), base.ToJson()) << i;
+  }
+  EXPECT_EQ(OrientationOptions().ToJson(), base.ToJson());
 }
 
 TEST(Strands2d, TraceAlongTheOrientationAndStayInTheHair) {

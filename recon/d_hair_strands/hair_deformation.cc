@@ -34,6 +34,7 @@ void HairDeformationOptions::Check() const {
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
   if (judge_every_frames < 1) throw ValueError("deformation: the judge's frame step must be at least 1");
   if (!(orientation_confidence >= 0 && orientation_confidence < 1)) throw ValueError("deformation: the orientation maps' confidence must be in [0, 1)");
+  if (!(orientation_weight >= 0 && orientation_weight <= 100)) throw ValueError("deformation: the orientation's weight must be in [0, 100]");
   if (judged_styles < 1) throw ValueError("deformation: the hair masks must judge at least 1 style");
   if (!(switch_standard_errors >= 0 && switch_standard_errors < 100)) throw ValueError("deformation: the standard errors a style must win by must be in [0, 100)");
 }
@@ -57,6 +58,8 @@ json HairDeformationOptions::ToJson() const {
           {"switch_standard_errors", switch_standard_errors},
           {"check_orientation", check_orientation},
           {"orientation_confidence", orientation_confidence},
+          {"orientation_weight", orientation_weight},
+          {"measure_judged_styles", measure_judged_styles},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
 }
@@ -260,13 +263,23 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   // into the frames. The first goes on unless another agrees better by more than the per-frame
   // noise (switch_standard_errors); each style as retrieved or deformed by which agrees better
   // (deformed only where strictly better).
+  std::vector<HairModel> judged_hair;
   std::size_t chosen = 0, preferred_rank = 0;
   double out_orientation_first = std::numeric_limits<double>::quiet_NaN(), out_orientation_preferred = std::numeric_limits<double>::quiet_NaN();
   bool kept_by_orientation = false;
   double finished_preferred = std::numeric_limits<double>::quiet_NaN(), finished_first = std::numeric_limits<double>::quiet_NaN();
   bool use_deformed = deformed[order[0]].measures.deformed;
   if (judging) {
-    std::vector<std::vector<double>> agreements(judged);  // Per style, the better version's per-frame agreement.
+    // Each judged style's score per frame: its agreement with the masks, plus orientation_weight
+    // times how its strands follow the orientation maps (where there is an orientation judge).
+    const bool scoring_orientation = orientation && options.orientation_weight > 0;
+    const auto scored = [&](std::vector<double> masks, const std::vector<double>& followed) {
+      if (followed.size() != masks.size()) throw ValueError("deformation: the orientation judge gave a different number of frames than the hair masks' judge");
+      for (std::size_t f = 0; f < masks.size(); ++f) masks[f] += options.orientation_weight * followed[f];
+      return masks;
+    };
+    std::vector<std::vector<double>> agreements(judged);  // Per style, the better version's per-frame score.
+    if (options.measure_judged_styles) judged_hair.resize(count);
     std::atomic<std::size_t> judged_done{0};
     tbb::parallel_for(std::size_t(0), judged, [&](std::size_t k) {
       if (stop) return;
@@ -275,7 +288,25 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       const std::vector<double> as_retrieved = judge(undeformed), as_deformed = judge(transferred(d, d.corrected_transforms, undeformed));
       d.measures.mask_agreement_retrieved = Mean(as_retrieved);
       d.measures.mask_agreement_deformed = Mean(as_deformed);
-      agreements[k] = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved ? as_deformed : as_retrieved;
+      const bool better_deformed = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved;
+      agreements[k] = better_deformed ? as_deformed : as_retrieved;
+      if (scoring_orientation || options.measure_judged_styles) {
+        HairModel version = better_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed;
+        if (orientation) {
+          const std::vector<double> followed = orientation(version);
+          d.measures.orientation_agreement = Mean(followed);
+          if (scoring_orientation) agreements[k] = scored(agreements[k], followed);
+        }
+        if (options.measure_judged_styles) {
+          // As it would go on, regrown and trimmed, for the measures.
+          if (finish) {
+            version = finish(version, undeformed, d.shift);
+            d.measures.finished_mask_agreement = Mean(judge(version));
+            if (orientation) d.measures.finished_orientation_agreement = Mean(orientation(version));
+          }
+          judged_hair[d.measures.retrieval_rank - 1] = std::move(version);
+        }
+      }
       const std::size_t finished = count + ++judged_done;
       if (progress) {
         const std::lock_guard<std::mutex> lock(progress_mutex);
@@ -294,7 +325,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       preferred_rank = deformed[order[chosen]].measures.retrieval_rank;
       std::vector<double> finished[2], followed[2];
       const std::size_t candidates[2] = {0, chosen};
-      const bool checking = orientation && options.check_orientation;
+      const bool checking = orientation && (options.check_orientation || scoring_orientation);
       tbb::parallel_for(0, 2, [&](int i) {
         const StyleDeformation& d = deformed[order[candidates[i]]];
         const HairModel undeformed = undeformed_of(candidates[i]);
@@ -304,13 +335,13 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
         if (checking) followed[i] = orientation(hair);
       });
       finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
-      if (!(finished_preferred > finished_first && BeatsBy(finished[1], finished[0], options.switch_standard_errors))) chosen = 0;
-      if (checking) {
-        if (followed[0].size() != followed[1].size()) throw ValueError("deformation: the orientation judge gave a different number of frames for another style");
-        out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
-        // The strands inside the outline: the other style's must not run worse than the first's.
-        if (chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0, kept_by_orientation = true;
-      }
+      if (checking) out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
+      const std::vector<double> score_first = scoring_orientation ? scored(finished[0], followed[0]) : finished[0];
+      const std::vector<double> score_preferred = scoring_orientation ? scored(finished[1], followed[1]) : finished[1];
+      if (!(Mean(score_preferred) > Mean(score_first) && BeatsBy(score_preferred, score_first, options.switch_standard_errors))) chosen = 0;
+      // The strands inside the outline: the other style's must not run worse than the first's.
+      if (checking && options.check_orientation && chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors))
+        chosen = 0, kept_by_orientation = true;
     }
     DeformedStyle& m = deformed[order[chosen]].measures;
     use_deformed = m.mask_agreement_deformed > m.mask_agreement_retrieved;
@@ -333,6 +364,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   out.finished_agreement_preferred = finished_preferred, out.finished_agreement_first = finished_first;
   out.finished_orientation_preferred = out_orientation_preferred, out.finished_orientation_first = out_orientation_first;
   out.kept_by_orientation = kept_by_orientation;
+  out.judged_hair = std::move(judged_hair);
   if (judging) {
     out.chosen_by = "hair masks";
     out.mask_agreement_undeformed = best.measures.mask_agreement_retrieved;
@@ -366,6 +398,8 @@ json StyleJson(const DeformedStyle& s) {
   // NaN (not judged) is not JSON: the agreements are written only where they were measured.
   if (!std::isnan(s.mask_agreement_retrieved)) j["mask_agreement_retrieved"] = s.mask_agreement_retrieved;
   if (!std::isnan(s.mask_agreement_deformed)) j["mask_agreement_deformed"] = s.mask_agreement_deformed;
+  if (!std::isnan(s.orientation_agreement)) j["orientation_agreement"] = s.orientation_agreement;
+  if (!std::isnan(s.finished_mask_agreement)) j["finished_mask_agreement"] = s.finished_mask_agreement, j["finished_orientation_agreement"] = s.finished_orientation_agreement;
   return j;
 }
 
@@ -382,6 +416,9 @@ DeformedStyle StyleFromJson(const json& j) {
   s.seconds_transfer = j.at("seconds_transfer").get<double>(), s.pushed_fraction = j.at("pushed_fraction").get<double>();
   if (j.contains("mask_agreement_retrieved")) s.mask_agreement_retrieved = j["mask_agreement_retrieved"].get<double>();
   if (j.contains("mask_agreement_deformed")) s.mask_agreement_deformed = j["mask_agreement_deformed"].get<double>();
+  if (j.contains("orientation_agreement")) s.orientation_agreement = j["orientation_agreement"].get<double>();
+  if (j.contains("finished_mask_agreement"))
+    s.finished_mask_agreement = j["finished_mask_agreement"].get<double>(), s.finished_orientation_agreement = j["finished_orientation_agreement"].get<double>();
   return s;
 }
 

@@ -103,6 +103,20 @@ struct HairDeformationOptions {
   /// The orientation maps' pixels the check looks at: those at least this confident (as
   /// hair_measure's "confident" orientation error).
   double orientation_confidence = 0.3;
+  /// With an orientation judge given to DeformRetrievedStyles: the styles are judged by the masks
+  /// and by how their strands follow the orientation maps together, each frame's score the masks'
+  /// agreement plus this times the strands' (HairOrientationAgreements; both are near 1 for a
+  /// style that fits), for every judged style and again for the two finished. The masks see the
+  /// outline, which on a buzz cut or a crop any style of the right extent fills: on bench-0 they
+  /// ranked the true style 9th of the 20 and its strands ranked it 1st (0.765 against the first's
+  /// 0.100; benchmarks/RESULTS.md, "The masks and the strands choose together"). 1: the two alike,
+  /// not tuned; 0: the masks alone (`--masks-alone` sets 0 and check_orientation false).
+  double orientation_weight = 1;
+  /// Each judged style also finished (regrown, trimmed) and judged so, and its strands kept
+  /// (HairDeformationResult::judged_hair), for the measures: what each choice would have given
+  /// (`--measure-judged-styles`, with `--deform-steps`: steps/judged-RR.hair). The choice is the
+  /// same; 20 finishings more.
+  bool measure_judged_styles = false;
 
   void Check() const;
   nlohmann::json ToJson() const;
@@ -129,6 +143,11 @@ struct DeformedStyle {
   /// The judge's agreement with the run's hair masks, as retrieved and deformed (NaN where the
   /// masks did not judge this style).
   double mask_agreement_retrieved = std::numeric_limits<double>::quiet_NaN(), mask_agreement_deformed = std::numeric_limits<double>::quiet_NaN();
+  /// How the judged version's strands follow the orientation maps (the mean of
+  /// HairOrientationAgreements; NaN where not judged so).
+  double orientation_agreement = std::numeric_limits<double>::quiet_NaN();
+  /// With measure_judged_styles, the same version finished (regrown, trimmed): its mask and orientation agreements.
+  double finished_mask_agreement = std::numeric_limits<double>::quiet_NaN(), finished_orientation_agreement = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct HairDeformationResult {
@@ -158,6 +177,10 @@ struct HairDeformationResult {
   double finished_orientation_preferred = std::numeric_limits<double>::quiet_NaN(), finished_orientation_first = std::numeric_limits<double>::quiet_NaN();
   /// Whether the masks' preferred style would have gone on but for its strands' direction.
   bool kept_by_orientation = false;
+  /// With measure_judged_styles: each judged style's judged version, finished (its strands in the
+  /// head frame, not finished), by retrieval rank (1-based; empty where not judged). Not cached:
+  /// `hairrecon run --deform-steps` writes them (steps/judged-RR.hair) for the measures.
+  std::vector<HairModel> judged_hair;
   double seconds = 0;
 };
 
@@ -184,9 +207,10 @@ using HairFinisher = std::function<HairModel(const HairModel& deformed, const Ha
 /// (options.choose_by_hair_masks); the chosen style is styles[0]. `finish` (may be empty): where
 /// the masks prefer another style to the first, both are finished and judged again, and the other
 /// goes on only where it still wins by the margin (what the masks see of the deformed strands is
-/// not what the regrowth makes of them). `orientation` (may be empty; with options.check_orientation):
-/// the finished preferred style is also judged by how its strands run, and stays out where they
-/// follow the frames significantly worse than the first's. Deterministic.
+/// not what the regrowth makes of them). `orientation` (may be empty): with
+/// options.orientation_weight, every judged style's score adds how its strands run; with
+/// options.check_orientation, the finished preferred style stays out where its strands follow the
+/// frames significantly worse than the first's. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,

@@ -83,6 +83,9 @@ json DeformationJson(const HairDeformationResult& d) {
                       {"ranked_by_m", s.distance_ranked}});
     if (!std::isnan(s.mask_agreement_retrieved))
       styles.back()["mask_agreement"] = {{"undeformed", s.mask_agreement_retrieved}, {"deformed", s.mask_agreement_deformed}};
+    if (!std::isnan(s.orientation_agreement)) styles.back()["orientation_agreement"] = s.orientation_agreement;
+    if (!std::isnan(s.finished_mask_agreement))
+      styles.back()["finished"] = {{"mask_agreement", s.finished_mask_agreement}, {"orientation_agreement", s.finished_orientation_agreement}};
   }
   // Its timing is in run.json: this file depends on the inputs only.
   json out = {{"ranked", styles}, {"output_deformed", d.styles[0].deformed}, {"chosen_by", d.chosen_by}};
@@ -255,7 +258,11 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     if (options.trim.enabled && out.hair.num_strands() > 0 && !judged.empty()) {
       const TriangleMesh grown_on = fitted_head ? fitted_head->mesh : Moved(generic_scalp.mesh, shift);
       std::vector<cv::Mat> head_depths(rig.frames.size()), person(rig.frames.size());
-      for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
+      for (std::size_t c : judged) {
+        head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
+        if (options.trim.hair_over_head)
+          person[c] = TrimMaskOverHead(person[c], head_depths[c], strands_2d.hair[c], strands_2d.covered.empty() ? cv::Mat() : strands_2d.covered[c]);
+      }
       StrandTrimReport trim;
       HairModel trimmed = TrimStrandsToMasks(out.hair, rig, person, head_depths, judged, options.trim, &trim);
       regrowth_report["trimmed"] = {{"frames", judged.size()}, {"strands", trim.strands}, {"trimmed", trim.trimmed}, {"removed", trim.removed},
@@ -282,10 +289,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
                      database.string()};
       if (strands_2d.head_covered) inputs.push_back({{"covered_frames", strands_2d.covered_frames}});
-      if (options.deformation.check_orientation)
-        inputs.push_back({{"orientation", {{"filters", options.orientation.orientations}, {"sigma", options.orientation.sigma}, {"aspect", options.orientation.aspect},
-                                           {"wavelength", options.orientation.wavelength}, {"kernel_size", options.orientation.kernel_size},
-                                           {"response_smoothing", options.orientation.response_smoothing}}}});
+      if (options.deformation.check_orientation || options.deformation.orientation_weight > 0)
+        inputs.push_back({{"orientation", options.orientation.ToJson()}});
       runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
                     // The judge of the styles, deformed and as retrieved: their lines in front of
                     // the run's head (part C's, or the generic one where the style grew) against the
@@ -401,6 +406,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       HairDeformationResult& d = *r.deformation;
       for (HairModel* hair : {&d.retrieved, &d.retrieved_global, &d.retrieved_corrected, &d.hair}) move.ApplyTo(*hair);
       for (TriangleMesh* mesh : {&d.rough, &d.registered, &d.corrected}) move.ApplyTo(*mesh);
+      for (HairModel& hair : d.judged_hair) move.ApplyTo(hair);
     }
   }
   WriteTriangleMesh(r.hair_hull, output / "hair_hull.ply");
@@ -418,6 +424,12 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       WriteHairModel(d.hair, output / "steps" / "deformed.hair", StrandFormat::kCemYukselHair);
       if (r.local.num_strands() > 0) WriteHairModel(r.local, output / "steps" / "local.hair", StrandFormat::kCemYukselHair);
       if (r.regrown.num_strands() > 0) WriteHairModel(r.regrown, output / "steps" / "regrown.hair", StrandFormat::kCemYukselHair);
+      for (std::size_t k = 0; k < d.judged_hair.size(); ++k) {
+        if (d.judged_hair[k].num_strands() == 0) continue;
+        char name[32];
+        std::snprintf(name, sizeof name, "judged-%02zu.hair", k + 1);
+        WriteHairModel(d.judged_hair[k], output / "steps" / name, StrandFormat::kCemYukselHair);
+      }
     }
   }
   if (r.field) r.field->WriteVdb(output / "orientation_field.vdb", to_output_frame ? *to_output_frame : Similarity());
