@@ -327,8 +327,6 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--measure-judged-styles", hair_options.deformation.measure_judged_styles,
                "Deformation: finish every judged style and record its agreements (with --deform-steps, steps/judged-RR.hair), for the measures; the choice is the same");
-  app.add_flag("--trim-to-hair-over-head", hair_options.trim.hair_over_head,
-               "Regrowth: over the head, cut the strands' tips the frames see off the hair masks too (default: the person masks alone)");
   bool no_hat_check = false;
   app.add_flag("--no-hat-check", no_hat_check, "Do not look for a hat over the crown (default: what covers the crown counts as unseen hair)");
   bool no_regrow = false;

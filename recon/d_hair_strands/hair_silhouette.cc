@@ -167,17 +167,7 @@ void StrandTrimOptions::Check() const {
 }
 
 nlohmann::json StrandTrimOptions::ToJson() const {
-  return {{"enabled", enabled}, {"off_fraction", off_fraction}, {"tolerance_pixels", tolerance_pixels}, {"min_length_m", min_length}, {"hair_over_head", hair_over_head}};
-}
-
-cv::Mat TrimMaskOverHead(const cv::Mat& person, const cv::Mat& head_depth, const cv::Mat& hair, const cv::Mat& covered) {
-  if (person.type() != CV_8U) throw ValueError("trim mask: the person mask must be 8-bit");
-  if (head_depth.empty()) return person.clone();
-  if (head_depth.size() != person.size() || hair.size() != person.size() || (!covered.empty() && covered.size() != person.size()))
-    throw ValueError("trim mask: the person mask, the head's depth, the hair mask and the covered mask must be of one size");
-  cv::Mat skin_over_head = (head_depth > 0) & ~AboveHalfItsRange(hair);
-  if (!covered.empty()) skin_over_head &= ~AboveHalfItsRange(covered);
-  return (person > 0) & ~skin_over_head;
+  return {{"enabled", enabled}, {"off_fraction", off_fraction}, {"tolerance_pixels", tolerance_pixels}, {"min_length_m", min_length}};
 }
 
 namespace {

@@ -76,22 +76,10 @@ struct StrandTrimOptions {
   int tolerance_pixels = 3;
   /// A strand that keeps less than this, metres, is removed.
   double min_length = 0.002;
-  /// Over the head the strands grew on (where it is drawn), a vertex must also lie on the hair
-  /// masks (TrimMaskOverHead): the person mask holds the face, the ears and the neck, and a
-  /// strand drawn over them is hair the frames show as skin. Below and beside the head the person
-  /// masks alone decide, so that hair the network misses over the body is kept.
-  bool hair_over_head = false;
 
   void Check() const;
   nlohmann::json ToJson() const;
 };
-
-/// Where part D lets a strand be in one frame with StrandTrimOptions::hair_over_head: the person
-/// mask `person` (8-bit), less the pixels over the head (`head_depth` > 0, as in DrawStrandLines)
-/// that `hair` (CV_32F probability or 8-bit) does not hold as hair (above half its range) and
-/// `covered` (may be empty: what a hat covers counts as hair) does not cover. 8-bit, 255 where a
-/// strand may be. An empty `head_depth` gives `person`. Throws ValueError on mismatched sizes.
-cv::Mat TrimMaskOverHead(const cv::Mat& person, const cv::Mat& head_depth, const cv::Mat& hair, const cv::Mat& covered = {});
 
 struct StrandTrimReport {
   std::size_t strands = 0;   // Given.

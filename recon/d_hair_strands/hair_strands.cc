@@ -258,11 +258,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     if (options.trim.enabled && out.hair.num_strands() > 0 && !judged.empty()) {
       const TriangleMesh grown_on = fitted_head ? fitted_head->mesh : Moved(generic_scalp.mesh, shift);
       std::vector<cv::Mat> head_depths(rig.frames.size()), person(rig.frames.size());
-      for (std::size_t c : judged) {
-        head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
-        if (options.trim.hair_over_head)
-          person[c] = TrimMaskOverHead(person[c], head_depths[c], strands_2d.hair[c], strands_2d.covered.empty() ? cv::Mat() : strands_2d.covered[c]);
-      }
+      for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
       StrandTrimReport trim;
       HairModel trimmed = TrimStrandsToMasks(out.hair, rig, person, head_depths, judged, options.trim, &trim);
       regrowth_report["trimmed"] = {{"frames", judged.size()}, {"strands", trim.strands}, {"trimmed", trim.trimmed}, {"removed", trim.removed},
