@@ -76,14 +76,18 @@ cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std:
   CheckHeadDepth(head_depth, in, "strand orientation");
   cv::Mat theta(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   cv::Mat nearest(in.height, in.width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
-  ForEachStrandPixel(model, rig, c, theta.size(), [&](const cv::Point& q, int, int, const std::array<double, 3>& from, const std::array<double, 3>& to) {
-    // The segment's direction from the unrounded projections, undirected, in [0, pi); its depth
-    // at the pixel by where the pixel lies between the segment's rounded ends.
-    double angle = std::atan2(to[1] - from[1], to[0] - from[0]);
-    if (angle < 0) angle += std::numbers::pi;
-    if (angle >= std::numbers::pi) angle -= std::numbers::pi;
-    const double ax = std::lround(from[0]), ay = std::lround(from[1]), bx = std::lround(to[0]), by = std::lround(to[1]);
-    const double length = std::hypot(bx - ax, by - ay);
+  // The segment's direction from the unrounded projections, undirected, in [0, pi), and its
+  // rounded ends: once per segment (its first pixel comes first), not per pixel.
+  double angle = 0, ax = 0, ay = 0, length = 0;
+  ForEachStrandPixel(model, rig, c, theta.size(), [&](const cv::Point& q, int i, int, const std::array<double, 3>& from, const std::array<double, 3>& to) {
+    if (i == 0) {
+      angle = std::atan2(to[1] - from[1], to[0] - from[0]);
+      if (angle < 0) angle += std::numbers::pi;
+      if (angle >= std::numbers::pi) angle -= std::numbers::pi;
+      ax = std::lround(from[0]), ay = std::lround(from[1]);
+      length = std::hypot(std::lround(to[0]) - ax, std::lround(to[1]) - ay);
+    }
+    // The depth at the pixel by where it lies between the segment's rounded ends.
     const double t = length > 0 ? std::clamp(std::hypot(q.x - ax, q.y - ay) / length, 0.0, 1.0) : 0.0;
     const double z = from[2] + t * (to[2] - from[2]);
     if (!head_depth.empty()) {
