@@ -231,18 +231,19 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     if (style.contains("mask_agreement")) EXPECT_TRUE(style.contains("orientation_agreement")) << style.dump();
   EXPECT_DOUBLE_EQ(output_style["ranked_by_m"].get<double>(),
                    output_style["mean_distance_m"][agree_deformed > agree_undeformed ? "corrected" : "retrieved"].get<double>());
-  // The output is retrieval's best unless the judge (the masks and the strands' direction
-  // together, weight 1) preferred another and still did once both were regrown (the finisher):
-  // then that one, and deformation.json says by how much.
+  // The output is retrieval's best unless the masks preferred another, or another's strands
+  // followed the frames' orientation maps better by the lead (0.2), and still did once both were
+  // regrown (the finisher): then that one, and deformation.json says by how much.
   if (deformation.contains("preferred_by_masks")) {
     const json& preferred = deformation["preferred_by_masks"];
     const bool went_on = preferred["went_on"].get<bool>();
     EXPECT_EQ(output_style["retrieval_rank"].get<int>(), went_on ? preferred["retrieval_rank"].get<int>() : 1);
     ASSERT_TRUE(preferred.contains("finished_orientation")) << preferred.dump();
     const json& followed = preferred["finished_orientation"];
-    if (went_on) {
-      EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>() + followed["preferred"].get<double>(),
-                preferred["finished_agreement"]["first"].get<double>() + followed["first"].get<double>());
+    if (went_on && followed["chosen_by_strands"].get<bool>()) {
+      EXPECT_GE(followed["preferred"].get<double>(), followed["first"].get<double>() + 0.2);
+    } else if (went_on) {
+      EXPECT_GT(preferred["finished_agreement"]["preferred"].get<double>(), preferred["finished_agreement"]["first"].get<double>());
     }
     // Where the check of the strands' direction kept the first, the first's strands followed the
     // frames' orientation maps better.

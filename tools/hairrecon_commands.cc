@@ -317,13 +317,13 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   bool masks_alone = false;
   app.add_flag("--masks-alone", masks_alone,
-               "The hair masks alone choose among the styles (default: the masks and how the strands follow the frames' orientation maps, together)");
+               "The hair masks alone choose among the styles (default: checked, and overruled where another style's strands follow the frames' orientation maps much better)");
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
-  app.add_option("--orientation-weight", hair_options.deformation.orientation_weight,
-                 "Deformation: each judged style's score is its agreement with the hair masks plus this times its strands' agreement with the orientation maps (0: the masks alone)")
-      ->check(CLI::Range(0.0, 100.0))
+  app.add_option("--orientation-lead", hair_options.deformation.orientation_lead,
+                 "Deformation: a style whose strands follow the orientation maps better than the masks' choice's by this much goes on instead (0: the masks choose)")
+      ->check(CLI::Range(0.0, 2.0))
       ->capture_default_str();
   app.add_flag("--measure-judged-styles", hair_options.deformation.measure_judged_styles,
                "Deformation: finish every judged style and record its agreements (with --deform-steps, steps/judged-RR.hair), for the measures; the choice is the same");
@@ -380,7 +380,7 @@ int RunRun(int argc, char** argv) {
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.deformation.choose_by_hair_masks = !deform_by_distance;
   hair_options.deformation.check_orientation = !masks_alone;
-  if (masks_alone) hair_options.deformation.orientation_weight = 0;
+  if (masks_alone) hair_options.deformation.orientation_lead = 0;
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
   hair_options.trim.enabled = !no_trim;

@@ -414,10 +414,10 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_EQ(kept.preferred_rank, 3u);
   EXPECT_EQ(kept.finished_agreement_preferred, 0.0);
   EXPECT_LT(kept.finished_agreement_first, 0.0);
-  // The strands' direction checks the masks' choice (scored by the masks alone): a judge whose
-  // every frame finds the strands running more like the first style's keeps the first; one that
-  // cannot tell them apart, or no check, lets the third go on.
-  options.orientation_weight = 0;
+  // The strands' direction checks the masks' choice (the strands' lead off): a judge whose every
+  // frame finds the strands running more like the first style's keeps the first; one that cannot
+  // tell them apart, or no check, lets the third go on.
+  options.orientation_lead = 0;
   const HairFinisher keep = [](const HairModel& hair, const HairModel&, const Vec3&) { return hair; };
   const Vec3 first_aim = mean_point(retrieved);
   const HairOrientationJudge runs_like_the_first = [&](const HairModel& m) {
@@ -442,36 +442,44 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_EQ(unchecked.styles[0].retrieval_rank, 3u);
   EXPECT_TRUE(std::isnan(unchecked.finished_orientation_first));
   options.check_orientation = true;
-  // Scored by the masks and the strands together: masks that prefer the first by as much as the
-  // strands prefer the third leave the first; strands that prefer the third twice as much put
-  // it on, as do they alone where the masks cannot tell the styles apart.
-  options.orientation_weight = 1;
-  const auto twice_near_the_third = [&](const HairModel& m) {
-    const Vec3 d = mean_point(m) - aim;
-    return std::vector<double>(4, -2 * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
-  };
+  // The strands overrule the masks where another style's follow the maps better by the lead: with
+  // masks that prefer the first, strands scored by how near the hair lies to the third style
+  // (falling by `span` over 10 cm) put another style on where the span is wide (a lead of more
+  // than 0.2 over the first), not where it is narrow, nor with the lead off.
+  options.orientation_lead = 0.2;
   const HairMaskJudge masks_like_the_first = [&](const HairModel& m) { return runs_like_the_first(m); };
-  const HairDeformationResult tied = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
-                                                           runs_like_the_first);
-  EXPECT_EQ(tied.styles[0].retrieval_rank, 1u);
-  EXPECT_EQ(tied.preferred_rank, 0u);
-  EXPECT_FALSE(std::isnan(tied.styles[2].orientation_agreement));  // Every judged style's strands were judged.
+  const auto strands_like_the_third = [&](double top, double span) {
+    return HairOrientationJudge([&, top, span](const HairModel& m) {
+      const Vec3 d = mean_point(m) - aim;
+      return std::vector<double>(4, top - span * std::min(1.0, std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / 0.1));
+    });
+  };
   const HairDeformationResult by_strands = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
-                                                                 masks_like_the_first, keep, twice_near_the_third);
-  EXPECT_EQ(by_strands.styles[0].retrieval_rank, 3u);
-  EXPECT_EQ(by_strands.preferred_rank, 3u);
+                                                                 masks_like_the_first, keep, strands_like_the_third(0.9, 0.8));
+  // The style whose strands lead goes on (here the fourth: deformed to X_h, its strands lie
+  // nearest the third's).
+  EXPECT_TRUE(by_strands.chosen_by_strands);
+  EXPECT_NE(by_strands.styles[0].retrieval_rank, 1u);
+  EXPECT_EQ(by_strands.preferred_rank, by_strands.styles[0].retrieval_rank);
+  for (const DeformedStyle& st : by_strands.styles)
+    if (st.retrieval_rank == 1) EXPECT_GE(by_strands.styles[0].orientation_agreement, st.orientation_agreement + 0.2);
   EXPECT_GT(by_strands.finished_agreement_first, by_strands.finished_agreement_preferred);  // The masks alone preferred the first.
-  EXPECT_GT(by_strands.finished_orientation_preferred, by_strands.finished_orientation_first);
-  EXPECT_FALSE(by_strands.kept_by_orientation);
-  const HairDeformationResult blind_masks = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
-                                                                  [](const HairModel&) { return std::vector<double>(4, 0.5); }, keep, near_the_third);
-  EXPECT_EQ(blind_masks.styles[0].retrieval_rank, 3u);
-  options.orientation_weight = 0;
+  EXPECT_GE(by_strands.finished_orientation_preferred, by_strands.finished_orientation_first + 0.2);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_FALSE(std::isnan(by_strands.styles[k].orientation_agreement)) << k;  // Every judged style's strands.
+  const HairDeformationResult small_lead = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
+                                                                 masks_like_the_first, keep, strands_like_the_third(0.6, 0.2));
+  EXPECT_EQ(small_lead.styles[0].retrieval_rank, 1u);
+  EXPECT_FALSE(small_lead.chosen_by_strands);
+  options.orientation_lead = 0;
   const HairDeformationResult masks_alone = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
-                                                                  masks_like_the_first, keep, twice_near_the_third);
+                                                                  masks_like_the_first, keep, strands_like_the_third(0.9, 0.8));
   EXPECT_EQ(masks_alone.styles[0].retrieval_rank, 1u);
   EXPECT_TRUE(std::isnan(masks_alone.styles[2].orientation_agreement));
-  options.orientation_weight = 1;
+  options.orientation_lead = 0.2;
+  // Cached with the rest.
+  WriteDeformationCache(by_strands, root / "cache_by_strands");
+  EXPECT_TRUE(ReadDeformationCache(root / "cache_by_strands").chosen_by_strands);
+  options.orientation_lead = 0;
   // The check's outcome is cached with the rest.
   WriteDeformationCache(checked, root / "cache");
   const HairDeformationResult back = ReadDeformationCache(root / "cache");

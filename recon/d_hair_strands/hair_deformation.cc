@@ -34,7 +34,7 @@ void HairDeformationOptions::Check() const {
   if (!(max_offset >= 0 && max_offset < 0.2)) throw ValueError("deformation: the largest offset must be in [0, 0.2) metres");
   if (judge_every_frames < 1) throw ValueError("deformation: the judge's frame step must be at least 1");
   if (!(orientation_confidence >= 0 && orientation_confidence < 1)) throw ValueError("deformation: the orientation maps' confidence must be in [0, 1)");
-  if (!(orientation_weight >= 0 && orientation_weight <= 100)) throw ValueError("deformation: the orientation's weight must be in [0, 100]");
+  if (!(orientation_lead >= 0 && orientation_lead <= 2)) throw ValueError("deformation: the strands' lead must be in [0, 2]");
   if (judged_styles < 1) throw ValueError("deformation: the hair masks must judge at least 1 style");
   if (!(switch_standard_errors >= 0 && switch_standard_errors < 100)) throw ValueError("deformation: the standard errors a style must win by must be in [0, 100)");
 }
@@ -58,7 +58,7 @@ json HairDeformationOptions::ToJson() const {
           {"switch_standard_errors", switch_standard_errors},
           {"check_orientation", check_orientation},
           {"orientation_confidence", orientation_confidence},
-          {"orientation_weight", orientation_weight},
+          {"orientation_lead", orientation_lead},
           {"measure_judged_styles", measure_judged_styles},
           {"offset_by_strands", offset_by_strands},
           {"max_offset_m", max_offset}};
@@ -266,19 +266,14 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   std::vector<HairModel> judged_hair;
   std::size_t chosen = 0, preferred_rank = 0;
   double out_orientation_first = std::numeric_limits<double>::quiet_NaN(), out_orientation_preferred = std::numeric_limits<double>::quiet_NaN();
-  bool kept_by_orientation = false;
+  bool kept_by_orientation = false, chosen_by_strands = false;
   double finished_preferred = std::numeric_limits<double>::quiet_NaN(), finished_first = std::numeric_limits<double>::quiet_NaN();
   bool use_deformed = deformed[order[0]].measures.deformed;
   if (judging) {
-    // Each judged style's score per frame: its agreement with the masks, plus orientation_weight
-    // times how its strands follow the orientation maps (where there is an orientation judge).
-    const bool scoring_orientation = orientation && options.orientation_weight > 0;
-    const auto scored = [&](std::vector<double> masks, const std::vector<double>& followed) {
-      if (followed.size() != masks.size()) throw ValueError("deformation: the orientation judge gave a different number of frames than the hair masks' judge");
-      for (std::size_t f = 0; f < masks.size(); ++f) masks[f] += options.orientation_weight * followed[f];
-      return masks;
-    };
-    std::vector<std::vector<double>> agreements(judged);  // Per style, the better version's per-frame score.
+    // The strands may overrule the masks: each judged style's strands are judged by the
+    // orientation maps too (where there is an orientation judge and a lead is set).
+    const bool leading = orientation && options.orientation_lead > 0;
+    std::vector<std::vector<double>> agreements(judged), follows(judged);  // Per style, the better version's per-frame agreements.
     if (options.measure_judged_styles) judged_hair.resize(count);
     std::atomic<std::size_t> judged_done{0};
     tbb::parallel_for(std::size_t(0), judged, [&](std::size_t k) {
@@ -290,12 +285,11 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       d.measures.mask_agreement_deformed = Mean(as_deformed);
       const bool better_deformed = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved;
       agreements[k] = better_deformed ? as_deformed : as_retrieved;
-      if (scoring_orientation || options.measure_judged_styles) {
+      if (leading || options.measure_judged_styles) {
         HairModel version = better_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed;
         if (orientation) {
-          const std::vector<double> followed = orientation(version);
-          d.measures.orientation_agreement = Mean(followed);
-          if (scoring_orientation) agreements[k] = scored(agreements[k], followed);
+          follows[k] = orientation(version);
+          d.measures.orientation_agreement = Mean(follows[k]);
         }
         if (options.measure_judged_styles) {
           // As it would go on, regrown and trimmed, for the measures.
@@ -320,12 +314,28 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       const double agreement = Mean(agreements[k]);
       if (agreement > best_agreement && BeatsBy(agreements[k], agreements[0], options.switch_standard_errors)) best_agreement = agreement, chosen = k;
     }
+    // A style whose strands follow the maps better than the masks' choice's by the lead (and the
+    // margin) goes on instead; of several, the one the masks and the strands together score best.
+    const auto leads = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      if (a.size() != b.size()) throw ValueError("deformation: the orientation judge gave a different number of frames for another style");
+      return Mean(a) >= Mean(b) + options.orientation_lead && BeatsBy(a, b, options.switch_standard_errors);
+    };
+    if (leading) {
+      const std::size_t by_masks = chosen;
+      double best_score = -std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < judged; ++k) {
+        const double score = Mean(agreements[k]) + Mean(follows[k]);
+        if (leads(follows[k], follows[by_masks]) && score > best_score) best_score = score, chosen = k;
+      }
+      chosen_by_strands = chosen != by_masks;
+    }
     if (chosen != 0 && finish) {
-      // Both finished as they would go on, and judged again: the other style must still win.
+      // Both finished as they would go on, and judged again: the other style must still win, by
+      // the masks, or by the strands' lead where the strands chose it.
       preferred_rank = deformed[order[chosen]].measures.retrieval_rank;
       std::vector<double> finished[2], followed[2];
       const std::size_t candidates[2] = {0, chosen};
-      const bool checking = orientation && (options.check_orientation || scoring_orientation);
+      const bool checking = orientation && (options.check_orientation || chosen_by_strands);
       tbb::parallel_for(0, 2, [&](int i) {
         const StyleDeformation& d = deformed[order[candidates[i]]];
         const HairModel undeformed = undeformed_of(candidates[i]);
@@ -336,13 +346,15 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       });
       finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
       if (checking) out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
-      const std::vector<double> score_first = scoring_orientation ? scored(finished[0], followed[0]) : finished[0];
-      const std::vector<double> score_preferred = scoring_orientation ? scored(finished[1], followed[1]) : finished[1];
-      if (!(Mean(score_preferred) > Mean(score_first) && BeatsBy(score_preferred, score_first, options.switch_standard_errors))) chosen = 0;
-      // The strands inside the outline: the other style's must not run worse than the first's.
-      if (checking && options.check_orientation && chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors))
-        chosen = 0, kept_by_orientation = true;
+      if (chosen_by_strands) {
+        if (!leads(followed[1], followed[0])) chosen = 0;
+      } else {
+        if (!(finished_preferred > finished_first && BeatsBy(finished[1], finished[0], options.switch_standard_errors))) chosen = 0;
+        // The strands inside the outline: the other style's must not run worse than the first's.
+        if (checking && chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0, kept_by_orientation = true;
+      }
     }
+    if (chosen == 0) chosen_by_strands = false;
     DeformedStyle& m = deformed[order[chosen]].measures;
     use_deformed = m.mask_agreement_deformed > m.mask_agreement_retrieved;
     m.deformed = use_deformed;
@@ -364,6 +376,7 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
   out.finished_agreement_preferred = finished_preferred, out.finished_agreement_first = finished_first;
   out.finished_orientation_preferred = out_orientation_preferred, out.finished_orientation_first = out_orientation_first;
   out.kept_by_orientation = kept_by_orientation;
+  out.chosen_by_strands = chosen_by_strands;
   out.judged_hair = std::move(judged_hair);
   if (judging) {
     out.chosen_by = "hair masks";
@@ -446,7 +459,7 @@ void WriteDeformationCache(const HairDeformationResult& r, const fs::path& folde
     out["preferred"] = {{"rank", r.preferred_rank}, {"finished_agreement", r.finished_agreement_preferred}, {"finished_agreement_first", r.finished_agreement_first}};
     if (!std::isnan(r.finished_orientation_first))
       out["preferred"]["finished_orientation"] = r.finished_orientation_preferred, out["preferred"]["finished_orientation_first"] = r.finished_orientation_first,
-      out["preferred"]["kept_by_orientation"] = r.kept_by_orientation;
+      out["preferred"]["kept_by_orientation"] = r.kept_by_orientation, out["preferred"]["chosen_by_strands"] = r.chosen_by_strands;
   }
   WriteJsonFile(folder / "result.json", out, 1);  // Last: the folder is whole once it is there.
 }
@@ -470,7 +483,7 @@ HairDeformationResult ReadDeformationCache(const fs::path& folder) {
       r.finished_agreement_preferred = p.at("finished_agreement").get<double>(), r.finished_agreement_first = p.at("finished_agreement_first").get<double>();
       if (p.contains("finished_orientation"))
         r.finished_orientation_preferred = p.at("finished_orientation").get<double>(), r.finished_orientation_first = p.at("finished_orientation_first").get<double>(),
-        r.kept_by_orientation = p.at("kept_by_orientation").get<bool>();
+        r.kept_by_orientation = p.at("kept_by_orientation").get<bool>(), r.chosen_by_strands = p.value("chosen_by_strands", false);
     }
     const std::vector<std::string> strands = in.at("strands").get<std::vector<std::string>>();
     for (const auto& [member, name] : kCachedStrands) {

@@ -103,15 +103,18 @@ struct HairDeformationOptions {
   /// The orientation maps' pixels the check looks at: those at least this confident (as
   /// hair_measure's "confident" orientation error).
   double orientation_confidence = 0.3;
-  /// With an orientation judge given to DeformRetrievedStyles: the styles are judged by the masks
-  /// and by how their strands follow the orientation maps together, each frame's score the masks'
-  /// agreement plus this times the strands' (HairOrientationAgreements; both are near 1 for a
-  /// style that fits), for every judged style and again for the two finished. The masks see the
-  /// outline, which on a buzz cut or a crop any style of the right extent fills: on bench-0 they
-  /// ranked the true style 9th of the 20 and its strands ranked it 1st (0.765 against the first's
-  /// 0.100; benchmarks/RESULTS.md, "The masks and the strands choose together"). 1: the two alike,
-  /// not tuned; 0: the masks alone (`--masks-alone` sets 0 and check_orientation false).
-  double orientation_weight = 1;
+  /// With an orientation judge given to DeformRetrievedStyles: every judged style's strands are
+  /// judged by the orientation maps too (HairOrientationAgreements), and a style whose strands
+  /// follow them better than the masks' choice's by at least this (and by the margin) goes on
+  /// instead, of several the one whose masks' and strands' agreements sum highest; once finished,
+  /// its strands must still lead the first's so. The masks see the outline, which on a buzz cut
+  /// or a crop many styles fill: on bench-0 they ranked the true style 9th of the 20 and its
+  /// strands 1st (0.765 against the first's 0.100). Among styles of one kind the strands differ
+  /// by a few hundredths, less than what tells them apart (on bench-4 the 6th led the true style
+  /// by 0.07, and summed with the masks it went on: F1 0.893 -> 0.523), so only a lead of a fifth
+  /// of the scale counts (benchmarks/RESULTS.md, "The strands overrule the masks"). 0: the masks
+  /// choose alone, checked as check_orientation says.
+  double orientation_lead = 0.2;
   /// Each judged style also finished (regrown, trimmed) and judged so, and its strands kept
   /// (HairDeformationResult::judged_hair), for the measures: what each choice would have given
   /// (`--measure-judged-styles`, with `--deform-steps`: steps/judged-RR.hair). The choice is the
@@ -175,8 +178,9 @@ struct HairDeformationResult {
   /// With the orientation judge, the same two finished styles' agreement with the frames'
   /// orientation maps (NaN where it did not judge).
   double finished_orientation_preferred = std::numeric_limits<double>::quiet_NaN(), finished_orientation_first = std::numeric_limits<double>::quiet_NaN();
-  /// Whether the masks' preferred style would have gone on but for its strands' direction.
-  bool kept_by_orientation = false;
+  /// Whether the masks' preferred style would have gone on but for its strands' direction, and
+  /// whether the style that went on led by its strands (orientation_lead), not by the masks.
+  bool kept_by_orientation = false, chosen_by_strands = false;
   /// With measure_judged_styles: each judged style's judged version, finished (its strands in the
   /// head frame, not finished), by retrieval rank (1-based; empty where not judged). Not cached:
   /// `hairrecon run --deform-steps` writes them (steps/judged-RR.hair) for the measures.
@@ -208,7 +212,7 @@ using HairFinisher = std::function<HairModel(const HairModel& deformed, const Ha
 /// the masks prefer another style to the first, both are finished and judged again, and the other
 /// goes on only where it still wins by the margin (what the masks see of the deformed strands is
 /// not what the regrowth makes of them). `orientation` (may be empty): with
-/// options.orientation_weight, every judged style's score adds how its strands run; with
+/// options.orientation_lead, a style whose strands run much more like the frames' goes on; with
 /// options.check_orientation, the finished preferred style stays out where its strands follow the
 /// frames significantly worse than the first's. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).

@@ -94,7 +94,8 @@ json DeformationJson(const HairDeformationResult& d) {
     out["preferred_by_masks"] = {{"retrieval_rank", d.preferred_rank}, {"went_on", d.styles[0].retrieval_rank == d.preferred_rank},
                                  {"finished_agreement", {{"preferred", d.finished_agreement_preferred}, {"first", d.finished_agreement_first}}}};
   if (d.preferred_rank > 0 && !std::isnan(d.finished_orientation_first))
-    out["preferred_by_masks"]["finished_orientation"] = {{"preferred", d.finished_orientation_preferred}, {"first", d.finished_orientation_first}, {"kept_the_first", d.kept_by_orientation}};
+    out["preferred_by_masks"]["finished_orientation"] = {{"preferred", d.finished_orientation_preferred}, {"first", d.finished_orientation_first}, {"kept_the_first", d.kept_by_orientation},
+                                                         {"chosen_by_strands", d.chosen_by_strands}};
   return out;
 }
 
@@ -285,7 +286,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
                      database.string()};
       if (strands_2d.head_covered) inputs.push_back({{"covered_frames", strands_2d.covered_frames}});
-      if (options.deformation.check_orientation || options.deformation.orientation_weight > 0)
+      if (options.deformation.check_orientation || options.deformation.orientation_lead > 0)
         inputs.push_back({{"orientation", options.orientation.ToJson()}});
       runner.Run({"deformation", inputs, {kDeformationCache + std::string("/result.json"), kDeformationCache}, [&] {
                     // The judge of the styles, deformed and as retrieved: their lines in front of
