@@ -227,8 +227,11 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(deformation["output_deformed"].get<bool>(), agree_deformed > agree_undeformed);
   const json& output_style = deformation["ranked"][0];
   // Every judged style's strands were judged by the frames' orientation maps as well.
-  for (const json& style : deformation["ranked"])
-    if (style.contains("mask_agreement")) EXPECT_TRUE(style.contains("orientation_agreement")) << style.dump();
+  for (const json& style : deformation["ranked"]) {
+    if (style.contains("mask_agreement")) {
+      EXPECT_TRUE(style.contains("orientation_agreement")) << style.dump();
+    }
+  }
   EXPECT_DOUBLE_EQ(output_style["ranked_by_m"].get<double>(),
                    output_style["mean_distance_m"][agree_deformed > agree_undeformed ? "corrected" : "retrieved"].get<double>());
   // The output is retrieval's best unless the masks preferred another, or another's strands

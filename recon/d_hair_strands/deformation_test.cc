@@ -461,8 +461,11 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_TRUE(by_strands.chosen_by_strands);
   EXPECT_NE(by_strands.styles[0].retrieval_rank, 1u);
   EXPECT_EQ(by_strands.preferred_rank, by_strands.styles[0].retrieval_rank);
-  for (const DeformedStyle& st : by_strands.styles)
-    if (st.retrieval_rank == 1) EXPECT_GE(by_strands.styles[0].orientation_agreement, st.orientation_agreement + 0.2);
+  for (const DeformedStyle& st : by_strands.styles) {
+    if (st.retrieval_rank == 1) {
+      EXPECT_GE(by_strands.styles[0].orientation_agreement, st.orientation_agreement + 0.2);
+    }
+  }
   EXPECT_GT(by_strands.finished_agreement_first, by_strands.finished_agreement_preferred);  // The masks alone preferred the first.
   EXPECT_GE(by_strands.finished_orientation_preferred, by_strands.finished_orientation_first + 0.2);
   for (std::size_t k = 0; k < 4; ++k) EXPECT_FALSE(std::isnan(by_strands.styles[k].orientation_agreement)) << k;  // Every judged style's strands.

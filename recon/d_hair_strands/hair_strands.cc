@@ -423,9 +423,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       if (r.regrown.num_strands() > 0) WriteHairModel(r.regrown, output / "steps" / "regrown.hair", StrandFormat::kCemYukselHair);
       for (std::size_t k = 0; k < d.judged_hair.size(); ++k) {
         if (d.judged_hair[k].num_strands() == 0) continue;
-        char name[32];
-        std::snprintf(name, sizeof name, "judged-%02zu.hair", k + 1);
-        WriteHairModel(d.judged_hair[k], output / "steps" / name, StrandFormat::kCemYukselHair);
+        const std::string rank = std::to_string(k + 1);
+        WriteHairModel(d.judged_hair[k], output / "steps" / ("judged-" + std::string(rank.size() < 2 ? "0" : "") + rank + ".hair"), StrandFormat::kCemYukselHair);
       }
     }
   }
