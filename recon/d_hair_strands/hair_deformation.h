@@ -12,8 +12,9 @@
 // take a style away from the query strands; with `keep_undeformed` each style also competes
 // undeformed. With a judge (`choose_by_hair_masks`), the hair masks choose the output: the first
 // `judged_styles` of the ranking, each deformed and as retrieved, are drawn into the frames (their
-// lines in front of the head) and the one that agrees best with the masks goes on; by Eq. 1
-// without one.
+// lines in front of the head) and the one that agrees best with the masks goes on, unless
+// another's strands follow the frames' orientation maps much better (`orientation_lead`); by
+// Eq. 1 without one.
 #pragma once
 
 #include <cstdint>

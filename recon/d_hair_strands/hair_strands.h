@@ -57,8 +57,8 @@ struct HairStrandsOptions {
   QueryStrandOptions query;
   VideoRetrievalOptions retrieval;
   HairDeformationOptions deformation;
-  /// The judged frames' orientation maps, which the masks' choice among the styles is checked
-  /// against (HairDeformationOptions::check_orientation): `hairrecon run` sets stage B's filters.
+  /// The judged frames' orientation maps, which the styles' strands are judged against
+  /// (HairDeformationOptions::check_orientation, orientation_lead): `hairrecon run` sets stage B's filters.
   OrientationOptions orientation;
   /// Write the generic head under the output hair as head.obj and head.ply (when part C did not
   /// fit the person's).
