@@ -280,13 +280,14 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       if (stop) return;
       StyleDeformation& d = deformed[order[k]];
       const HairModel undeformed = undeformed_of(k);
-      const std::vector<double> as_retrieved = judge(undeformed), as_deformed = judge(transferred(d, d.corrected_transforms, undeformed));
+      HairModel deformed_version = transferred(d, d.corrected_transforms, undeformed);
+      const std::vector<double> as_retrieved = judge(undeformed), as_deformed = judge(deformed_version);
       d.measures.mask_agreement_retrieved = Mean(as_retrieved);
       d.measures.mask_agreement_deformed = Mean(as_deformed);
       const bool better_deformed = d.measures.mask_agreement_deformed > d.measures.mask_agreement_retrieved;
       agreements[k] = better_deformed ? as_deformed : as_retrieved;
       if (leading || options.measure_judged_styles) {
-        HairModel version = better_deformed ? transferred(d, d.corrected_transforms, undeformed) : undeformed;
+        HairModel version = better_deformed ? std::move(deformed_version) : undeformed;
         if (orientation) {
           follows[k] = orientation(version);
           d.measures.orientation_agreement = Mean(follows[k]);
