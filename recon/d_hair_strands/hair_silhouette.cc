@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "base/errors.h"
 #include "base/timer.h"
@@ -26,24 +27,37 @@ namespace {
 // camera are skipped: the segment joins the vertices either side.
 template <class Visit>
 void ForEachStrandPixel(const HairModel& model, const CameraRig& rig, std::size_t c, const cv::Size& size, Visit&& visit) {
-  const cv::Rect frame(0, 0, size.width, size.height);
   for (std::size_t s = 0; s < model.num_strands(); ++s) {
     std::array<double, 3> previous{};
+    cv::Point previous_pixel;
     bool have_previous = false;
     for (std::uint32_t v = model.strand_offsets[s]; v < model.strand_offsets[s + 1]; ++v) {
       const auto p = rig.Project(c, {model.points[3 * v], model.points[3 * v + 1], model.points[3 * v + 2]});
       if (p[2] <= 0) continue;
+      const cv::Point pixel(int(std::lround(p[0])), int(std::lround(p[1])));
       if (have_previous) {
-        cv::Point a(int(std::lround(previous[0])), int(std::lround(previous[1]))), b(int(std::lround(p[0])), int(std::lround(p[1])));
-        if (cv::clipLine(frame, a, b)) {
-          cv::LineIterator it(size, a, b, 8);
-          const int count = it.count;
-          for (int i = 0; i < count; ++i, ++it) visit(it.pos(), i, count, previous, p);
-        }
+        // The iterator clips the segment to the frame itself (count 0 where it misses it).
+        cv::LineIterator it(size, previous_pixel, pixel, 8);
+        const int count = it.count;
+        for (int i = 0; i < count; ++i, ++it) visit(it.pos(), i, count, previous, p);
       }
-      previous = p, have_previous = true;
+      previous = p, previous_pixel = pixel, have_previous = true;
     }
   }
+}
+
+// std::hypot(dx, dy) of whole pixels, from a table where they are near (a segment's pixels lie
+// near its first): the same to the bit, without hypot's cost on every pixel.
+double PixelDistance(int dx, int dy) {
+  constexpr int kNear = 64;
+  static const std::vector<double> table = [] {
+    std::vector<double> t(std::size_t(kNear * kNear));
+    for (int y = 0; y < kNear; ++y)
+      for (int x = 0; x < kNear; ++x) t[std::size_t(y * kNear + x)] = std::hypot(double(x), double(y));
+    return t;
+  }();
+  const int x = std::abs(dx), y = std::abs(dy);
+  return x < kNear && y < kNear ? table[std::size_t(y * kNear + x)] : std::hypot(double(dx), double(dy));
 }
 
 // A mask's set pixels: a CV_32F probability above 0.5, an 8-bit mask above 127.
@@ -60,11 +74,11 @@ cv::Mat DrawStrandLines(const HairModel& model, const CameraRig& rig, std::size_
   const CameraIntrinsics& in = rig.IntrinsicsOf(rig.frames.at(c));
   CheckHeadDepth(head_depth, in, "strand lines");
   cv::Mat mask = cv::Mat::zeros(in.height, in.width, CV_8U);
+  const bool occluding = !head_depth.empty();
   ForEachStrandPixel(model, rig, c, mask.size(), [&](const cv::Point& q, int i, int count, const std::array<double, 3>& from, const std::array<double, 3>& to) {
-    if (!head_depth.empty()) {
-      const double z = from[2] + (count > 1 ? double(i) / double(count - 1) : 0.0) * (to[2] - from[2]);
+    if (occluding) {
       const float head = head_depth.at<float>(q);
-      if (head > 0 && z >= head) return;
+      if (head > 0 && from[2] + (count > 1 ? double(i) / double(count - 1) : 0.0) * (to[2] - from[2]) >= head) return;
     }
     mask.at<std::uint8_t>(q) = 255;
   });
@@ -79,6 +93,7 @@ cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std:
   // The segment's direction from the unrounded projections, undirected, in [0, pi), and its
   // rounded ends: once per segment (its first pixel comes first), not per pixel.
   double angle = 0, ax = 0, ay = 0, length = 0;
+  const bool occluding = !head_depth.empty();
   ForEachStrandPixel(model, rig, c, theta.size(), [&](const cv::Point& q, int i, int, const std::array<double, 3>& from, const std::array<double, 3>& to) {
     if (i == 0) {
       angle = std::atan2(to[1] - from[1], to[0] - from[0]);
@@ -88,9 +103,9 @@ cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std:
       length = std::hypot(std::lround(to[0]) - ax, std::lround(to[1]) - ay);
     }
     // The depth at the pixel by where it lies between the segment's rounded ends.
-    const double t = length > 0 ? std::clamp(std::hypot(q.x - ax, q.y - ay) / length, 0.0, 1.0) : 0.0;
+    const double t = length > 0 ? std::clamp(PixelDistance(q.x - int(ax), q.y - int(ay)) / length, 0.0, 1.0) : 0.0;
     const double z = from[2] + t * (to[2] - from[2]);
-    if (!head_depth.empty()) {
+    if (occluding) {
       const float head = head_depth.at<float>(q);
       if (head > 0 && z >= head) return;
     }
@@ -117,12 +132,18 @@ std::vector<double> HairOrientationAgreements(const HairModel& model, const Came
     const cv::Mat strands = DrawStrandOrientation(model, rig, c, head_depths.empty() ? cv::Mat() : head_depths[c]);
     double sum = 0;
     std::size_t pixels = 0;
+    const bool ignoring = !ignored.empty() && !ignored[c].empty();
     for (int y = 0; y < m.rows; ++y) {
+      const float* drawn_row = strands.ptr<float>(y);
+      const std::uint8_t* hair_row = hair.ptr<std::uint8_t>(y);
+      const float* confidence_row = map.confidence.ptr<float>(y);
+      const float* theta_row = map.theta.ptr<float>(y);
+      const std::uint8_t* ignored_row = ignoring ? ignored[c].ptr<std::uint8_t>(y) : nullptr;
       for (int x = 0; x < m.cols; ++x) {
-        const float drawn = strands.at<float>(y, x);
-        if (std::isnan(drawn) || !hair.at<std::uint8_t>(y, x) || map.confidence.at<float>(y, x) < min_confidence) continue;
-        if (!ignored.empty() && !ignored[c].empty() && ignored[c].at<std::uint8_t>(y, x)) continue;
-        sum += std::cos(2.0 * (double(drawn) - double(map.theta.at<float>(y, x))));
+        const float drawn = drawn_row[x];
+        if (std::isnan(drawn) || !hair_row[x] || confidence_row[x] < min_confidence) continue;
+        if (ignoring && ignored_row[x]) continue;
+        sum += std::cos(2.0 * (double(drawn) - double(theta_row[x])));
         ++pixels;
       }
     }

@@ -50,6 +50,35 @@ TEST(HairSilhouette, StrandLinesAreDrawnWhereTheyProjectAndHiddenOnlyBehindTheHe
   EXPECT_THROW(DrawStrandLines(strand, rig, 0, cv::Mat(10, 10, CV_32F, cv::Scalar(0))), ValueError);
 }
 
+// A strand that leaves the frame is drawn where it is inside, one outside is not drawn; along a
+// long segment (81 pixels) the depth runs from end to end, so a head between its ends' depths
+// hides the far part and only that, in the lines and in the orientation alike.
+TEST(HairSilhouette, StrandsAreClippedToTheFrameAndTheirDepthRunsAlongLongSegments) {
+  const CameraRig rig = OneCamera();
+  HairModel wide;
+  wide.points = {-1.0f, 0.0f, 1.0f, 1.0f, 0.0f, 1.0f, 2.0f, 0.0f, 1.0f, 3.0f, 0.0f, 1.0f};
+  wide.strand_offsets = {0, 2, 4};  // Pixels -51 to 149 on row 49, then 249 to 349.
+  const cv::Mat lines = DrawStrandLines(wide, rig, 0);
+  EXPECT_EQ(cv::countNonZero(lines), 100);
+  EXPECT_EQ(cv::countNonZero(lines.row(49)), 100);
+  EXPECT_EQ(cv::countNonZero(DrawStrandOrientation(wide, rig, 0) == 0.0f), 100);
+
+  // From 1.2 m at pixel 9 to 0.8 m at pixel 89; a head at 1.0125 m hides the 38 nearest pixel 9.
+  HairModel slanted;
+  slanted.points = {-0.48f, 0.0f, 1.2f, 0.32f, 0.0f, 0.8f};
+  slanted.strand_offsets = {0, 2};
+  const cv::Mat head(100, 100, CV_32F, cv::Scalar(1.0125f));
+  const cv::Mat seen = DrawStrandLines(slanted, rig, 0, head);
+  EXPECT_EQ(cv::countNonZero(DrawStrandLines(slanted, rig, 0)), 81);
+  EXPECT_EQ(cv::countNonZero(seen), 43);
+  EXPECT_EQ(cv::countNonZero(seen.colRange(0, 47)), 0);
+  EXPECT_EQ(seen.at<std::uint8_t>(49, 89), 255);
+  const cv::Mat theta = DrawStrandOrientation(slanted, rig, 0, head);
+  EXPECT_EQ(cv::countNonZero(theta == theta), 43);  // NaN is not equal to itself.
+  EXPECT_TRUE(std::isnan(theta.at<float>(49, 46)));
+  EXPECT_FLOAT_EQ(theta.at<float>(49, 89), 0.0f);
+}
+
 // Agreement with masks: 1 against the strand's own line, the fraction it covers of a wider mask,
 // and what a head in front takes away.
 TEST(HairSilhouette, AgreementIsTheMeanIoUOfTheVisibleLinesAgainstTheMasks) {
