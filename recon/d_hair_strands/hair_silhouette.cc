@@ -46,9 +46,9 @@ void ForEachStrandPixel(const HairModel& model, const CameraRig& rig, std::size_
   }
 }
 
-// std::hypot(dx, dy) of whole pixels, from a table where they are near (a segment's pixels lie
-// near its first): the same to the bit, without hypot's cost on every pixel.
-double PixelDistance(int dx, int dy) {
+// std::hypot(dx, dy) of whole pixel offsets, from a table where they are near (a segment's
+// pixels lie near its first): the same to the bit, without hypot's cost on every pixel.
+double PixelDistance(double dx, double dy) {
   constexpr int kNear = 64;
   static const std::vector<double> table = [] {
     std::vector<double> t(std::size_t(kNear * kNear));
@@ -56,8 +56,8 @@ double PixelDistance(int dx, int dy) {
       for (int x = 0; x < kNear; ++x) t[std::size_t(y * kNear + x)] = std::hypot(double(x), double(y));
     return t;
   }();
-  const int x = std::abs(dx), y = std::abs(dy);
-  return x < kNear && y < kNear ? table[std::size_t(y * kNear + x)] : std::hypot(double(dx), double(dy));
+  const double x = std::abs(dx), y = std::abs(dy);
+  return x < kNear && y < kNear ? table[std::size_t(int(y) * kNear + int(x))] : std::hypot(dx, dy);
 }
 
 // A mask's set pixels: a CV_32F probability above 0.5, an 8-bit mask above 127.
@@ -103,7 +103,7 @@ cv::Mat DrawStrandOrientation(const HairModel& model, const CameraRig& rig, std:
       length = std::hypot(std::lround(to[0]) - ax, std::lround(to[1]) - ay);
     }
     // The depth at the pixel by where it lies between the segment's rounded ends.
-    const double t = length > 0 ? std::clamp(PixelDistance(q.x - int(ax), q.y - int(ay)) / length, 0.0, 1.0) : 0.0;
+    const double t = length > 0 ? std::clamp(PixelDistance(q.x - ax, q.y - ay) / length, 0.0, 1.0) : 0.0;
     const double z = from[2] + t * (to[2] - from[2]);
     if (occluding) {
       const float head = head_depth.at<float>(q);
