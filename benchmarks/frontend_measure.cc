@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
                   a.aligned.position_mean_mm, a.aligned.position_p95_mm, a.aligned.rotation_mean_deg, a.aligned.rotation_p95_deg, a.alignment_scale);
       std::printf("  head frame error: rotation %.2f deg (yaw %+.2f deg, tilt %.2f deg), head centre %.1f mm, scale %.4f\n", a.frame_rotation_deg,
                   a.frame_yaw_deg, a.frame_tilt_deg, a.frame_centre_mm, a.alignment_scale);
+      std::printf("  the generic cranium on the person masks (the head frame's check): %.3f\n", a.cranium_on_person);
       std::printf("  person-mask IoU mean %.4f, p10 %.4f, min %.4f\n", a.mask_iou_mean, a.mask_iou_p10, a.mask_iou_min);
       std::printf("  hull IoU above the chin: against the true-mask hull %.4f, against the true volume %.4f (the true-mask hull against it: %.4f)\n",
                   a.hull_iou_true_mask_hull, a.hull_iou_true_volume, a.true_mask_hull_iou_true_volume);

@@ -117,6 +117,7 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
     masks.push_back(ReadImageFile(run / "masks" / NumberedPngName("mask", long(kept_position)), cv::IMREAD_UNCHANGED));
     true_masks.push_back(ReadImageFile(scene / "truth" / NumberedPngName("person", f.index), cv::IMREAD_UNCHANGED));
   }
+  a.cranium_on_person = CraniumOnPersonMasks(estimate, masks).value_or(-1.0);
   VisualHull estimated = CarveVisualHull(estimate, masks, o), true_mask_hull = CarveVisualHull(true_registered, true_masks, o);
   // How much of each person mask the run's hull's silhouette covers, within the rows it spans: how
   // well the cameras explain the silhouettes (the hull keeps only what the views agree on).

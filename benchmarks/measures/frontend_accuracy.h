@@ -37,6 +37,9 @@ struct FrontEndAccuracy {
   /// Of each run's person mask, within the rows the run's hull projects to, the share the hull's
   /// silhouette covers (mean over the cameras; 1: every silhouette explained by the cameras).
   double hull_silhouette_coverage = 0;
+  /// The run's head frame's check (CraniumOnPersonMasks): the share of the generic cranium, placed
+  /// by the run's cameras, on the run's person masks (-1: no camera sees it).
+  double cranium_on_person = -1;
   /// Depth on hair and skin pixels, as estimated and with the depths times alignment_scale.
   DepthAccuracy hair_depth, skin_depth, hair_depth_scaled, skin_depth_scaled;
 };

@@ -334,6 +334,19 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
       return std::nullopt;
     }
   }
+  // ...and where the head they place lies within the person's outline (as a triangulation must).
+  if (options.min_cranium_on_person > 0 && evidence.masks) {
+    if (const std::optional<double> on = CraniumOnPersonMasks(head_to_model.Inverse().Apply(rig), *evidence.masks)) {
+      out.cranium_on_person = *on;
+      if (*on < options.min_cranium_on_person) {
+        char note[300];
+        std::snprintf(note, sizeof note, "the landmarks of %d registered frames placed %.0f%% of the head inside the person's outline; they were not used",
+                      int(views.size()), 100 * *on);
+        out.warning = note;
+        return std::nullopt;
+      }
+    }
+  }
   char note[400];
   if (why.empty()) {
     std::snprintf(note, sizeof note,
@@ -569,6 +582,40 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
 }
 }  // namespace
 
+std::optional<double> CraniumOnPersonMasks(const CameraRig& cameras, const std::vector<cv::Mat>& masks) {
+  if (masks.size() != cameras.frames.size()) throw ValueError("head frame: one person mask per camera is needed to place the cranium");
+  // The procedural head's skull (synth/procedural_head.cc, the cranium's ellipsoid), 400 points
+  // spread evenly over it (a Fibonacci lattice).
+  constexpr int kPoints = 400;
+  constexpr double kCentre[3] = {0.0, 1.757, -0.006}, kRadii[3] = {0.097, 0.130, 0.114};
+  std::vector<Vec3> surface;
+  for (int i = 0; i < kPoints; ++i) {
+    const double y = 1 - 2 * (i + 0.5) / kPoints, r = std::sqrt(1 - y * y), phi = i * std::numbers::pi * (3 - std::sqrt(5.0));
+    surface.push_back({kCentre[0] + kRadii[0] * r * std::cos(phi), kCentre[1] + kRadii[1] * y, kCentre[2] + kRadii[2] * r * std::sin(phi)});
+  }
+  double sum = 0;
+  int seen_by = 0;
+  for (std::size_t c = 0; c < cameras.frames.size(); ++c) {
+    const cv::Mat& mask = masks[c];
+    if (mask.empty()) continue;
+    if (mask.type() != CV_8U) throw ValueError("head frame: camera " + std::to_string(c) + "'s person mask is not CV_8U");
+    int inside = 0, on = 0;
+    for (const Vec3& p : surface) {
+      const auto q = cameras.Project(c, p);
+      if (q[2] <= 0) continue;
+      const int x = int(std::lround(q[0])), y = int(std::lround(q[1]));
+      if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows) continue;  // Out of the frame: it cannot tell.
+      ++inside;
+      on += mask.at<std::uint8_t>(y, x) > 127;
+    }
+    if (inside == 0) continue;
+    sum += double(on) / double(inside);
+    ++seen_by;
+  }
+  if (seen_by == 0) return std::nullopt;
+  return sum / double(seen_by);
+}
+
 const char* HeadFrameSourceName(HeadFrameSource source) {
   switch (source) {
     case HeadFrameSource::kTriangulated: return "triangulated landmarks";
@@ -595,6 +642,7 @@ void HeadAlignmentOptions::Check() const {
   if (!(warn_landmark_rms > 0)) throw ValueError("head frame: warn_landmark_rms must be positive");
   if (min_triangulation_frames < 1) throw ValueError("head frame: min_triangulation_frames must be at least 1");
   if (!(max_aim_offset > 0)) throw ValueError("head frame: max_aim_offset must be positive (metres)");
+  if (!(min_cranium_on_person >= 0 && min_cranium_on_person <= 1)) throw ValueError("head frame: min_cranium_on_person must be in [0, 1]");
   if (!(max_pnp_error > 0)) throw ValueError("head frame: max_pnp_error must be positive (face-box widths)");
   if (!(silhouette_head_top > 0.05 && silhouette_head_top < 0.5)) throw ValueError("head frame: silhouette_head_top must be in (0.05, 0.5) metres");
 }
@@ -917,10 +965,34 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
                     1000 * out.landmark_rms, 1000 * options.warn_landmark_rms);
       out.warning += (out.warning.empty() ? "" : "; ") + std::string(note);
     }
-    if (!options.source && options.few_faces && options.replace_loose_fit && out.landmark_rms > options.warn_landmark_rms) {
+    // The cranium this frame places must lie within the person's outline, which hair and
+    // shoulders only widen: landmarks misled alike in every frame can fit the generic head well
+    // and still put the frame far off (the wear set's bob with glasses: 12 mm RMS, 39 degrees).
+    bool off_person = false;
+    if (options.min_cranium_on_person > 0 && evidence.masks) {
+      if (const std::optional<double> on = CraniumOnPersonMasks(out.cameras, *evidence.masks)) {
+        out.cranium_on_person = *on;
+        if (*on < options.min_cranium_on_person) {
+          off_person = true;
+          char note[320];
+          std::snprintf(note, sizeof note,
+                        "the head frame from the triangulated landmarks puts %.0f%% of the head inside the person's outline (at least %.0f%% expected): the "
+                        "landmark detector may have been misled (glasses, hair over the face), and the frame may be tens of degrees off",
+                        100 * *on, 100 * options.min_cranium_on_person);
+          out.warning += (out.warning.empty() ? "" : "; ") + std::string(note);
+        }
+      }
+    }
+    const bool loose_rms = out.landmark_rms > options.warn_landmark_rms;
+    if (!options.source && options.few_faces && options.replace_loose_fit && (loose_rms || off_person)) {
       char note[200];
-      std::snprintf(note, sizeof note, "the triangulated landmarks fit the generic head loosely (%.1f mm RMS, above %.1f)", 1000 * out.landmark_rms,
-                    1000 * options.warn_landmark_rms);
+      if (loose_rms) {
+        std::snprintf(note, sizeof note, "the triangulated landmarks fit the generic head loosely (%.1f mm RMS, above %.1f)", 1000 * out.landmark_rms,
+                      1000 * options.warn_landmark_rms);
+      } else {
+        std::snprintf(note, sizeof note, "the triangulated landmarks put %.0f%% of the head inside the person's outline (at least %.0f%% expected)",
+                      100 * out.cranium_on_person, 100 * options.min_cranium_on_person);
+      }
       loose = note;
       loose_face_direction = RotationOf(out.model_to_head).row(2).transpose();
       triangulated = std::move(out);

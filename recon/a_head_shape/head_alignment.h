@@ -64,6 +64,14 @@ struct HeadAlignmentOptions {
   /// it, or else the silhouette's frame turned to the landmarks' direction of the face; the loose
   /// triangulation stays, with its warning, only where both fail.
   bool replace_loose_fit = true;
+  /// A head frame from landmarks (triangulated, or the few-frames fit) is trusted only where the
+  /// generic head's cranium it places falls on the person masks (CraniumOnPersonMasks) at least
+  /// this much on average: hair and shoulders only add to a person's outline, so a right frame
+  /// puts 0.96 to 1 of it there on the rendered scenes, and one whose scale or turn is far off
+  /// does not (0.74 on the wear set's bob with glasses, where dlib's landmarks fit within 12 mm
+  /// RMS but put the frame 39 degrees and a scale of 1.75 off; benchmarks/RESULTS.md, "The head
+  /// inside the person"). A triangulation below it is replaced as a loose fit is; 0: not checked.
+  double min_cranium_on_person = 0.9;
   /// Levels the head frame with the cameras' arc: a head turning left and right (or a camera
   /// carried around it) moves the camera centres in a plane normal to the head's vertical axis,
   /// and keeps each camera's x axis level. When the centres span at least `level_min_span`
@@ -155,6 +163,7 @@ struct HeadAlignment {
   std::vector<std::array<double, 3>> landmarks;  // Their triangulated positions, head frame.
   double landmark_rms = 0;              // Residual to the generic head's landmarks, metres.
   double replaced_landmark_rms = 0;     // The loose triangulation's, where replace_loose_fit replaced it (else 0).
+  double cranium_on_person = -1;        // CraniumOnPersonMasks of the landmarks' frame where it was checked (else -1).
   double levelling_degrees = 0;         // Rotation applied by the levelling (0: none).
   std::vector<double> azimuths;         // Per camera of `cameras`, radians: atan2(x, z) of the centre about the head centre.
   double azimuth_min = 0, azimuth_max = 0;
@@ -168,6 +177,12 @@ struct HeadAlignment {
 /// that too is impossible ("the face was found in N frames ...").
 HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic_landmarks,
                           const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence = {});
+
+/// The share of the generic head's cranium (an ellipsoid about the procedural head's skull), placed
+/// by `cameras` (a rig in the head frame), that falls on the person masks (CV_8U, one per camera;
+/// an empty one is skipped): per camera, of the surface points it sees inside its frame; the mean
+/// over the cameras. Nothing when no camera sees any of it.
+std::optional<double> CraniumOnPersonMasks(const CameraRig& cameras, const std::vector<cv::Mat>& masks);
 
 /// The paper's view confidence of a point at azimuth `gamma` (radians): 1 inside the confident
 /// ranges, falling as a Gaussian of sigma pi/18 with the angle to the nearest range outside them.

@@ -116,7 +116,7 @@ json OptionsJson(const HeadShapeOptions& o) {
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"min_triangulation_frames", o.alignment.min_triangulation_frames}, {"far_side_yaw", o.alignment.far_side_yaw}, {"max_landmark_yaw", o.alignment.max_landmark_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
                          {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"max_aim_offset", o.alignment.max_aim_offset},
-                         {"silhouette_head_top", o.alignment.silhouette_head_top}}},
+                         {"silhouette_head_top", o.alignment.silhouette_head_top}, {"min_cranium_on_person", o.alignment.min_cranium_on_person}}},
           {"tracking", {{"trusted_yaw", o.tracking.trusted_yaw}, {"min_facing", o.tracking.min_facing}, {"max_yaw", o.tracking.max_yaw}}},
           {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
                     {"min_view_fraction", o.hull.min_view_fraction}, {"largest_piece", o.hull.largest_piece}}},
@@ -455,6 +455,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["landmarks_used"] = r.alignment.landmarks.size();
     run["landmark_rms_m"] = r.alignment.landmark_rms;
     if (r.alignment.replaced_landmark_rms > 0) run["replaced_landmark_rms_m"] = r.alignment.replaced_landmark_rms;
+    if (r.alignment.cranium_on_person >= 0) run["cranium_on_person_masks"] = r.alignment.cranium_on_person;
     run["levelling_degrees"] = r.alignment.levelling_degrees;
     run["head_scale"] = r.alignment.model_to_head.scale;
     run["hull"] = {{"occupied_voxels", r.hull.num_occupied()}, {"vertices", r.hull.mesh.num_vertices()}, {"faces", r.hull.mesh.num_faces()}};

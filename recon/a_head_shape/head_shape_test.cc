@@ -638,6 +638,60 @@ TEST(HeadFrame, TriangulatesLandmarksSeenInManyFrames) {
   EXPECT_NE(kept.warning.find("fit the generic head loosely"), std::string::npos) << kept.warning;
 }
 
+// The cranium a head frame places must fall on the person masks: all of it for the true frame
+// inside a ball's outline wider than the head, part of it inside one narrower, none on empty
+// masks; and landmarks misled alike in every frame (here spread 1.6 times about their centre,
+// as glasses did on the wear set's bob) fit the generic head closely but put the frame's scale
+// far off: the check replaces that triangulation by the silhouette's frame.
+TEST(HeadFrame, TheHeadMustLieInsideThePersonsOutline) {
+  std::vector<double> azimuths;
+  for (int a = -40; a <= 40; a += 10) azimuths.push_back(a);
+  FewFacesScene s = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), true));
+  const CameraRig true_cameras = s.model_to_head.Apply(s.rig);
+  const std::vector<cv::Mat> wide = BallMasks(s, 0.17), narrow = BallMasks(s, 0.08);
+  ASSERT_TRUE(CraniumOnPersonMasks(true_cameras, wide).has_value());
+  EXPECT_GT(*CraniumOnPersonMasks(true_cameras, wide), 0.99);
+  EXPECT_LT(*CraniumOnPersonMasks(true_cameras, narrow), 0.8);
+  std::vector<cv::Mat> empty(wide.size());
+  EXPECT_FALSE(CraniumOnPersonMasks(true_cameras, empty).has_value());  // No mask: nothing to tell.
+  for (cv::Mat& m : empty) m = cv::Mat::zeros(360, 480, CV_8U);
+  EXPECT_EQ(*CraniumOnPersonMasks(true_cameras, empty), 0.0);
+  EXPECT_THROW(CraniumOnPersonMasks(true_cameras, std::vector<cv::Mat>(1)), ValueError);
+
+  for (std::optional<FaceDetection>& face : s.faces) {
+    cv::Point2f mean(0, 0);
+    for (const cv::Point2f& p : face->landmarks) mean += p * (1.0f / 68);
+    for (cv::Point2f& p : face->landmarks) p = mean + 1.6f * (p - mean);
+  }
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  evidence.masks = &wide;
+  HeadAlignmentOptions unchecked;
+  unchecked.silhouette_head_top = 0.17;
+  unchecked.min_cranium_on_person = 0;
+  const HeadAlignment misled = AlignToHead(s.rig, s.faces, s.generic, unchecked, evidence);
+  EXPECT_EQ(misled.source, HeadFrameSource::kTriangulated);
+  EXPECT_LT(misled.landmark_rms, unchecked.warn_landmark_rms);  // Close to the generic head's shape...
+  EXPECT_LT(CompareHeadFrames(misled.model_to_head, s.model_to_head).scale, 0.75);  // ...at the wrong size (1 / 1.6).
+  EXPECT_EQ(misled.cranium_on_person, -1.0);
+  HeadAlignmentOptions checked = unchecked;
+  checked.min_cranium_on_person = HeadAlignmentOptions().min_cranium_on_person;
+  const HeadAlignment replaced = AlignToHead(s.rig, s.faces, s.generic, checked, evidence);
+  EXPECT_NE(replaced.source, HeadFrameSource::kTriangulated);
+  EXPECT_NE(replaced.warning.find("inside the person's outline"), std::string::npos) << replaced.warning;
+  const FrameError r = CompareHeadFrames(replaced.model_to_head, s.model_to_head);
+  EXPECT_NEAR(r.scale, 1.0, 0.1);
+  EXPECT_LT(r.centre_mm, 10.0);
+  // The true landmarks' triangulation passes the check.
+  const FewFacesScene clean = MakeFewFacesScene(azimuths, std::vector<bool>(azimuths.size(), true));
+  const HeadAlignment kept = AlignToHead(clean.rig, clean.faces, clean.generic, checked, evidence);
+  EXPECT_EQ(kept.source, HeadFrameSource::kTriangulated);
+  EXPECT_GT(kept.cranium_on_person, 0.99);
+  HeadAlignmentOptions bad;
+  bad.min_cranium_on_person = 1.5;
+  EXPECT_THROW(bad.Check(), ValueError);
+}
+
 TEST(HeadFrame, TheUserMayChooseTheSource) {
   EXPECT_EQ(ParseHeadFrameSource("landmarks"), HeadFrameSource::kTriangulated);
   EXPECT_EQ(ParseHeadFrameSource("few"), HeadFrameSource::kReprojected);
