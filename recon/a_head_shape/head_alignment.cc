@@ -1035,7 +1035,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
   if (another_way && !few) {
     out = std::move(*triangulated);
   } else if (another_way) {
-    if (triangulated) out.replaced_landmark_rms = triangulated->landmark_rms;
+    if (triangulated) out.replaced_landmark_rms = triangulated->landmark_rms, out.replaced_cranium_on_person = triangulated->cranium_on_person;
     Similarity s = *few;
     if (options.level_with_camera_arc) {
       if (const auto level = ArcLevelling(rig, s, options)) {

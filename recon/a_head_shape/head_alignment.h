@@ -164,6 +164,7 @@ struct HeadAlignment {
   double landmark_rms = 0;              // Residual to the generic head's landmarks, metres.
   double replaced_landmark_rms = 0;     // The loose triangulation's, where replace_loose_fit replaced it (else 0).
   double cranium_on_person = -1;        // CraniumOnPersonMasks of the landmarks' frame where it was checked (else -1).
+  double replaced_cranium_on_person = -1;  // The replaced triangulation's, where it was checked (else -1).
   double levelling_degrees = 0;         // Rotation applied by the levelling (0: none).
   std::vector<double> azimuths;         // Per camera of `cameras`, radians: atan2(x, z) of the centre about the head centre.
   double azimuth_min = 0, azimuth_max = 0;

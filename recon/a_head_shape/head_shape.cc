@@ -456,6 +456,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["landmark_rms_m"] = r.alignment.landmark_rms;
     if (r.alignment.replaced_landmark_rms > 0) run["replaced_landmark_rms_m"] = r.alignment.replaced_landmark_rms;
     if (r.alignment.cranium_on_person >= 0) run["cranium_on_person_masks"] = r.alignment.cranium_on_person;
+    if (r.alignment.replaced_cranium_on_person >= 0) run["replaced_cranium_on_person_masks"] = r.alignment.replaced_cranium_on_person;
     run["levelling_degrees"] = r.alignment.levelling_degrees;
     run["head_scale"] = r.alignment.model_to_head.scale;
     run["hull"] = {{"occupied_voxels", r.hull.num_occupied()}, {"vertices", r.hull.mesh.num_vertices()}, {"faces", r.hull.mesh.num_faces()}};

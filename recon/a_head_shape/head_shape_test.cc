@@ -679,6 +679,8 @@ TEST(HeadFrame, TheHeadMustLieInsideThePersonsOutline) {
   const HeadAlignment replaced = AlignToHead(s.rig, s.faces, s.generic, checked, evidence);
   EXPECT_NE(replaced.source, HeadFrameSource::kTriangulated);
   EXPECT_NE(replaced.warning.find("inside the person's outline"), std::string::npos) << replaced.warning;
+  EXPECT_GE(replaced.replaced_cranium_on_person, 0.0);
+  EXPECT_LT(replaced.replaced_cranium_on_person, checked.min_cranium_on_person);
   const FrameError r = CompareHeadFrames(replaced.model_to_head, s.model_to_head);
   EXPECT_NEAR(r.scale, 1.0, 0.1);
   EXPECT_LT(r.centre_mm, 10.0);
