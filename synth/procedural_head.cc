@@ -204,8 +204,8 @@ double HeadImplicitDistance(const HeadShape& shape, const double p[3]) {
   double q[3];
   ToDefaultFrame(shape, p, q);
   // Cranium: the USC head's skull spans x +-0.099, y up to 1.887, z -0.12 .. 0.11.
-  const double cranium_c[3] = {0.0, 1.757, -0.006};
-  const double cranium_r[3] = {0.097, 0.130, 0.114 + 0.006 * (shape.forehead - 1.0) * 2.0};
+  const double cranium_c[3] = {kCraniumCentre[0], kCraniumCentre[1], kCraniumCentre[2]};
+  const double cranium_r[3] = {kCraniumRadii[0], kCraniumRadii[1], kCraniumRadii[2] + 0.006 * (shape.forehead - 1.0) * 2.0};
   double d = Ellipsoid(q, cranium_c, cranium_r);
   // Forehead bulge in front of the cranium.
   const double forehead_c[3] = {0.0, 1.775, 0.040};

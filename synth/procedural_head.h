@@ -82,6 +82,10 @@ double HeadImplicitDistance(const HeadShape& shape, const double p[3]);
 
 /// The canonical head centre (0, 1.72, 0): shape factors scale about it.
 constexpr std::array<double, 3> kHeadCentre{0.0, 1.72, 0.0};
+/// The default head's cranium: the ellipsoid its skull is built from (centre and semi-axes,
+/// metres, canonical frame; the USC head's skull spans x +-0.099, y up to 1.887, z -0.12 .. 0.11).
+constexpr std::array<double, 3> kCraniumCentre{0.0, 1.757, -0.006};
+constexpr std::array<double, 3> kCraniumRadii{0.097, 0.130, 0.114};
 
 /// The 66 landmarks of the head of `shape` (as BuildProceduralHead places them, without building
 /// the level set: a few milliseconds). Throws ValueError when a landmark's ray misses the surface.

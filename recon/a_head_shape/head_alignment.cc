@@ -584,14 +584,14 @@ Similarity SilhouetteHeadFrame(const CameraRig& rig, const HeadAlignmentOptions&
 
 std::optional<double> CraniumOnPersonMasks(const CameraRig& cameras, const std::vector<cv::Mat>& masks) {
   if (masks.size() != cameras.frames.size()) throw ValueError("head frame: one person mask per camera is needed to place the cranium");
-  // The procedural head's skull (synth/procedural_head.cc, the cranium's ellipsoid), 400 points
-  // spread evenly over it (a Fibonacci lattice).
+  // The generic head's cranium (its skull's ellipsoid), 400 points spread evenly over it (a
+  // Fibonacci lattice).
   constexpr int kPoints = 400;
-  constexpr double kCentre[3] = {0.0, 1.757, -0.006}, kRadii[3] = {0.097, 0.130, 0.114};
   std::vector<Vec3> surface;
   for (int i = 0; i < kPoints; ++i) {
     const double y = 1 - 2 * (i + 0.5) / kPoints, r = std::sqrt(1 - y * y), phi = i * std::numbers::pi * (3 - std::sqrt(5.0));
-    surface.push_back({kCentre[0] + kRadii[0] * r * std::cos(phi), kCentre[1] + kRadii[1] * y, kCentre[2] + kRadii[2] * r * std::sin(phi)});
+    surface.push_back({kCraniumCentre[0] + kCraniumRadii[0] * r * std::cos(phi), kCraniumCentre[1] + kCraniumRadii[1] * y,
+                       kCraniumCentre[2] + kCraniumRadii[2] * r * std::sin(phi)});
   }
   double sum = 0;
   int seen_by = 0;
