@@ -1,6 +1,7 @@
 // Stage B of the reconstruction against a rendered scene's truth (issue 8):
 //   hair_measure SCENE RUN [--style ID] [--sigma S --wavelength L --kernel K --smoothing R]  (orientation filters)
 //   [--aligned-query OUT.ply]  (the query strands moved into the truth's frame by the camera similarity)
+//   [--overlays DIR]  (per frame, the output's lines behind the run's head against the true mask)
 // SCENE: a `hairrecon render` folder; RUN: `hairrecon run SCENE/video.mp4 --index IDX -o RUN`.
 // --style: the scene's style id in the index (a scene set's style_index; default: read from
 // SCENE/../set.json when the scene is in a set).
@@ -18,13 +19,13 @@
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: hair_measure SCENE RUN [--style ID]\n");
+    std::fprintf(stderr, "usage: hair_measure SCENE RUN [--style ID] [--aligned-query OUT.ply] [--overlays DIR]\n");
     return 2;
   }
   const std::filesystem::path scene = argv[1], run = argv[2];
   std::optional<std::uint64_t> style;
   hair::OrientationOptions orientation;
-  std::string aligned_query;
+  std::string aligned_query, overlays;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--style") style = std::stoull(argv[i + 1]);
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
     else if (a == "--kernel") orientation.kernel_size = std::stoi(argv[i + 1]);
     else if (a == "--smoothing") orientation.response_smoothing = std::stod(argv[i + 1]);
     else if (a == "--aligned-query") aligned_query = argv[i + 1];
+    else if (a == "--overlays") overlays = argv[i + 1];
   }
   const std::filesystem::path set = scene.parent_path() / "set.json";
   if (!style && std::filesystem::exists(set)) {
@@ -41,7 +43,7 @@ int main(int argc, char** argv) {
       if (s.at("name").get<std::string>() == scene.filename().string()) style = s.at("style_index").get<std::uint64_t>();
   }
   try {
-    const hair::HairAccuracy a = hair::MeasureHair(scene, run, style, orientation);
+    const hair::HairAccuracy a = hair::MeasureHair(scene, run, style, orientation, overlays);
     if (!aligned_query.empty()) hair::WriteHairModel(a.query_in_true_frame, aligned_query, hair::StrandFormatFromExtension(aligned_query));
     std::printf("%s\n", scene.filename().c_str());
     std::printf("  hair mask IoU %.3f mean, %.3f min; accuracy %.3f\n", a.mask_iou_mean, a.mask_iou_min, a.mask_accuracy_mean);

@@ -7,6 +7,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -142,11 +143,14 @@ class VdbHeadDistance final : public HeadDistance {
 
   float Distance(const float p[3]) const override {
     // A ValueAccessor caches the path to the last leaf: one per thread keeps sampling fast and safe.
-    thread_local const openvdb::FloatGrid* cached_grid = nullptr;
+    // The cache is keyed by the instance's id, not the grid's address: a head built after another
+    // is freed may get its grid at the same address, and the old accessor then reads a freed tree
+    // (it crashed part C's search over turns, which builds nine heads in a row).
+    thread_local std::uint64_t cached_id = 0;
     thread_local std::unique_ptr<openvdb::FloatGrid::ConstAccessor> accessor;
-    if (cached_grid != grid_.get() || !accessor) {
+    if (cached_id != id_ || !accessor) {
       accessor = std::make_unique<openvdb::FloatGrid::ConstAccessor>(grid_->getConstAccessor());
-      cached_grid = grid_.get();
+      cached_id = id_;
     }
     const openvdb::Vec3d index = grid_->transform().worldToIndex(openvdb::Vec3d(p[0], p[1], p[2]));
     return openvdb::tools::BoxSampler::sample(*accessor, index);
@@ -168,8 +172,14 @@ class VdbHeadDistance final : public HeadDistance {
   float band_width() const override { return band_; }
 
  private:
+  static std::uint64_t NextId() {
+    static std::atomic<std::uint64_t> next{0};
+    return ++next;
+  }
+
   openvdb::FloatGrid::Ptr grid_;
   float band_;
+  const std::uint64_t id_ = NextId();  // Never 0, never reused.
 };
 
 // Piecewise-linear hairline height (default frame, metres above the head centre) by azimuth.

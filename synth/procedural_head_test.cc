@@ -155,6 +155,31 @@ TEST(ProceduralHead, ShapeFactorsScaleTheHead) {
   EXPECT_THROW(BuildProceduralHead(options), ValueError);
 }
 
+// Heads built and freed one after another in one thread, each sampled: each distance is its own
+// head's. (The samplers' per-thread cache was once keyed on the grid's address, and part C's nine
+// heads in a row crashed where a new grid took a freed one's; this loop did not happen to reuse an
+// address with that code, so it guards the values, not that crash.)
+TEST(ProceduralHead, EachHeadOfManyBuiltInTurnSamplesItsOwnLevelSet) {
+  ProceduralHeadOptions options;
+  options.num_roots = 10;
+  options.voxel_size = 0.006;
+  for (int i = 0; i < 8; ++i) {
+    options.shape.width = 0.85 + 0.05 * i;
+    const ProceduralHead head = BuildProceduralHead(options);
+    // Beside the head on its widest axis, near the surface: the distance follows the width.
+    int checked = 0;
+    for (int k = 0; k <= 120; ++k) {
+      const float p[3] = {0.04f + 0.001f * float(k), 1.72f, 0.0f};
+      const double pd[3] = {p[0], p[1], p[2]};
+      const double exact = HeadImplicitDistance(head.shape, pd);
+      if (std::abs(exact) > 0.004) continue;
+      ++checked;
+      EXPECT_NEAR(head.distance->Distance(p), exact, 0.002) << "width " << options.shape.width << ", x " << p[0];
+    }
+    EXPECT_GT(checked, 3) << "width " << options.shape.width;
+  }
+}
+
 TEST(ProceduralHead, IsDeterministic) {
   ProceduralHeadOptions options;
   options.num_roots = 300;

@@ -321,6 +321,9 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
+  bool no_bare_head_trim = false;
+  app.add_flag("--no-bare-head-trim", no_bare_head_trim,
+               "Regrowth: cut the tips off the person only, not those over a face or ear the hair masks see bare (default: both)");
   app.add_option("--orientation-lead", hair_options.deformation.orientation_lead,
                  "Deformation: a style whose strands follow the orientation maps better than the masks' choice's by this much goes on instead (0: the masks choose)")
       ->check(CLI::Range(0.0, 2.0))
@@ -345,6 +348,10 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--colmap-defaults", colmap_defaults, "COLMAP's own defaults for features, matching and mapping (the benchmarks' baseline)");
   bool no_head_fit = false;
   app.add_flag("--no-head-fit", no_head_fit, "No part C: the generic head, not one fitted to the face, is written under the hair");
+  app.add_option("--yaw-search", run_options.face.yaw_search_degrees,
+                 "Part C: where the face's direction is unsure (few frames' landmarks, or none), fit the head from turns within this many degrees and keep the one closest to the skin (0: one start)")
+      ->check(CLI::Range(0.0, 90.0))
+      ->capture_default_str();
   bool stage_a_frame = false;
   app.add_flag("--stage-a-frame", stage_a_frame, "Part D in stage A's head frame, not the one the fitted head refines");
   bool no_report = false, no_index = false;
@@ -384,6 +391,7 @@ int RunRun(int argc, char** argv) {
   hair_options.colour = !no_colour;
   hair_options.regrow = !no_regrow;
   hair_options.trim.enabled = !no_trim;
+  hair_options.trim.bare_head_is_off = !no_bare_head_trim;
   hair_options.deformation.rerank = rerank;
   hair_options.deformation.offset_by_strands = hair_options.deformation.max_offset > 0;
   if (colmap_defaults) {

@@ -110,7 +110,8 @@ PrecisionRecall OrientedPointScore(const HairModel& estimate, const HairModel& t
   return r;
 }
 
-HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::optional<std::uint64_t> true_style, const OrientationOptions& orientation) {
+HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::optional<std::uint64_t> true_style, const OrientationOptions& orientation,
+                         const fs::path& overlay_dir) {
   HairAccuracy a;
   const CameraRig truth = ReadCamerasJson(scene / "cameras.json");
   const SceneFrames scene_frames(scene);
@@ -247,6 +248,15 @@ HairAccuracy MeasureHair(const fs::path& scene, const fs::path& run, std::option
         behind.push_back(shown.iou), behind_precision.push_back(shown.precision), behind_recall.push_back(shown.recall);
         behind_run.push_back(MaskIoU(in_front, run_masks[c]));  // As part D's judge sees it.
         const cv::Mat wrong = (in_front > 0) & (true_masks[c] == 0);
+        if (!overlay_dir.empty() && step == "output") {
+          cv::Mat frame = ReadImageFile(scene / "frames" / NumberedPngName("frame", estimate.frames[c].index), cv::IMREAD_COLOR) * 0.4;
+          frame.setTo(cv::Scalar(0, 255, 0), (in_front > 0) & true_masks[c]);
+          frame.setTo(cv::Scalar(255, 0, 0), (in_front == 0) & true_masks[c]);
+          frame.setTo(cv::Scalar(0, 0, 255), wrong & true_head_in_run_drawn[c]);
+          frame.setTo(cv::Scalar(255, 0, 255), wrong & ~true_head_in_run_drawn[c]);
+          fs::create_directories(overlay_dir);
+          WritePngAtomically(frame, overlay_dir / NumberedPngName("overlay", long(c)));
+        }
         const double wrong_pixels = cv::countNonZero(wrong);
         if (wrong_pixels > 0) {
           const cv::Mat on_head = wrong & true_head_in_run_drawn[c];

@@ -88,9 +88,12 @@ struct HairAccuracy {
 
 /// `scene`: a `hairrecon render` folder; `run`: `hairrecon run scene/video.mp4 --index ...`'s
 /// output. `true_style`: the scene's style id in the index (the scene sets' style_index), when
-/// known. Throws IoError / FormatError on missing or bad files.
+/// known. `overlay_dir`, when not empty: one PNG per frame of the output's lines behind the run's
+/// head against the true mask (overlay-NNNNN.png: true and drawn green, drawn only red over the true
+/// head and magenta elsewhere, true only blue, the frame dimmed beneath). Throws IoError /
+/// FormatError on missing or bad files.
 HairAccuracy MeasureHair(const std::filesystem::path& scene, const std::filesystem::path& run, std::optional<std::uint64_t> true_style,
-                         const OrientationOptions& orientation = {});
+                         const OrientationOptions& orientation = {}, const std::filesystem::path& overlay_dir = {});
 
 /// Oriented-point precision, recall and F1 of `estimate` against `truth` (both in one frame),
 /// sampled at 2 mm; a point matches when a point of the other lies within `distance` metres with

@@ -22,13 +22,16 @@ const std::vector<std::string> kFaceModelResults{"head.obj", "head.mtl", "head_t
 
 void FaceModelOptions::Check() const {
   if (!(min_face_turn >= 0 && min_face_turn <= 180)) throw ValueError("face model: min_face_turn must be in [0, 180] degrees");
+  if (!(yaw_search_degrees >= 0 && yaw_search_degrees <= 90)) throw ValueError("face model: yaw_search_degrees must be in [0, 90]");
+  if (!(yaw_search_step_degrees > 0 && yaw_search_step_degrees <= 90)) throw ValueError("face model: yaw_search_step_degrees must be in (0, 90]");
   fit.Check();
   texture.Check();
 }
 
 json FaceModelOptions::ToJson() const {
   return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit_reprojected_frame", fit_reprojected_frame},
-          {"fit_silhouette_frame", fit_silhouette_frame}, {"min_face_turn", min_face_turn}, {"fit", fit.ToJson()},
+          {"fit_silhouette_frame", fit_silhouette_frame}, {"min_face_turn", min_face_turn}, {"yaw_search_degrees", yaw_search_degrees},
+          {"yaw_search_step_degrees", yaw_search_step_degrees}, {"fit", fit.ToJson()},
           {"texture", texture.ToJson()}};
 }
 
@@ -106,29 +109,32 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
     }
   }
   // The fit keeps the landmarks' rotation until the skin refits it, so a turned face is fitted in
-  // a frame turned with it (the face there at +z) and moved back: `into_turned` turns the head
-  // frame by -turn about the vertical through the head centre.
-  Similarity into_turned;
-  into_turned.rotation = {std::cos(turn), 0, -std::sin(turn), 0, 1, 0, std::sin(turn), 0, std::cos(turn)};
-  into_turned.translation = {kHeadCentre[0] - (into_turned.rotation[0] * kHeadCentre[0] + into_turned.rotation[2] * kHeadCentre[2]), 0,
-                             kHeadCentre[2] - (into_turned.rotation[6] * kHeadCentre[0] + into_turned.rotation[8] * kHeadCentre[2])};
-  std::optional<CameraRig> turned_rig;
-  std::optional<TriangleMesh> turned_hull;
-  if (turn != 0) {
-    turned_rig = into_turned.Apply(rig);
-    turned_hull = head.hull.mesh;
-    into_turned.ApplyTo(*turned_hull);
-  }
-  runner.Run({"head fit", {options.fit.ToJson(), ids, start_landmarks, turn}, {"head_fit.json"}, [&] {
-                SkinObservations skin;
-                skin.rig = turned_rig ? &*turned_rig : &rig;
-                skin.depths = &head.depths;
-                skin.hair = &strands_2d.hair;
-                skin.person = &person;
-                skin.hull = turned_hull ? &*turned_hull : &head.hull.mesh;
+  // a frame turned with it (the face there at +z) and moved back (FitHeadTurned). A face's
+  // direction from a few frames or none is searched for (FitHeadOverTurns).
+  const bool search_yaw = start_from_generic && options.yaw_search_degrees > 0 && !head.depths.empty() && options.fit.skin.enabled;
+  json fit_inputs = {options.fit.ToJson(), ids, start_landmarks, turn};
+  if (search_yaw) fit_inputs.push_back({{"yaw_search_deg", options.yaw_search_degrees}, {"step_deg", options.yaw_search_step_degrees}});
+  runner.Run({"head fit", fit_inputs, {"head_fit.json"}, [&] {
+                const SkinObservations skin{&rig, &head.depths, &strands_2d.hair, &person, &head.hull.mesh};
                 try {
-                  r.fit = FitHead(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin);
-                  if (turn != 0) r.fit = MovedHeadFit(*r.fit, into_turned.Inverse());
+                  if (search_yaw) {
+                    constexpr double kRadians = std::numbers::pi / 180;
+                    TurnedHeadFit searched = FitHeadOverTurns(ids, start_landmarks, options.fit, skin, turn, options.yaw_search_degrees * kRadians,
+                                                              options.yaw_search_step_degrees * kRadians);
+                    json tried = json::array();
+                    for (const auto& [by, score] : searched.tried) tried.push_back({{"turn_deg", by / kRadians}, {"score_m", score}});
+                    report["yaw_search"] = {{"skin_points", searched.skin_points}, {"tried", tried}, {"chosen_turn_deg", searched.turn / kRadians},
+                                           {"best_at_range_end", searched.best_at_range_end}};
+                    if (searched.turn != turn) {
+                      char note[200];
+                      std::snprintf(note, sizeof note, "the head fitted the skin best turned %.1f degrees from where stage A took the face to look",
+                                    (searched.turn - turn) / kRadians);
+                      runner.Warn(note);
+                    }
+                    r.fit = std::move(searched.fit);
+                  } else {
+                    r.fit = FitHeadTurned(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin, turn);
+                  }
                 } catch (const ValueError& e) {
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");
                   return;

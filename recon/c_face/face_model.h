@@ -50,6 +50,15 @@ struct FaceModelOptions {
   /// landmarks turned to it; otherwise, or when false, there is no fit (the generic head stands in).
   bool fit_silhouette_frame = true;
   double min_face_turn = 45;
+  /// Where the fit starts from the generic head (a few frames' fit, the silhouette's frame), the
+  /// face's direction came from landmarks too few or too poor to triangulate, or from skin
+  /// colours: tens of degrees off at worst (wear-2 of the wear set, glasses and a bob: 22). The
+  /// skin fit only refines it within about 10 degrees, so it starts from each turn about the
+  /// vertical within +-`yaw_search_degrees` in steps of `yaw_search_step_degrees`, and the fit
+  /// whose head lies closest to the skin the depth maps see (SkinDistanceScore over the skin
+  /// within 4 cm of the generic head, capped at 1 cm) goes on. 0: the one start.
+  double yaw_search_degrees = 30;
+  double yaw_search_step_degrees = 7.5;
   HeadFitOptions fit;
   HeadTextureOptions texture;
 

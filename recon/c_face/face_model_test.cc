@@ -334,6 +334,53 @@ TEST(HeadFit, TheSkinRefitsTheRotationTheLandmarksKeep) {
   EXPECT_NEAR(angle(FitHead(s.ids, s.landmarks, options, &skin).pose), 5.0, 0.2);
 }
 
+double DegreesBetween(const Similarity& a, const Similarity& b) {
+  double trace = 0;
+  for (std::size_t k = 0; k < 9; ++k) trace += a.rotation[k] * b.rotation[k];
+  return std::acos(std::clamp((trace - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
+}
+
+// A face's direction tens of degrees off (a few frames' fit, or a frame turned to misled
+// landmarks): the fit starts from the generic head's landmarks at +z, while the skin is of a head
+// looking 22 degrees towards +x. One start refines only near where it starts; the starts within
+// +-30 degrees find the face, and a face that looks where the fit starts keeps that start.
+TEST(HeadFit, StartsOverTurnsFindAFaceTensOfDegreesFromWhereTheFitStarts) {
+  HeadFitOptions options;
+  options.num_roots = 100;
+  options.voxel_size = 0.006;
+  options.skin.pixel_step = 6;  // A quarter of the skin: 20 fits in a few seconds.
+  std::vector<int> ids;
+  std::vector<std::array<double, 3>> generic;
+  for (const Landmark& l : ProceduralHeadLandmarks(HeadShape())) {
+    if (l.dlib_index < 17 || l.dlib_index > 67) continue;
+    ids.push_back(l.dlib_index);
+    generic.push_back({l.position[0], l.position[1], l.position[2]});
+  }
+  constexpr double kDegree = std::numbers::pi / 180;
+  const SkinScene turned = MakeSkinScene(22, 0);
+  const SkinObservations skin = turned.Observations();
+  const HeadFit one = FitHead(ids, generic, options, &skin);
+  const TurnedHeadFit searched = FitHeadOverTurns(ids, generic, options, skin, 0, 30 * kDegree, 7.5 * kDegree);
+  // Measured: one start 23.8 degrees off (it does not move), the search 0.2; the scores 4.2 mm at
+  // the start, 1.1 at 22.5 degrees, 1.9 at 15 and 30, 4.9 to 6.1 the other way.
+  EXPECT_GT(DegreesBetween(one.pose, turned.pose), 10.0);
+  EXPECT_LT(DegreesBetween(searched.fit.pose, turned.pose), 3.0);
+  EXPECT_NEAR(searched.turn, 22.5 * kDegree, 1e-9);
+  ASSERT_EQ(searched.tried.size(), 9u);  // 0, then -7.5, 7.5, -15, 15, ... 30.
+  EXPECT_NEAR(searched.tried[1].first, -7.5 * kDegree, 1e-12);
+  EXPECT_GT(searched.skin_points, 500u);
+  for (const auto& [turn, score] : searched.tried) EXPECT_GE(score, searched.tried[6].second) << turn / kDegree;
+  // Started at the right turn, one fit is the search's: FitHeadTurned fits in the turned frame.
+  EXPECT_LT(DegreesBetween(FitHeadTurned(ids, generic, options, &skin, 22.5 * kDegree).pose, turned.pose), 3.0);
+  // The face where the fit starts: the start stays.
+  const SkinScene front = MakeSkinScene(0, 0);
+  const SkinObservations front_skin = front.Observations();
+  const TurnedHeadFit kept = FitHeadOverTurns(ids, generic, options, front_skin, 0, 30 * kDegree, 7.5 * kDegree);
+  EXPECT_EQ(kept.turn, 0.0);
+  EXPECT_LT(DegreesBetween(kept.fit.pose, front.pose), 1.5);
+  EXPECT_THROW(FitHeadOverTurns(ids, generic, options, skin, 0, 30 * kDegree, 0), ValueError);
+}
+
 TEST(HeadFit, NoSkinOrMismatchedMapsLeaveTheLandmarkFitOrSayWhatIsWrong) {
   const SkinScene s = MakeSkinScene();
   HeadFitOptions options;

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <algorithm>
 
 #include <nlohmann/json.hpp>
@@ -434,6 +435,78 @@ std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin
   points.reserve(cells.size());
   for (const auto& [key, cell] : cells) points.push_back({cell.sum[0] / cell.count, cell.sum[1] / cell.count, cell.sum[2] / cell.count});
   return points;
+}
+
+double SkinDistanceScore(const HeadFit& fit, const std::vector<std::array<double, 3>>& cloud, double cap) {
+  if (cloud.empty()) return 0;
+  double sum = 0;
+  for (const Point& p : cloud) sum += std::min(std::abs(PlacedDistance(fit.shape, fit.pose, p)), cap);
+  return sum / double(cloud.size());
+}
+
+Similarity TurnAboutHeadCentre(double turn) {
+  Similarity s;
+  s.rotation = {std::cos(turn), 0, -std::sin(turn), 0, 1, 0, std::sin(turn), 0, std::cos(turn)};
+  s.translation = {kHeadCentre[0] - (s.rotation[0] * kHeadCentre[0] + s.rotation[2] * kHeadCentre[2]), 0,
+                   kHeadCentre[2] - (s.rotation[6] * kHeadCentre[0] + s.rotation[8] * kHeadCentre[2])};
+  return s;
+}
+
+HeadFit FitHeadTurned(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                      const SkinObservations* skin, double turn) {
+  if (turn == 0) return FitHead(ids, landmarks, options, skin);
+  const Similarity into_turned = TurnAboutHeadCentre(turn);
+  CameraRig turned_rig;
+  TriangleMesh turned_hull;
+  SkinObservations turned;
+  if (skin) {
+    if (!skin->rig) throw ValueError("head fit: skin observations without cameras");
+    turned = *skin;
+    turned_rig = into_turned.Apply(*skin->rig);
+    turned.rig = &turned_rig;
+    if (skin->hull) {
+      turned_hull = *skin->hull;
+      into_turned.ApplyTo(turned_hull);
+      turned.hull = &turned_hull;
+    }
+  }
+  return MovedHeadFit(FitHead(ids, landmarks, options, skin ? &turned : nullptr), into_turned.Inverse());
+}
+
+TurnedHeadFit FitHeadOverTurns(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                               const SkinObservations& skin, double turn, double range, double step) {
+  if (!(range >= 0) || !(step > 0)) throw ValueError("head fit: the turns' range must be at least 0 and their step above 0");
+  // One cloud for every start: the skin near the generic head where the head frame puts it.
+  SkinFitOptions near = options.skin;
+  near.max_distance = 0.04, near.min_facing = 0;
+  const std::vector<Point> cloud = GatherSkinPoints(skin, HeadShape(), Similarity(), near);
+  constexpr double kCap = 0.01;
+  TurnedHeadFit best;
+  best.skin_points = cloud.size();
+  best.fit = FitHeadTurned(ids, landmarks, options, &skin, turn);
+  best.turn = turn;
+  double best_score = SkinDistanceScore(best.fit, cloud, kCap);
+  best.tried.push_back({turn, best_score});
+  const int steps = int(std::floor(range / step + 1e-9));
+  std::optional<HeadFit> winner;
+  int winner_k = 0;
+  for (int k = 1; k <= steps; ++k) {  // Nearest turns first: a tie keeps the smaller turn.
+    for (int sign : {-1, 1}) {
+      const double by = turn + sign * k * step;
+      HeadFit candidate = FitHeadTurned(ids, landmarks, options, &skin, by);
+      const double score = SkinDistanceScore(candidate, cloud, kCap);
+      best.tried.push_back({by, score});
+      if (score < best_score) best_score = score, best.turn = by, winner_k = k, winner = std::move(candidate);
+    }
+  }
+  // A best turn at the range's end is no face found: the score then only falls as the head turns
+  // towards where the cameras see more skin (a one-sided arc), and the start stays.
+  if (winner && winner_k < steps) {
+    best.fit = std::move(*winner);
+  } else if (winner) {
+    best.turn = turn, best.best_at_range_end = true;
+  }
+  return best;
 }
 
 void BuildFittedHead(HeadFit& fit, const HeadFitOptions& options) {

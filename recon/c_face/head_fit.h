@@ -173,6 +173,39 @@ HeadFit HeadFitFromJson(const nlohmann::json& json, const std::string& source);
 std::vector<std::array<double, 3>> GatherSkinPoints(const SkinObservations& skin, const HeadShape& shape, const Similarity& pose,
                                                     const SkinFitOptions& options);
 
+/// How well `fit`'s head lies on `cloud` (head frame points, metres): the mean over the points of
+/// their distance to the head, each capped at `cap` metres (skin that is not this head's, or
+/// depth gone wrong, costs the same whatever the pose). Lower is better; 0 for an empty cloud.
+double SkinDistanceScore(const HeadFit& fit, const std::vector<std::array<double, 3>>& cloud, double cap);
+
+/// The similarity that turns the head frame by `turn` radians about the vertical through the head
+/// centre (kHeadCentre); a face looking `turn` from +z (towards +x for a positive turn) then looks
+/// along +z.
+Similarity TurnAboutHeadCentre(double turn);
+
+/// FitHead with the head frame turned by TurnAboutHeadCentre(turn) (cameras and hull with it), so
+/// that `landmarks` (in the turned frame) and the fit's start sit on a face looking `turn` from
+/// +z; the fit is moved back into the head frame.
+HeadFit FitHeadTurned(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                      const SkinObservations* skin, double turn);
+
+/// FitHeadTurned from `turn` and from each turn within +-`range` of it in steps of `step`
+/// (radians): the skin fit refines a face's direction only within about 10 degrees of where it
+/// starts, so a direction tens of degrees off needs several starts. The fit whose head lies
+/// closest to the skin near the generic head (SkinDistanceScore, capped at 1 cm, over the cells
+/// within 4 cm of it as the head frame places it) wins, on a tie the smaller turn; where the best
+/// lies at the range's end, the start's fit (the score then falls as the head turns towards
+/// where a one-sided arc of cameras sees more skin, not to a face). Throws as FitHead.
+struct TurnedHeadFit {
+  HeadFit fit;
+  double turn = 0;                                 // Radians: the winner's start.
+  std::vector<std::pair<double, double>> tried;   // (turn radians, score metres), in the order tried.
+  std::size_t skin_points = 0;                     // The cells scored.
+  bool best_at_range_end = false;                  // The best score at the range's end: the start kept.
+};
+TurnedHeadFit FitHeadOverTurns(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                               const SkinObservations& skin, double turn, double range, double step);
+
 /// The head frame the fitted head implies: the similarity from the generic head's 66 landmarks
 /// (canonical frame) to the fitted head's (head frame). Part D works in it, so that the database's
 /// styles, which sit on the generic head, sit on the person's face.

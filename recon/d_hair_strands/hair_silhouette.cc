@@ -192,7 +192,23 @@ void StrandTrimOptions::Check() const {
 }
 
 nlohmann::json StrandTrimOptions::ToJson() const {
-  return {{"enabled", enabled}, {"off_fraction", off_fraction}, {"tolerance_pixels", tolerance_pixels}, {"min_length_m", min_length}};
+  return {{"enabled", enabled},
+          {"off_fraction", off_fraction},
+          {"tolerance_pixels", tolerance_pixels},
+          {"min_length_m", min_length},
+          {"bare_head_is_off", bare_head_is_off}};
+}
+
+cv::Mat PersonLessBareHead(const cv::Mat& person, const cv::Mat& head_depth, const cv::Mat& hair, const cv::Mat& covered) {
+  if (person.type() != CV_8U || head_depth.type() != CV_32F || head_depth.size() != person.size() || hair.size() != person.size() ||
+      (!covered.empty() && covered.size() != person.size()))
+    throw ValueError("the bare head: the person mask (CV_8U), the head's depth (CV_32F), the hair and what is covered must be of one size");
+  cv::Mat seen_as_hair = AboveHalfItsRange(hair);
+  if (!covered.empty()) seen_as_hair |= AboveHalfItsRange(covered);
+  const cv::Mat bare_head = (head_depth > 0.0f) & ~seen_as_hair;
+  cv::Mat out = person.clone();
+  out.setTo(0, bare_head);
+  return out;
 }
 
 namespace {

@@ -76,6 +76,12 @@ struct StrandTrimOptions {
   int tolerance_pixels = 3;
   /// A strand that keeps less than this, metres, is removed.
   double min_length = 0.002;
+  /// Part D: a vertex is off too where it lies over the head's outline and the hair masks leave
+  /// it out (PersonLessBareHead): the frames see the face, the ears or the forehead bare there, so
+  /// a style's strands that hang over them are not the person's hair. Below the head (over the
+  /// body, where the network misses hanging hair) only the person mask counts. false
+  /// (`--no-bare-head-trim`): the person masks alone.
+  bool bare_head_is_off = true;
 
   void Check() const;
   nlohmann::json ToJson() const;
@@ -88,6 +94,11 @@ struct StrandTrimReport {
   double mean_length_before = 0, mean_length_after = 0;  // Metres, over the strands given / kept.
   double seconds = 0;
 };
+
+/// `person` (CV_8U) less the bare head: the pixels over the head (`head_depth` > 0, CV_32F) that
+/// neither `hair` (a probability or a mask, as HairMaskAgreements' masks) nor `covered` (CV_8U,
+/// may be empty: what a hat covers counts as hair) holds. All of one size, else ValueError.
+cv::Mat PersonLessBareHead(const cv::Mat& person, const cv::Mat& head_depth, const cv::Mat& hair, const cv::Mat& covered);
 
 /// `hair` with each strand cut after its last vertex that is not off the masks (StrandTrimOptions)
 /// in the cameras `cameras` of `rig`; `masks` (where strands may be) and `head_depths` as in

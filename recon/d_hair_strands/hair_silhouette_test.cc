@@ -203,5 +203,37 @@ TEST(HairSilhouette, TrimmingCutsTheTipsMostFramesSeeOffTheirMasks) {
   EXPECT_THROW(options.Check(), ValueError);
 }
 
+// The bare head (part D's trim): the strand over a head behind it (1.1 m) on the right half, the
+// hair probability on the left half: the person mask loses the right half, so the tip is cut
+// there as against hair on the left; what a hat covers and the body below the head stay.
+TEST(HairSilhouette, HairOverAHeadTheMasksSeeBareIsCut) {
+  CameraRig rig = OneCamera();
+  rig.frames.resize(3);
+  const HairModel strand = HorizontalStrand();
+  const cv::Mat person(100, 100, CV_8U, cv::Scalar(255));
+  cv::Mat head(100, 100, CV_32F, cv::Scalar(0)), hair(100, 100, CV_32F, cv::Scalar(0.1f)), covered(100, 100, CV_8U, cv::Scalar(0));
+  head.colRange(50, 100).setTo(1.1f);
+  hair.colRange(0, 50).setTo(0.9f);
+  const cv::Mat bare = PersonLessBareHead(person, head, hair, {});
+  EXPECT_EQ(cv::countNonZero(bare), 50 * 100);
+  EXPECT_EQ(cv::countNonZero(bare.colRange(0, 50)), 50 * 100);
+  const StrandTrimOptions options;
+  const HairModel cut = TrimStrandsToMasks(strand, rig, {bare, bare, bare}, {head, head, head}, {0, 1, 2}, options);
+  ASSERT_EQ(cut.num_strands(), 1u);
+  EXPECT_NEAR(cut.points[3 * 6], 0.0f, 1e-6);
+  // Covered by a hat: hair, nothing is cut.
+  covered.colRange(50, 100).setTo(255);
+  const cv::Mat under_hat = PersonLessBareHead(person, head, hair, covered);
+  EXPECT_EQ(cv::countNonZero(under_hat), 100 * 100);
+  EXPECT_EQ(TrimStrandsToMasks(strand, rig, {under_hat, under_hat, under_hat}, {head, head, head}, {0, 1, 2}, options).points, strand.points);
+  // No head behind the right half (the body, the background): the person mask alone decides.
+  const cv::Mat no_head(100, 100, CV_32F, cv::Scalar(0));
+  EXPECT_EQ(cv::countNonZero(PersonLessBareHead(person, no_head, hair, {})), 100 * 100);
+  // An 8-bit hair mask reads as the probability does; sizes must agree.
+  EXPECT_EQ(cv::countNonZero(PersonLessBareHead(person, head, cv::Mat(hair > 0.5f), {}) != bare), 0);
+  EXPECT_THROW(PersonLessBareHead(person, head, cv::Mat(10, 10, CV_32F, cv::Scalar(0)), {}), ValueError);
+  EXPECT_THROW(PersonLessBareHead(cv::Mat(100, 100, CV_32F, cv::Scalar(1)), head, hair, {}), ValueError);
+}
+
 }  // namespace
 }  // namespace hair

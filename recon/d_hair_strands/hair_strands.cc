@@ -259,7 +259,12 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
     if (options.trim.enabled && out.hair.num_strands() > 0 && !judged.empty()) {
       const TriangleMesh grown_on = fitted_head ? fitted_head->mesh : Moved(generic_scalp.mesh, shift);
       std::vector<cv::Mat> head_depths(rig.frames.size()), person(rig.frames.size());
-      for (std::size_t c : judged) head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
+      for (std::size_t c : judged) {
+        head_depths[c] = RenderMeshDepth(rig, c, grown_on), person[c] = head.masks[head.camera_frame[c]];
+        // Where the masks see the head bare, hair hanging over it is not the person's.
+        if (options.trim.bare_head_is_off)
+          person[c] = PersonLessBareHead(person[c], head_depths[c], strands_2d.hair[c], c < strands_2d.covered.size() ? strands_2d.covered[c] : cv::Mat());
+      }
       StrandTrimReport trim;
       HairModel trimmed = TrimStrandsToMasks(out.hair, rig, person, head_depths, judged, options.trim, &trim);
       regrowth_report["trimmed"] = {{"frames", judged.size()}, {"strands", trim.strands}, {"trimmed", trim.trimmed}, {"removed", trim.removed},
