@@ -321,6 +321,10 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--deform-steps", hair_options.write_steps, "Also write retrieval's best style after each deformation step (steps/)");
   bool no_trim = false;
   app.add_flag("--no-trim", no_trim, "Regrowth: keep the strands' tips that the frames see off the person (default: cut)");
+  app.add_option("--trim-vote", hair_options.trim.off_fraction,
+                 "Regrowth: a strand's tip is cut where at least this fraction of the judged frames that see it put it off the person")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
   bool no_bare_head_trim = false;
   app.add_flag("--no-bare-head-trim", no_bare_head_trim,
                "Regrowth: cut the tips off the person only, not those over a face or ear the hair masks see bare (default: both)");
