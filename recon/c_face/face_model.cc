@@ -118,17 +118,17 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
                 const SkinObservations skin{&rig, &head.depths, &strands_2d.hair, &person, &head.hull.mesh};
                 try {
                   if (search_yaw) {
-                    constexpr double kRadians = std::numbers::pi / 180;
-                    TurnedHeadFit searched = FitHeadOverTurns(ids, start_landmarks, options.fit, skin, turn, options.yaw_search_degrees * kRadians,
-                                                              options.yaw_search_step_degrees * kRadians);
+                    constexpr double kRadiansPerDegree = std::numbers::pi / 180;
+                    TurnedHeadFit searched = FitHeadOverTurns(ids, start_landmarks, options.fit, skin, turn, options.yaw_search_degrees * kRadiansPerDegree,
+                                                              options.yaw_search_step_degrees * kRadiansPerDegree);
                     json tried = json::array();
-                    for (const auto& [by, score] : searched.tried) tried.push_back({{"turn_deg", by / kRadians}, {"score_m", score}});
-                    report["yaw_search"] = {{"skin_points", searched.skin_points}, {"tried", tried}, {"chosen_turn_deg", searched.turn / kRadians},
+                    for (const auto& [by, score] : searched.tried) tried.push_back({{"turn_deg", by / kRadiansPerDegree}, {"score_m", score}});
+                    report["yaw_search"] = {{"skin_points", searched.skin_points}, {"tried", tried}, {"chosen_turn_deg", searched.turn / kRadiansPerDegree},
                                            {"best_at_range_end", searched.best_at_range_end}};
                     if (searched.turn != turn) {
                       char note[200];
                       std::snprintf(note, sizeof note, "the head fitted the skin best turned %.1f degrees from where stage A took the face to look",
-                                    (searched.turn - turn) / kRadians);
+                                    (searched.turn - turn) / kRadiansPerDegree);
                       runner.Warn(note);
                     }
                     r.fit = std::move(searched.fit);
