@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <map>
-#include <optional>
 #include <algorithm>
 
 #include <nlohmann/json.hpp>
@@ -452,9 +451,13 @@ Similarity TurnAboutHeadCentre(double turn) {
   return s;
 }
 
-HeadFit FitHeadTurned(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
-                      const SkinObservations* skin, double turn) {
-  if (turn == 0) return FitHead(ids, landmarks, options, skin);
+namespace {
+HeadFit FitHeadSteps(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                     const SkinObservations* skin, bool build);
+
+HeadFit FitHeadTurnedSteps(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                           const SkinObservations* skin, double turn, bool build) {
+  if (turn == 0) return FitHeadSteps(ids, landmarks, options, skin, build);
   const Similarity into_turned = TurnAboutHeadCentre(turn);
   CameraRig turned_rig;
   TriangleMesh turned_hull;
@@ -470,7 +473,13 @@ HeadFit FitHeadTurned(const std::vector<int>& ids, const std::vector<std::array<
       turned.hull = &turned_hull;
     }
   }
-  return MovedHeadFit(FitHead(ids, landmarks, options, skin ? &turned : nullptr), into_turned.Inverse());
+  return MovedHeadFit(FitHeadSteps(ids, landmarks, options, skin ? &turned : nullptr, build), into_turned.Inverse());
+}
+}  // namespace
+
+HeadFit FitHeadTurned(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                      const SkinObservations* skin, double turn) {
+  return FitHeadTurnedSteps(ids, landmarks, options, skin, turn, true);
 }
 
 TurnedHeadFit FitHeadOverTurns(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
@@ -481,31 +490,28 @@ TurnedHeadFit FitHeadOverTurns(const std::vector<int>& ids, const std::vector<st
   near.max_distance = 0.04, near.min_facing = 0;
   const std::vector<Point> cloud = GatherSkinPoints(skin, HeadShape(), Similarity(), near);
   constexpr double kCap = 0.01;
+  // Each start is scored on its fitted shape and pose alone; only the chosen one's head is built
+  // (the fit is deterministic, so fitting it again gives the scored shape and pose).
+  const auto score_of = [&](double by) { return SkinDistanceScore(FitHeadTurnedSteps(ids, landmarks, options, &skin, by, false), cloud, kCap); };
   TurnedHeadFit best;
   best.skin_points = cloud.size();
-  best.fit = FitHeadTurned(ids, landmarks, options, &skin, turn);
   best.turn = turn;
-  double best_score = SkinDistanceScore(best.fit, cloud, kCap);
+  double best_score = score_of(turn);
   best.tried.push_back({turn, best_score});
   const int steps = int(std::floor(range / step + 1e-9));
-  std::optional<HeadFit> winner;
   int winner_k = 0;
   for (int k = 1; k <= steps; ++k) {  // Nearest turns first: a tie keeps the smaller turn.
     for (int sign : {-1, 1}) {
       const double by = turn + sign * k * step;
-      HeadFit candidate = FitHeadTurned(ids, landmarks, options, &skin, by);
-      const double score = SkinDistanceScore(candidate, cloud, kCap);
+      const double score = score_of(by);
       best.tried.push_back({by, score});
-      if (score < best_score) best_score = score, best.turn = by, winner_k = k, winner = std::move(candidate);
+      if (score < best_score) best_score = score, best.turn = by, winner_k = k;
     }
   }
   // A best turn at the range's end is no face found: the score then only falls as the head turns
   // towards where the cameras see more skin (a one-sided arc), and the start stays.
-  if (winner && winner_k < steps) {
-    best.fit = std::move(*winner);
-  } else if (winner) {
-    best.turn = turn, best.best_at_range_end = true;
-  }
+  if (winner_k == steps && steps > 0) best.turn = turn, best.best_at_range_end = true;
+  best.fit = FitHeadTurned(ids, landmarks, options, &skin, best.turn);
   return best;
 }
 
@@ -592,7 +598,12 @@ HeadFit HeadFitFromJson(const nlohmann::json& j, const std::string& source) {
   return f;
 }
 
-HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options, const SkinObservations* skin) {
+namespace {
+
+// FitHead; with `build` false its first two steps only (shape and pose, the skin points it fitted,
+// no head built): all a turn's score needs, without the 0.4 s of building a head.
+HeadFit FitHeadSteps(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options,
+                     const SkinObservations* skin, bool build) {
   options.Check();
   if (ids.size() != landmarks.size()) throw ValueError("head fit: " + std::to_string(ids.size()) + " landmark numbers for " + std::to_string(landmarks.size()) + " positions");
   const Stopwatch clock;
@@ -653,6 +664,10 @@ HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double
     fit.skin_signed_mean = signed_sum / double(fit.skin_points);
   }
   fit.seconds_fit = clock.Seconds();
+  if (!build) {
+    fit.skin_cloud = std::move(functor.points);
+    return fit;
+  }
 
   const Stopwatch build_clock;
   BuildFittedHead(fit, options);
@@ -708,6 +723,12 @@ HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double
   fit.skin_cloud = std::move(functor.points);
   fit.seconds_build = build_clock.Seconds();
   return fit;
+}
+
+}  // namespace
+
+HeadFit FitHead(const std::vector<int>& ids, const std::vector<std::array<double, 3>>& landmarks, const HeadFitOptions& options, const SkinObservations* skin) {
+  return FitHeadSteps(ids, landmarks, options, skin, true);
 }
 
 }  // namespace hair

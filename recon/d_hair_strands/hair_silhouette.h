@@ -68,9 +68,12 @@ struct StrandTrimOptions {
   /// false (`--no-trim`): the strands as regrown.
   bool enabled = true;
   /// A vertex is off where at least this fraction of the frames that see it (inside the frame,
-  /// in front of the head) put it off their mask: a majority, so that one frame's mistake does
-  /// not cut a strand.
-  double off_fraction = 0.5;
+  /// in front of the head) put it off their mask. A third, not a majority: a strand over the
+  /// cheek in the side views lies over hair in the frontal and back ones, so half the frames
+  /// rarely agree on it; one frame's mistake still does not cut (one of three is under 0.34).
+  /// Measured 0.5 -> 0.34 on the 12 benchmark scenes and on 9 held-out ones (benchmarks/
+  /// RESULTS.md, "Hair over a head the masks see bare").
+  double off_fraction = 0.34;
   /// The masks are grown by this many pixels first: their edges, the cameras and the head frame
   /// are each a pixel or two off, and the lines are one pixel wide.
   int tolerance_pixels = 3;

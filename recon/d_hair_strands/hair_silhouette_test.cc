@@ -152,9 +152,9 @@ TEST(HairSilhouette, OrientationAgreementIsTheMeanCosineOfTwiceTheAngle) {
 
 // Trimming to the masks: the strand (x = -0.3 to 0.3, pixels 19 to 79, root on the left) against
 // hair on the columns left of 50 is cut after its vertex at x = 0 (pixel 49) and resampled there;
-// a majority of the frames that see a vertex decides; what the head hides, and a strand that
+// a third of the frames that see a vertex decides; what the head hides, and a strand that
 // leaves the hair and comes back, stay; a strand rooted off the hair goes.
-TEST(HairSilhouette, TrimmingCutsTheTipsMostFramesSeeOffTheirMasks) {
+TEST(HairSilhouette, TrimmingCutsTheTipsAThirdOfTheFramesSeeOffTheirMasks) {
   CameraRig rig = OneCamera();
   rig.frames.resize(3);
   HairModel strand = HorizontalStrand();
@@ -174,10 +174,20 @@ TEST(HairSilhouette, TrimmingCutsTheTipsMostFramesSeeOffTheirMasks) {
   EXPECT_EQ(report.removed, 0u);
   EXPECT_NEAR(report.mean_length_before, 0.6, 1e-6);
   EXPECT_NEAR(report.mean_length_after, 0.3, 1e-6);
-  // One frame of three off the hair is not a majority: the strand stays as it was.
+  // One frame of three off the hair is under the default third: the strand stays as it was.
   const HairModel kept = TrimStrandsToMasks(strand, rig, {left, all, all}, {}, {0, 1, 2}, options);
   EXPECT_EQ(kept.points, strand.points);
   EXPECT_EQ(kept.colors, strand.colors);
+  // Two of five are a third but not a majority: cut by default, kept with off_fraction 0.5.
+  {
+    CameraRig five = OneCamera();
+    five.frames.resize(5);
+    const std::vector<cv::Mat> two_of_five = {left, left, all, all, all};
+    EXPECT_NEAR(TrimStrandsToMasks(strand, five, two_of_five, {}, {0, 1, 2, 3, 4}, options).points[3 * 6], 0.0f, 1e-6);
+    StrandTrimOptions majority = options;
+    majority.off_fraction = 0.5;
+    EXPECT_EQ(TrimStrandsToMasks(strand, five, two_of_five, {}, {0, 1, 2, 3, 4}, majority).points, strand.points);
+  }
   // A head in front of the right half hides the tip from every frame: nothing is cut.
   cv::Mat head(100, 100, CV_32F, cv::Scalar(0));
   head.colRange(50, 100).setTo(0.5f);
