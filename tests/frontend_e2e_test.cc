@@ -128,6 +128,9 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_TRUE(run["colmap"]["focal_refit"].value("refitted", false)) << run["colmap"]["focal_refit"].dump();
   EXPECT_GT(run["colmap"]["focal_refit"].value("focal_after_px", 0.0), run["colmap"]["focal_refit"].value("focal_before_px", 0.0));
   EXPECT_GT(run["coverage_degrees"].get<double>(), 120);
+  // The cameras explain the person's outline: no retry of the mapper (HeadShapeOptions::min_hull_coverage).
+  EXPECT_GE(run["hull_silhouette_coverage"].get<double>(), 0.9) << run.dump();
+  EXPECT_FALSE(run.contains("colmap_retry"));
 
   // Stage B: the hair files, the query strands and X_h read back with the project's readers.
   for (const char* name : {"hair.hair", "hair.data", "hair.usda", "hair.ply"}) {
@@ -401,6 +404,30 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
   EXPECT_EQ(no_colmap.exit_code, kExitIoError) << no_colmap.output;
   EXPECT_NE(no_colmap.output.find("install Debian's colmap"), std::string::npos) << no_colmap.output;
   ExpectNoResults(root_ / "no_colmap");
+
+  // The mapper's retry, forced (no hull covers every pixel of its masks): it maps the same matches
+  // again with the stricter filter, and keeps its cameras only where their hull covers 2% more;
+  // else the first cameras stand, the same to the byte.
+  const std::vector<std::uint8_t> cameras_before = ReadFileBytes(fs::path(out2) / "cameras.json");
+  const Result retry = Hairrecon("run " + scene + "/video.mp4 --no-index --no-report --min-hull-coverage 1 -o " + out2);
+  ASSERT_EQ(retry.exit_code, 0) << retry.output;
+  EXPECT_NE(retry.output.find("COLMAP's mapper again with a 2.0 px filter"), std::string::npos) << retry.output;
+  const json retried = ReadJson(fs::path(out2) / "run.json");
+  ASSERT_TRUE(retried.contains("colmap_retry")) << retried.dump();
+  const json& r = retried["colmap_retry"];
+  EXPECT_LT(r["coverage_before"].get<double>(), 1.0);
+  EXPECT_GT(r["coverage_after"].get<double>(), 0.5);
+  EXPECT_TRUE(fs::exists(fs::path(out2) / "colmap_strict" / "model" / "images.txt"));
+  std::vector<std::string> stage_names;
+  for (const json& stage : retried["stages"]) stage_names.push_back(stage["name"]);
+  EXPECT_NE(std::find(stage_names.begin(), stage_names.end(), "hull, stricter cameras"), stage_names.end()) << retried["stages"].dump();
+  EXPECT_EQ(r["kept"].get<bool>(), r["coverage_after"].get<double>() >= r["coverage_before"].get<double>() + 0.02) << r.dump();
+  if (r["kept"].get<bool>()) {
+    EXPECT_EQ(retried["colmap"]["folder"].get<std::string>(), "colmap_strict");
+  } else {
+    EXPECT_EQ(retried["colmap"]["folder"].get<std::string>(), "colmap");
+    EXPECT_EQ(ReadFileBytes(fs::path(out2) / "cameras.json"), cameras_before);
+  }
 }
 
 TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRestsOn) {

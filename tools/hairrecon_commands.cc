@@ -250,6 +250,10 @@ int RunRun(int argc, char** argv) {
   app.add_option("--focal-refit", options.colmap.focal_refit.trusted_fraction,
                  "The estimated focal length fitted again on this fraction of COLMAP's sparse points, those that fit best (0: COLMAP's own)")
       ->capture_default_str();
+  app.add_option("--min-hull-coverage", options.min_hull_coverage,
+                 "Where the hull's silhouettes cover less of the person masks, COLMAP's mapper runs again with a stricter filter and the better cameras are kept (0: never)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
   app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();

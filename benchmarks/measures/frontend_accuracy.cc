@@ -119,19 +119,8 @@ FrontEndAccuracy MeasureFrontEnd(const fs::path& scene, const fs::path& run) {
   }
   a.cranium_on_person = CraniumOnPersonMasks(estimate, masks).value_or(-1.0);
   VisualHull estimated = CarveVisualHull(estimate, masks, o), true_mask_hull = CarveVisualHull(true_registered, true_masks, o);
-  // How much of each person mask the run's hull's silhouette covers, within the rows it spans: how
-  // well the cameras explain the silhouettes (the hull keeps only what the views agree on).
-  std::vector<double> coverage;
-  const TriangleMesh run_hull = ReadTriangleMesh(run / "hull.ply");
-  for (std::size_t c = 0; c < estimate.frames.size(); ++c) {
-    const cv::Mat silhouette = RenderMeshDepth(estimate, c, run_hull) > 0.f;
-    const cv::Rect rows = cv::boundingRect(silhouette);
-    if (rows.empty()) continue;
-    const cv::Mat mask = masks[c](cv::Range(rows.y, rows.y + rows.height), cv::Range::all()) > 0;
-    const double pixels = cv::countNonZero(mask);
-    if (pixels > 0) coverage.push_back(cv::countNonZero(mask & silhouette(cv::Range(rows.y, rows.y + rows.height), cv::Range::all())) / pixels);
-  }
-  a.hull_silhouette_coverage = Mean(coverage);
+  // How well the cameras explain the silhouettes (the check the run makes itself).
+  a.hull_silhouette_coverage = HullSilhouetteCoverage(estimate, masks, ReadTriangleMesh(run / "hull.ply"));
   // The true volume: inside the procedural head, or within a voxel of a strand.
   VisualHull volume = true_mask_hull;
   std::fill(volume.occupied.begin(), volume.occupied.end(), 0);

@@ -23,6 +23,8 @@ void ColmapOptions::Check() const {
   if (binary.empty()) throw ValueError("colmap: the binary must be named");
   if (max_features < 64 || max_features > 65536) throw ValueError("colmap: max_features must be in [64, 65536]");
   if (sequential_overlap < 1 || sequential_overlap > 100) throw ValueError("colmap: the sequential overlap must be in [1, 100]");
+  if (!(filter_max_reproj_error == 0 || (filter_max_reproj_error >= 0.5 && filter_max_reproj_error <= 20)))
+    throw ValueError("colmap: the mapper's filter must be 0 (COLMAP's own) or in [0.5, 20] pixels");
   if (max_image_size < 64) throw ValueError("colmap: max_image_size must be at least 64 pixels");
   if (!(peak_threshold > 0 && peak_threshold < 0.1)) throw ValueError("colmap: the peak threshold must be in (0, 0.1)");
   if (!(focal_length == 0 || (focal_length > 0 && std::isfinite(focal_length)))) throw ValueError("colmap: the focal length must be positive pixels, or 0 to estimate it");
@@ -175,6 +177,60 @@ ColmapResult ReadColmapTextModel(const fs::path& model_folder, const std::vector
   return result;
 }
 
+namespace {
+
+// The mapper on `work`'s database (features and verified matches in it), the largest model's
+// focal length refitted, read back: RunColmap's last steps, and RemapColmap's.
+ColmapResult MapMatches(const std::vector<std::string>& names, const fs::path& image_folder, const ColmapOptions& options, const fs::path& work) {
+  const std::string threads = options.reproducible ? "1" : std::to_string(options.threads);
+  const std::string seed = " --random_seed " + std::to_string(options.random_seed);
+  const std::string database = Quoted((work / "database.db").string());
+  const fs::path sparse = work / "sparse", text = work / "model";
+  fs::create_directories(sparse);
+  fs::create_directories(text);
+  const double seconds_mapping = Step(options.binary, "mapper",
+                                "--database_path " + database + " --image_path " + Quoted(image_folder.string()) + " --output_path " + Quoted(sparse.string()) +
+                                    " --Mapper.num_threads " + threads + seed + " --Mapper.ba_refine_principal_point 0" +
+                                    (options.focal_length > 0 ? " --Mapper.ba_refine_focal_length 0" : "") +
+                                    " --Mapper.init_min_num_inliers " + std::to_string(options.init_min_inliers) +
+                                    " --Mapper.init_min_tri_angle " + std::to_string(options.init_min_tri_angle) +
+                                    (options.filter_max_reproj_error > 0 ? " --Mapper.filter_max_reproj_error " + std::to_string(options.filter_max_reproj_error) : ""),
+                                work / "mapping.log");
+  // The largest model (the mapper numbers them 0, 1, ...).
+  fs::path best;
+  std::uintmax_t best_size = 0;
+  for (const auto& entry : fs::directory_iterator(sparse)) {
+    const fs::path images_bin = entry.path() / "images.bin";
+    if (fs::exists(images_bin) && fs::file_size(images_bin) > best_size) best = entry.path(), best_size = fs::file_size(images_bin);
+  }
+  if (best.empty()) {
+    throw ValueError("colmap: no frame could be registered (too few features match between frames: the person needs texture and the video "
+                     "needs overlap between consecutive frames); see " + (work / "mapping.log").string());
+  }
+  // With the refit, the mapper's model is kept beside the refit one (model_mapped/, model/).
+  const bool refit_focal = options.focal_length == 0 && options.focal_refit.trusted_fraction > 0 && options.focal_refit.trusted_fraction < 1;
+  const fs::path converted = refit_focal ? work / "model_mapped" : text;
+  fs::create_directories(converted);
+  Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(converted.string()) + " --output_type TXT",
+       work / "convert.log");
+  FocalRefitReport refit;
+  if (refit_focal) {
+    ColmapSparseModel sparse_model = ReadColmapSparseModel(converted);
+    refit = RefitFocalOnTrustedPoints(sparse_model, options.focal_refit);
+    WriteColmapSparseModel(sparse_model, text);
+  } else {
+    refit.why_not = options.focal_length > 0 ? "the focal length was given" : "off";
+  }
+  WriteJsonFile(work / "focal_refit.json", refit.ToJson(), 1);
+  ColmapResult model = ReadColmapTextModel(text, names);
+  model.focal_refit = refit;
+  model.seconds_mapping = seconds_mapping;
+  model.version = ColmapVersion(options.binary);
+  return model;
+}
+
+}  // namespace
+
 ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs::path>& masks, const ColmapOptions& options, const fs::path& work,
                        const ProgressCallback& progress) {
   options.Check();
@@ -183,10 +239,8 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
   }
   if (!masks.empty() && masks.size() != images.size()) throw ValueError("colmap: one mask per image is needed");
   fs::remove_all(work);
-  const fs::path image_folder = work / "images", mask_folder = work / "masks", sparse = work / "sparse", text = work / "model";
+  const fs::path image_folder = work / "images", mask_folder = work / "masks";
   fs::create_directories(image_folder);
-  fs::create_directories(sparse);
-  fs::create_directories(text);
   std::vector<std::string> names;
   for (std::size_t i = 0; i < images.size(); ++i) {
     const std::string name = images[i].filename().string();
@@ -236,45 +290,22 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
   }
   result.seconds_matching = matching_start.Seconds();
   if (progress && !progress(2, 3)) throw IoError("colmap: stopped");
-  result.seconds_mapping = Step(options.binary, "mapper",
-                                "--database_path " + database + " --image_path " + Quoted(image_folder.string()) + " --output_path " + Quoted(sparse.string()) +
-                                    " --Mapper.num_threads " + threads + seed + " --Mapper.ba_refine_principal_point 0" +
-                                    (options.focal_length > 0 ? " --Mapper.ba_refine_focal_length 0" : "") +
-                                    " --Mapper.init_min_num_inliers " + std::to_string(options.init_min_inliers) +
-                                    " --Mapper.init_min_tri_angle " + std::to_string(options.init_min_tri_angle),
-                                work / "mapping.log");
+  ColmapResult model = MapMatches(names, image_folder, options, work);
   if (progress) progress(3, 3);
-  // The largest model (the mapper numbers them 0, 1, ...).
-  fs::path best;
-  std::uintmax_t best_size = 0;
-  for (const auto& entry : fs::directory_iterator(sparse)) {
-    const fs::path images_bin = entry.path() / "images.bin";
-    if (fs::exists(images_bin) && fs::file_size(images_bin) > best_size) best = entry.path(), best_size = fs::file_size(images_bin);
-  }
-  if (best.empty()) {
-    throw ValueError("colmap: no frame could be registered (too few features match between frames: the person needs texture and the video "
-                     "needs overlap between consecutive frames); see " + (work / "mapping.log").string());
-  }
-  // With the refit, the mapper's model is kept beside the refit one (model_mapped/, model/).
-  const bool refit_focal = options.focal_length == 0 && options.focal_refit.trusted_fraction > 0 && options.focal_refit.trusted_fraction < 1;
-  const fs::path converted = refit_focal ? work / "model_mapped" : text;
-  fs::create_directories(converted);
-  Step(options.binary, "model_converter", "--input_path " + Quoted(best.string()) + " --output_path " + Quoted(converted.string()) + " --output_type TXT",
-       work / "convert.log");
-  FocalRefitReport refit;
-  if (refit_focal) {
-    ColmapSparseModel sparse_model = ReadColmapSparseModel(converted);
-    refit = RefitFocalOnTrustedPoints(sparse_model, options.focal_refit);
-    WriteColmapSparseModel(sparse_model, text);
-  } else {
-    refit.why_not = options.focal_length > 0 ? "the focal length was given" : "off";
-  }
-  WriteJsonFile(work / "focal_refit.json", refit.ToJson(), 1);
-  ColmapResult model = ReadColmapTextModel(text, names);
-  model.focal_refit = refit;
-  model.seconds_features = result.seconds_features, model.seconds_matching = result.seconds_matching, model.seconds_mapping = result.seconds_mapping;
-  model.version = ColmapVersion(options.binary);
+  model.seconds_features = result.seconds_features, model.seconds_matching = result.seconds_matching;
   return model;
+}
+
+ColmapResult RemapColmap(const std::vector<std::string>& image_names, const fs::path& matched_work, const ColmapOptions& options, const fs::path& work) {
+  options.Check();
+  if (!BinaryExists(options.binary)) {
+    throw IoError("colmap: the binary '" + options.binary + "' was not found (install Debian's colmap package, or pass its path)");
+  }
+  if (!fs::is_regular_file(matched_work / "database.db")) throw IoError((matched_work / "database.db").string() + ": no COLMAP database to map again");
+  fs::remove_all(work);
+  fs::create_directories(work);
+  fs::copy_file(matched_work / "database.db", work / "database.db");
+  return MapMatches(image_names, matched_work / "images", options, work);
 }
 
 }  // namespace hair

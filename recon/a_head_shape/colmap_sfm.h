@@ -52,6 +52,11 @@ struct ColmapOptions {
   /// small baselines between neighbouring frames.
   int init_min_inliers = 50;
   double init_min_tri_angle = 6;
+  /// The mapper drops observations that reproject further than this, pixels (its
+  /// Mapper.filter_max_reproj_error); 0: COLMAP's default (4). The run's retry uses 2: a tighter
+  /// filter stops a chain of weakly textured frames from folding away (benchmarks/RESULTS.md,
+  /// "Cameras that fold").
+  double filter_max_reproj_error = 0;
 
   void Check() const;
 };
@@ -74,6 +79,12 @@ struct ColmapResult {
 /// was made.
 ColmapResult RunColmap(const std::vector<std::filesystem::path>& images, const std::vector<std::filesystem::path>& masks, const ColmapOptions& options,
                        const std::filesystem::path& work_folder, const ProgressCallback& progress = {});
+
+/// COLMAP's mapper again, with `options`' mapper settings, on the features and matches of an
+/// earlier RunColmap in `matched_work` (its database copied into `work_folder`, its images read
+/// where they are); the rest as RunColmap. Throws as RunColmap.
+ColmapResult RemapColmap(const std::vector<std::string>& image_names, const std::filesystem::path& matched_work, const ColmapOptions& options,
+                         const std::filesystem::path& work_folder);
 
 /// Reads a COLMAP text model (cameras.txt, images.txt, points3D.txt) in `model_folder`; images are
 /// matched to `image_names` by name. Throws FormatError naming the file and line.

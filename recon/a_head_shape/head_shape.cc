@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
+#include <stdexcept>
 
 #include "base/checksum.h"
 #include "base/errors.h"
@@ -38,6 +40,9 @@ void HeadShapeOptions::Check() const {
   if (min_registered < 3) throw ValueError("run: min_registered must be at least 3");
   if (!(min_registered_fraction >= 0 && min_registered_fraction <= 1)) throw ValueError("run: min_registered_fraction must be in [0, 1]");
   if (!(min_coverage >= 0 && warn_coverage >= min_coverage && warn_coverage <= 360)) throw ValueError("run: bad coverage limits");
+  if (!(min_hull_coverage >= 0 && min_hull_coverage <= 1)) throw ValueError("run: min_hull_coverage must be in [0, 1]");
+  if (!(retry_filter_max_reproj_error >= 0.5 && retry_filter_max_reproj_error <= 20)) throw ValueError("run: retry_filter_max_reproj_error must be in [0.5, 20] pixels");
+  if (!(retry_min_gain >= 0 && retry_min_gain <= 1)) throw ValueError("run: retry_min_gain must be in [0, 1]");
 }
 
 namespace {
@@ -125,6 +130,9 @@ json OptionsJson(const HeadShapeOptions& o) {
           {"feature_margin", o.feature_margin}, {"min_frames", o.min_frames}, {"min_registered", o.min_registered}, {"min_registered_fraction", o.min_registered_fraction},
           {"min_coverage", o.min_coverage}, {"warn_coverage", o.warn_coverage}};
   // Only when chosen, so that the stage keys of runs that leave the choice here stay as they were.
+  if (o.min_hull_coverage != HeadShapeOptions().min_hull_coverage) j["min_hull_coverage"] = o.min_hull_coverage;
+  if (o.colmap.filter_max_reproj_error > 0) j["colmap"]["filter_max_reproj_error"] = o.colmap.filter_max_reproj_error;
+  j["colmap_retry"] = {{"filter_max_reproj_error", o.retry_filter_max_reproj_error}};
   if (o.alignment.source) j["alignment"]["source"] = HeadFrameSourceName(*o.alignment.source);
   if (!o.alignment.replace_loose_fit) j["alignment"]["replace_loose_fit"] = false;
   return j;
@@ -309,10 +317,29 @@ class HeadShapeStages {
             }};
   }
 
+  // 3b. The mapper again on the same matches with a stricter filter (colmap_sfm.h): where the
+  // first cameras do not explain the person's outline (HeadShapeOptions::min_hull_coverage).
+  Stage CamerasRemapped() {
+    const fs::path colmap = output_ / "colmap_strict";
+    return {"cameras, stricter", {parameters_["colmap"], parameters_["feature_margin"], parameters_["colmap_retry"]}, {"colmap_strict"},
+            [this, colmap] {
+              ColmapOptions strict = options_.colmap;
+              strict.filter_max_reproj_error = options_.retry_filter_max_reproj_error;
+              r_.sfm = RemapColmap(KeptNames(), output_ / "colmap", strict, colmap);
+              WriteJsonFile(colmap / "timings.json", json{{"mapping", r_.sfm.seconds_mapping}, {"version", r_.sfm.version}}, 1);
+            },
+            [this, colmap] {
+              r_.sfm = ReadColmapTextModel(colmap / "model", KeptNames());
+              const json timings = ReadJsonFile(colmap / "timings.json");
+              r_.sfm.seconds_mapping = timings.value("mapping", 0.0), r_.sfm.version = timings.value("version", std::string());
+            }};
+  }
+
   // 4. The canonical head frame: the generic head's landmarks fitted to the triangulated ones (head_alignment.h).
-  Stage HeadFrame() {
-    return {"head frame", parameters_["alignment"], {},
+  Stage HeadFrame(const std::string& name = "head frame") {
+    return {name, parameters_["alignment"], {},
             [this] {
+              r_.camera_frame.clear();  // Computed again after a retry of the cameras.
               for (const CameraFrame& f : r_.sfm.rig.frames) r_.camera_frame.push_back(std::size_t(f.index));
               std::vector<std::optional<FaceDetection>> camera_faces;
               for (std::size_t c : r_.camera_frame) camera_faces.push_back(r_.faces[c]);
@@ -340,8 +367,8 @@ class HeadShapeStages {
   }
 
   // 5. The visual hull of the person masks (visual_hull.h).
-  Stage CarveHull() {
-    return {"hull", parameters_["hull"], {},
+  Stage CarveHull(const std::string& name = "hull") {
+    return {name, parameters_["hull"], {},
             [this] {
               r_.hull = CarveVisualHull(r_.alignment.cameras, CameraMasks(), options_.hull);
               MeshVisualHull(r_.hull, r_.alignment.confident_ranges);
@@ -376,6 +403,11 @@ class HeadShapeStages {
   void ReadKeptFrames() {
     kept_ = r_.frame_table.Kept();
     for (const FrameRecord* f : kept_) r_.images.push_back(ReadImage(output_ / "frames" / f->file, cv::IMREAD_COLOR));
+  }
+  std::vector<std::string> KeptNames() const {
+    std::vector<std::string> names;
+    for (const FrameRecord* f : kept_) names.push_back(f->file);
+    return names;
   }
   std::vector<cv::Mat> CameraMasks() const {
     std::vector<cv::Mat> masks;
@@ -414,39 +446,108 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["frames_with_face"] = std::count_if(r.faces.begin(), r.faces.end(), [](const auto& f) { return f.has_value(); });
     if (run["frames_with_face"] == 0) runner.Warn("no face was found in any frame: the person masks are cut from the middle frame's centre outwards");
 
-    runner.Run(stages.CamerasByColmap());
-    r.registered = r.sfm.registered;
-    const int registered = int(r.sfm.rig.frames.size());
-    run["registered"] = registered;
-    run["registered_ratio"] = double(registered) / double(kept);
-    run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
-                     {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
-                     {"version", r.sfm.version}};
-    // The focal length's refit on the points that fit best (focal_refit.h), read back on a rerun too.
-    if (const fs::path refit = runner.folder() / "colmap" / "focal_refit.json"; fs::exists(refit)) run["colmap"]["focal_refit"] = ReadJsonFile(refit);
-    if (registered < options.min_registered || registered < options.min_registered_fraction * double(kept)) {
-      throw ValueError("run: COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept) +
-                       " frames; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / "colmap" / "mapping.log").string() + ")");
-    }
-
-    runner.Run(stages.HeadFrame());
-    if (!r.alignment.warning.empty()) runner.Warn(r.alignment.warning);
-    run["head_frame_source"] = HeadFrameSourceName(r.alignment.source);
-    if (r.alignment.face_direction_from_landmarks) run["face_direction_from_landmarks"] = true;
-    {
+    // The cameras and the head frame: checked, and reported, for the first cameras and for a retry.
+    const auto too_few_registered = [&]() -> std::optional<std::string> {
+      const int registered = int(r.sfm.rig.frames.size());
+      if (registered >= options.min_registered && registered >= options.min_registered_fraction * double(kept)) return std::nullopt;
+      return "COLMAP registered only " + std::to_string(registered) + " of " + std::to_string(kept) + " frames";
+    };
+    const auto span_of = [&] {
+      char span[160];
+      std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,
+                    r.alignment.azimuth_max * 180 / std::numbers::pi);
+      return std::string(span);
+    };
+    const auto report_cameras = [&](const std::string& folder) {
+      r.registered = r.sfm.registered;
+      const int registered = int(r.sfm.rig.frames.size());
+      run["registered"] = registered;
+      run["registered_ratio"] = double(registered) / double(kept);
+      run["colmap"] = {{"points", r.sfm.num_points}, {"mean_reprojection_error_px", r.sfm.mean_reprojection_error},
+                       {"seconds_features", r.sfm.seconds_features}, {"seconds_matching", r.sfm.seconds_matching}, {"seconds_mapping", r.sfm.seconds_mapping},
+                       {"version", r.sfm.version}, {"folder", folder}};
+      // The focal length's refit on the points that fit best (focal_refit.h), read back on a rerun too.
+      if (const fs::path refit = runner.folder() / folder / "focal_refit.json"; fs::exists(refit)) run["colmap"]["focal_refit"] = ReadJsonFile(refit);
+    };
+    const auto report_head_frame = [&] {
+      if (!r.alignment.warning.empty()) runner.Warn(r.alignment.warning);
+      run["head_frame_source"] = HeadFrameSourceName(r.alignment.source);
+      if (r.alignment.face_direction_from_landmarks) run["face_direction_from_landmarks"] = true;
       int detected = 0, projected = 0;
       for (const auto& face : r.tracked_faces) detected += face && face->source == FaceSource::kDetected, projected += face && face->source == FaceSource::kProjected;
       run["faces_tracked"] = {{"detected", detected}, {"projected", projected}, {"none", int(r.tracked_faces.size()) - detected - projected}};
-    }
-    run["frames_with_landmarks_used"] = r.alignment.frames_with_landmarks;
-    char span[160];
-    std::snprintf(span, sizeof span, "views span %.0f degrees (%.0f to %.0f)", r.coverage_degrees, r.alignment.azimuth_min * 180 / std::numbers::pi,
-                  r.alignment.azimuth_max * 180 / std::numbers::pi);
-    if (r.coverage_degrees < options.min_coverage) throw ValueError("run: " + std::string(span) + "; turn the head further (at least " +
-                                                                    std::to_string(int(options.min_coverage)) + " degrees, 90 or more for the best result)");
-    if (r.coverage_degrees < options.warn_coverage) runner.Warn(std::string(span) + ", less than 90: the unseen sides and back come from the database");
+      run["frames_with_landmarks_used"] = r.alignment.frames_with_landmarks;
+      if (r.coverage_degrees < options.warn_coverage) runner.Warn(span_of() + ", less than 90: the unseen sides and back come from the database");
+    };
+    const auto masks_of_cameras = [&] {
+      std::vector<cv::Mat> masks;
+      for (std::size_t c : r.camera_frame) masks.push_back(r.masks[c]);
+      return masks;
+    };
 
+    runner.Run(stages.CamerasByColmap());
+    report_cameras("colmap");
+    if (const auto few = too_few_registered()) {
+      throw ValueError("run: " + *few + "; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / "colmap" / "mapping.log").string() + ")");
+    }
+    runner.Run(stages.HeadFrame());
+    if (r.coverage_degrees < options.min_coverage) {
+      report_head_frame();
+      throw ValueError("run: " + span_of() + "; turn the head further (at least " + std::to_string(int(options.min_coverage)) + " degrees, 90 or more for the best result)");
+    }
     runner.Run(stages.CarveHull());
+
+    // Cameras that do not explain the person's outline carve the hull thin: the mapper again on
+    // the same matches, with a stricter filter, and the cameras whose hull covers more kept.
+    if (options.min_hull_coverage > 0) {
+      const double coverage = HullSilhouetteCoverage(r.alignment.cameras, masks_of_cameras(), r.hull.mesh);
+      run["hull_silhouette_coverage"] = coverage;
+      if (coverage < options.min_hull_coverage) {
+        HeadShapeResult first = r;
+        std::string outcome;
+        double retried = -1;
+        try {
+          runner.Run(stages.CamerasRemapped());
+          if (const auto few = too_few_registered()) {
+            outcome = *few;
+          } else {
+            runner.Run(stages.HeadFrame("head frame, stricter cameras"));
+            if (r.coverage_degrees < options.min_coverage) {
+              outcome = span_of();
+            } else {
+              runner.Run(stages.CarveHull("hull, stricter cameras"));
+              retried = HullSilhouetteCoverage(r.alignment.cameras, masks_of_cameras(), r.hull.mesh);
+            }
+          }
+        } catch (const std::runtime_error& e) {  // No model, a failed step: the first cameras stand.
+          outcome = e.what();
+        }
+        char text[400];
+        const bool better = retried >= coverage + options.retry_min_gain;
+        if (retried >= 0) {
+          std::snprintf(text, sizeof text,
+                        "the hull's silhouettes covered %.1f%% of the person masks (below %.0f%%: the cameras may not explain the outline); "
+                        "COLMAP's mapper again with a %.1f px filter: %d frames registered, %.1f%% covered, %s",
+                        100 * coverage, 100 * options.min_hull_coverage, options.retry_filter_max_reproj_error, int(r.sfm.rig.frames.size()), 100 * retried,
+                        better ? "these cameras kept" : "the first cameras kept");
+        } else {
+          std::snprintf(text, sizeof text,
+                        "the hull's silhouettes covered %.1f%% of the person masks (below %.0f%%: the cameras may not explain the outline); "
+                        "COLMAP's mapper again with a %.1f px filter gave nothing better (",
+                        100 * coverage, 100 * options.min_hull_coverage, options.retry_filter_max_reproj_error);
+        }
+        runner.Warn(retried >= 0 ? std::string(text) : std::string(text) + outcome + "): the first cameras kept");
+        run["colmap_retry"] = {{"coverage_before", coverage}, {"coverage_after", retried}, {"kept", better}, {"min_gain", options.retry_min_gain},
+                              {"filter_max_reproj_error_px", options.retry_filter_max_reproj_error}};
+        if (better) {
+          run["hull_silhouette_coverage"] = retried;
+          report_cameras("colmap_strict");
+        } else {
+          r = std::move(first);
+        }
+      }
+    }
+    report_head_frame();
     if (options.depth_maps) runner.Run(stages.DepthMaps());
 
     // The results, last.

@@ -180,6 +180,35 @@ TEST(VisualHull, CarvesASphereFromItsSilhouettesAndToleratesAWrongMask) {
   EXPECT_LT(front / fronts, 0.01);
 }
 
+// The run's check on its cameras: a hull carved from right cameras covers its masks; masks of a
+// person wider than what the cameras agree on (or cameras that do not see the same thing) are
+// covered less.
+TEST(VisualHull, ItsSilhouettesCoverTheMasksThatCarvedIt) {
+  SphereViews s = MakeSphereViews();
+  VisualHullOptions options;
+  options.voxel_size = 0.005;
+  VisualHull hull = CarveVisualHull(s.rig, s.masks, options);
+  MeshVisualHull(hull, {-1, 1, -1, 1});
+  const double right = HullSilhouetteCoverage(s.rig, s.masks, hull.mesh);
+  EXPECT_GT(right, 0.95);
+  EXPECT_LE(right, 1.0);
+  // Each mask grown by 4 pixels (the sphere's outline is about 40 across): the hull's outline
+  // covers about (20 / 24)^2 of it.
+  std::vector<cv::Mat> wider;
+  for (const cv::Mat& m : s.masks) {
+    cv::Mat grown;
+    cv::dilate(m, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+    wider.push_back(grown);
+  }
+  const double wide = HullSilhouetteCoverage(s.rig, wider, hull.mesh);
+  EXPECT_LT(wide, right - 0.1);
+  EXPECT_GT(wide, 0.5);
+  // No mask to judge: 0; a mask missing: an error.
+  std::vector<cv::Mat> empty(s.masks.size(), cv::Mat::zeros(120, 160, CV_8U));
+  EXPECT_EQ(HullSilhouetteCoverage(s.rig, empty, hull.mesh), 0.0);
+  EXPECT_THROW(HullSilhouetteCoverage(s.rig, {s.masks[0]}, hull.mesh), ValueError);
+}
+
 TEST(Colmap, ReadsATextModelAndNamesTheLineOfAnError) {
   const fs::path dir = TestFolder("colmap");
   std::ofstream(dir / "cameras.txt") << "# Camera list\n1 SIMPLE_PINHOLE 640 480 600 320 240\n";

@@ -1,5 +1,6 @@
 #include "recon/a_head_shape/visual_hull.h"
 
+#include <opencv2/imgproc.hpp>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/TopologyToLevelSet.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -10,6 +11,7 @@
 
 #include "base/errors.h"
 #include "base/file_io.h"
+#include "recon/a_head_shape/depth_maps.h"
 #include "recon/a_head_shape/head_alignment.h"
 
 namespace hair {
@@ -179,6 +181,25 @@ void WriteHullVdb(const VisualHull& hull, const fs::path& path) {
   file.write({grid});
   file.close();
   output.Commit();
+}
+
+double HullSilhouetteCoverage(const CameraRig& rig, const std::vector<cv::Mat>& masks, const TriangleMesh& hull) {
+  if (masks.size() != rig.frames.size()) throw ValueError("hull coverage: one mask per camera is needed");
+  std::vector<double> coverage(masks.size(), -1.0);
+  tbb::parallel_for(std::size_t(0), masks.size(), [&](std::size_t c) {
+    const cv::Mat silhouette = RenderMeshDepth(rig, c, hull) > 0.f;
+    const cv::Rect rows = cv::boundingRect(silhouette);
+    if (rows.empty() || masks[c].size() != silhouette.size()) return;
+    const cv::Range span(rows.y, rows.y + rows.height);
+    const cv::Mat mask = masks[c](span, cv::Range::all()) > 0;
+    const double pixels = cv::countNonZero(mask);
+    if (pixels > 0) coverage[c] = cv::countNonZero(mask & silhouette(span, cv::Range::all())) / pixels;
+  });
+  double sum = 0;
+  int judged = 0;
+  for (double v : coverage)
+    if (v >= 0) sum += v, ++judged;
+  return judged ? sum / judged : 0.0;
 }
 
 }  // namespace hair

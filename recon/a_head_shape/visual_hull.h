@@ -57,6 +57,14 @@ void MeshVisualHull(VisualHull& hull, const std::array<double, 4>& confident_ran
 /// Intersection over union of two hulls on the same grid.
 double HullIoU(const VisualHull& a, const VisualHull& b);
 
+/// How much of each person mask the hull's silhouette covers (`hull` meshed, in `rig`'s frame),
+/// within the rows the silhouette spans (the body below the carved box does not count), the
+/// mean over the frames; 0 with no frame to judge. The hull keeps only what the views agree on,
+/// so cameras that do not explain the silhouettes (a registration folded away) carve it thin:
+/// 0.94 to 0.99 on the benchmark scenes, 0.88 with a quarter of the cameras folded
+/// (benchmarks/RESULTS.md, "Cameras that fold").
+double HullSilhouetteCoverage(const CameraRig& rig, const std::vector<cv::Mat>& masks, const TriangleMesh& hull);
+
 /// Writes the occupied voxels as an OpenVDB file (a bool grid named "hull"), atomically.
 void WriteHullVdb(const VisualHull& hull, const std::filesystem::path& path);
 
