@@ -251,7 +251,7 @@ int RunRun(int argc, char** argv) {
                  "The estimated focal length fitted again on this fraction of COLMAP's sparse points, those that fit best (0: COLMAP's own)")
       ->capture_default_str();
   app.add_option("--min-hull-coverage", options.min_hull_coverage,
-                 "Where the hull's silhouettes cover less of the person masks, COLMAP's mapper runs again with a stricter filter and the better cameras are kept (0: never)")
+                 "Where the hull's silhouettes cover less of the person masks and the triangulated head lay off them, COLMAP's mapper runs again with a stricter filter and the better cameras are kept (0: never; 1: always)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();

@@ -497,12 +497,14 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     }
     runner.Run(stages.CarveHull());
 
-    // Cameras that do not explain the person's outline carve the hull thin: the mapper again on
-    // the same matches, with a stricter filter, and the cameras whose hull covers more kept.
+    // Cameras that do not explain the person's outline carve the hull thin and put the
+    // triangulated head off the masks: the mapper again on the same matches, with a stricter
+    // filter, and the cameras whose hull covers more kept.
     if (options.min_hull_coverage > 0) {
       const double coverage = HullSilhouetteCoverage(r.alignment.cameras, masks_of_cameras(), r.hull.mesh);
       run["hull_silhouette_coverage"] = coverage;
-      if (coverage < options.min_hull_coverage) {
+      const bool head_frame_doubted = r.alignment.replaced_cranium_on_person >= 0 || options.min_hull_coverage >= 1;
+      if (coverage < options.min_hull_coverage && head_frame_doubted) {
         HeadShapeResult first = r;
         std::string outcome;
         double retried = -1;

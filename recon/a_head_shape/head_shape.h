@@ -64,13 +64,17 @@ struct HeadShapeOptions {
   /// paper needs 90 degrees; below it the database fills in what is unseen).
   double min_coverage = 15;
   double warn_coverage = 90;
-  /// Where the hull's silhouettes cover less than this of the person masks (HullSilhouetteCoverage),
-  /// the cameras may not explain the person's outline: COLMAP's mapper runs again on the same
-  /// matches with `retry_filter_max_reproj_error` (pixels), and its cameras are kept, with a
-  /// warning, where their hull covers at least `retry_min_gain` more. 0: no retry. The benchmark
-  /// scenes cover 0.94 to 0.99; a selfie whose last quarter of cameras folded away 0.88, and 0.92
-  /// with the retry; some scenes with right cameras cover 0.86 to 0.88, and the retry changes
-  /// theirs by under 0.001 (benchmarks/RESULTS.md, "Cameras that fold").
+  /// Where the hull's silhouettes cover less than this of the person masks (HullSilhouetteCoverage)
+  /// and the head frame's own check against them failed too (the triangulated landmarks put the
+  /// cranium off the person masks, HeadAlignmentOptions::min_cranium_on_person), the cameras do
+  /// not explain the person's outline: COLMAP's mapper runs again on the same matches with
+  /// `retry_filter_max_reproj_error` (pixels), and its cameras are kept, with a warning, where
+  /// their hull covers at least `retry_min_gain` more. 0: no retry; 1: a retry whatever the head
+  /// frame's check says (no hull covers every pixel). The benchmark scenes cover
+  /// 0.94 to 0.99; a selfie whose last quarter of cameras folded away 0.88, and 0.92 with the
+  /// retry. Coverage alone is not enough: masks that take in a board behind the head, or a real
+  /// webcam's, cover 0.86 to 0.88 with right cameras, where the retry found nothing better and
+  /// cost up to 89 s (benchmarks/RESULTS.md, "Cameras that fold").
   double min_hull_coverage = 0.9;
   double retry_filter_max_reproj_error = 2;
   double retry_min_gain = 0.02;
