@@ -101,6 +101,13 @@ cv::Mat RenderMeshDepth(const CameraRig& rig, std::size_t frame, const TriangleM
   return CastDepth(caster, rig, frame);
 }
 
+std::vector<cv::Mat> RenderMeshDepths(const CameraRig& rig, const TriangleMesh& mesh) {
+  const MeshCaster caster(mesh);
+  std::vector<cv::Mat> depths;
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) depths.push_back(CastDepth(caster, rig, f));
+  return depths;
+}
+
 std::vector<cv::Mat> ComputeDepthMaps(const CameraRig& rig, const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks, const TriangleMesh& hull,
                                       const DepthOptions& options, const ProgressCallback& progress) {
   options.Check();

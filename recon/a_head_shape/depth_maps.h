@@ -40,5 +40,7 @@ std::vector<cv::Mat> ComputeDepthMaps(const CameraRig& rig, const std::vector<cv
 
 /// Hull-only depth of one camera (the first hit along each pixel ray), for tests and measures.
 cv::Mat RenderMeshDepth(const CameraRig& rig, std::size_t frame, const TriangleMesh& mesh);
+/// The same for every camera of `rig`, the mesh put in Embree once.
+std::vector<cv::Mat> RenderMeshDepths(const CameraRig& rig, const TriangleMesh& mesh);
 
 }  // namespace hair

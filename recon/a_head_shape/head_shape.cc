@@ -259,6 +259,12 @@ class HeadShapeStages {
       : video_(video), options_(options), parameters_(OptionsJson(options)), output_(runner.folder()), progress_(runner.callbacks().progress), r_(r) {}
 
   const json& parameters() const { return parameters_; }
+  // The person masks of the registered frames, in camera order.
+  std::vector<cv::Mat> CameraMasks() const {
+    std::vector<cv::Mat> masks;
+    for (std::size_t c : r_.camera_frame) masks.push_back(r_.masks[c]);
+    return masks;
+  }
   std::size_t kept_frames() const { return kept_.size(); }
 
   // 1. The sharp frames of the video (video_frames.h).
@@ -409,11 +415,6 @@ class HeadShapeStages {
     for (const FrameRecord* f : kept_) names.push_back(f->file);
     return names;
   }
-  std::vector<cv::Mat> CameraMasks() const {
-    std::vector<cv::Mat> masks;
-    for (std::size_t c : r_.camera_frame) masks.push_back(r_.masks[c]);
-    return masks;
-  }
 
   const fs::path& video_;
   const HeadShapeOptions& options_;
@@ -479,11 +480,6 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
       run["frames_with_landmarks_used"] = r.alignment.frames_with_landmarks;
       if (r.coverage_degrees < options.warn_coverage) runner.Warn(span_of() + ", less than 90: the unseen sides and back come from the database");
     };
-    const auto masks_of_cameras = [&] {
-      std::vector<cv::Mat> masks;
-      for (std::size_t c : r.camera_frame) masks.push_back(r.masks[c]);
-      return masks;
-    };
 
     runner.Run(stages.CamerasByColmap());
     report_cameras("colmap");
@@ -501,7 +497,7 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     // triangulated head off the masks: the mapper again on the same matches, with a stricter
     // filter, and the cameras whose hull covers more kept.
     if (options.min_hull_coverage > 0) {
-      const double coverage = HullSilhouetteCoverage(r.alignment.cameras, masks_of_cameras(), r.hull.mesh);
+      const double coverage = HullSilhouetteCoverage(r.alignment.cameras, stages.CameraMasks(), r.hull.mesh);
       run["hull_silhouette_coverage"] = coverage;
       const bool head_frame_doubted = r.alignment.replaced_cranium_on_person >= 0 || options.min_hull_coverage >= 1;
       if (coverage < options.min_hull_coverage && head_frame_doubted) {
@@ -518,27 +514,27 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
               outcome = span_of();
             } else {
               runner.Run(stages.CarveHull("hull, stricter cameras"));
-              retried = HullSilhouetteCoverage(r.alignment.cameras, masks_of_cameras(), r.hull.mesh);
+              retried = HullSilhouetteCoverage(r.alignment.cameras, stages.CameraMasks(), r.hull.mesh);
             }
           }
         } catch (const std::runtime_error& e) {  // No model, a failed step: the first cameras stand.
           outcome = e.what();
         }
-        char text[400];
         const bool better = retried >= coverage + options.retry_min_gain;
+        char text[400];
+        std::snprintf(text, sizeof text,
+                      "the hull's silhouettes covered %.1f%% of the person masks (below %.0f%%: the cameras may not explain the outline); "
+                      "COLMAP's mapper again with a %.1f px filter",
+                      100 * coverage, 100 * options.min_hull_coverage, options.retry_filter_max_reproj_error);
+        std::string warning = text;
         if (retried >= 0) {
-          std::snprintf(text, sizeof text,
-                        "the hull's silhouettes covered %.1f%% of the person masks (below %.0f%%: the cameras may not explain the outline); "
-                        "COLMAP's mapper again with a %.1f px filter: %d frames registered, %.1f%% covered, %s",
-                        100 * coverage, 100 * options.min_hull_coverage, options.retry_filter_max_reproj_error, int(r.sfm.rig.frames.size()), 100 * retried,
+          std::snprintf(text, sizeof text, ": %d frames registered, %.1f%% covered, %s", int(r.sfm.rig.frames.size()), 100 * retried,
                         better ? "these cameras kept" : "the first cameras kept");
+          warning += text;
         } else {
-          std::snprintf(text, sizeof text,
-                        "the hull's silhouettes covered %.1f%% of the person masks (below %.0f%%: the cameras may not explain the outline); "
-                        "COLMAP's mapper again with a %.1f px filter gave nothing better (",
-                        100 * coverage, 100 * options.min_hull_coverage, options.retry_filter_max_reproj_error);
+          warning += " gave nothing better (" + outcome + "): the first cameras kept";
         }
-        runner.Warn(retried >= 0 ? std::string(text) : std::string(text) + outcome + "): the first cameras kept");
+        runner.Warn(warning);
         run["colmap_retry"] = {{"coverage_before", coverage}, {"coverage_after", retried}, {"kept", better}, {"min_gain", options.retry_min_gain},
                               {"filter_max_reproj_error_px", options.retry_filter_max_reproj_error}};
         if (better) {

@@ -185,20 +185,18 @@ void WriteHullVdb(const VisualHull& hull, const fs::path& path) {
 
 double HullSilhouetteCoverage(const CameraRig& rig, const std::vector<cv::Mat>& masks, const TriangleMesh& hull) {
   if (masks.size() != rig.frames.size()) throw ValueError("hull coverage: one mask per camera is needed");
-  std::vector<double> coverage(masks.size(), -1.0);
-  tbb::parallel_for(std::size_t(0), masks.size(), [&](std::size_t c) {
-    const cv::Mat silhouette = RenderMeshDepth(rig, c, hull) > 0.f;
+  const std::vector<cv::Mat> depths = RenderMeshDepths(rig, hull);
+  double sum = 0;
+  int judged = 0;
+  for (std::size_t c = 0; c < masks.size(); ++c) {
+    const cv::Mat silhouette = depths[c] > 0.f;
     const cv::Rect rows = cv::boundingRect(silhouette);
-    if (rows.empty() || masks[c].size() != silhouette.size()) return;
+    if (rows.empty() || masks[c].size() != silhouette.size()) continue;
     const cv::Range span(rows.y, rows.y + rows.height);
     const cv::Mat mask = masks[c](span, cv::Range::all()) > 0;
     const double pixels = cv::countNonZero(mask);
-    if (pixels > 0) coverage[c] = cv::countNonZero(mask & silhouette(span, cv::Range::all())) / pixels;
-  });
-  double sum = 0;
-  int judged = 0;
-  for (double v : coverage)
-    if (v >= 0) sum += v, ++judged;
+    if (pixels > 0) sum += cv::countNonZero(mask & silhouette(span, cv::Range::all())) / pixels, ++judged;
+  }
   return judged ? sum / judged : 0.0;
 }
 

@@ -152,11 +152,7 @@ std::vector<double> HairOrientationAgreements(const HairModel& model, const Came
   return agreements;
 }
 
-std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head) {
-  std::vector<cv::Mat> depths;
-  for (std::size_t c = 0; c < rig.frames.size(); ++c) depths.push_back(RenderMeshDepth(rig, c, head));
-  return depths;
-}
+std::vector<cv::Mat> HeadDepths(const CameraRig& rig, const TriangleMesh& head) { return RenderMeshDepths(rig, head); }
 
 std::vector<double> HairMaskAgreements(const HairModel& model, const CameraRig& rig, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& head_depths,
                                        const std::vector<std::size_t>& cameras, const std::vector<cv::Mat>& ignored) {
