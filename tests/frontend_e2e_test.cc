@@ -428,6 +428,24 @@ TEST_F(FrontEnd, ASelfieGivesCamerasHullAndDepthThatAgreeWithTheTruthAndARerunRe
     EXPECT_EQ(retried["colmap"]["folder"].get<std::string>(), "colmap");
     EXPECT_EQ(ReadFileBytes(fs::path(out2) / "cameras.json"), cameras_before);
   }
+
+  // The wide-baseline retry, forced: COLMAP again from the features on (colmap_wide/), its
+  // cameras kept only where they register more frames; all 36 were, so the first cameras stand.
+  // (The default hull check, which this selfie passes: the cameras are those of the first run.)
+  const Result wide = Hairrecon("run " + scene + "/video.mp4 --no-index --no-report --wide-retry-below 1 -o " + out2);
+  ASSERT_EQ(wide.exit_code, 0) << wide.output;
+  EXPECT_NE(wide.output.find("again with wide-baseline features and the loop closed"), std::string::npos) << wide.output;
+  const json widened = ReadJson(fs::path(out2) / "run.json");
+  ASSERT_TRUE(widened.contains("colmap_wide_retry")) << widened.dump();
+  const json& w = widened["colmap_wide_retry"];
+  EXPECT_EQ(w["registered_before"].get<int>(), 36) << w.dump();
+  EXPECT_GT(w["registered_after"].get<int>(), 0) << w.dump();
+  EXPECT_TRUE(fs::exists(fs::path(out2) / "colmap_wide" / "model" / "images.txt"));
+  EXPECT_TRUE(fs::exists(fs::path(out2) / "colmap_wide" / "matches.txt"));
+  EXPECT_EQ(w["kept"].get<bool>(), w["registered_after"].get<int>() > w["registered_before"].get<int>()) << w.dump();
+  EXPECT_FALSE(w["kept"].get<bool>());
+  EXPECT_EQ(widened["colmap"]["folder"].get<std::string>(), "colmap");
+  EXPECT_EQ(ReadFileBytes(fs::path(out2) / "cameras.json"), cameras_before);
 }
 
 TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRestsOn) {
@@ -484,6 +502,32 @@ TEST_F(FrontEnd, VideosThatShowTheFaceLittleOrNotAtAllGiveAResultAndSayWhatItRes
   EXPECT_LT(a.frame_centre_mm, 50);
   EXPECT_NEAR(a.alignment_scale, 1.0, 0.35);  // 1.23: the silhouette's top is the hair's.
   EXPECT_GT(a.mask_iou_mean, 0.85);
+}
+
+TEST_F(FrontEnd, AWholeTurnInFortyFramesGivesCamerasThroughTheWideBaselineRetry) {
+  // Issue 21: a bob turning all the way round in 40 frames, 9 degrees apart. Only neighbouring
+  // frames match and its dark face side matches hardly at all: the first mapping made no model
+  // (measured), which was a refusal. COLMAP again with wide-baseline features, a looser
+  // registration and the clip's ends matched registered 28 of the 40 (cameras 9 mm from the truth
+  // after a similarity).
+  const std::string scene = (root_ / "turn").string();
+  const Result rendered = Hairrecon("render " + style_ + " --path turntable --frames 40 --width 480 --height 360 --azimuth-min -180 --azimuth-max 180 -o " + scene);
+  ASSERT_EQ(rendered.exit_code, 0) << rendered.output;
+  const fs::path out = root_ / "turn_run";
+  const Result r = Hairrecon("run " + scene + "/video.mp4 --no-index --no-report -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json run = ReadJson(out / "run.json");
+  ASSERT_TRUE(run.contains("colmap_wide_retry")) << run.dump();
+  const json& w = run["colmap_wide_retry"];
+  std::printf("turn: registered %d -> %d of 40\n", w["registered_before"].get<int>(), w["registered_after"].get<int>());
+  EXPECT_TRUE(w["kept"].get<bool>()) << w.dump();
+  EXPECT_GE(run["registered"].get<int>(), 20);
+  EXPECT_EQ(run["colmap"]["folder"].get<std::string>(), "colmap_wide");
+  EXPECT_NE(run["warnings"].dump().find("wide-baseline features"), std::string::npos) << run["warnings"].dump();
+  const FrontEndAccuracy a = MeasureFrontEnd(scene, out);
+  std::printf("turn: cameras %.1f mm after a similarity; head frame %.2f deg, %.1f mm\n", a.aligned.position_mean_mm, a.frame_rotation_deg, a.frame_centre_mm);
+  EXPECT_LT(a.aligned.position_mean_mm, 20);
+  for (const char* name : {"cameras.json", "hull.ply", "hair_masks"}) EXPECT_TRUE(fs::exists(out / name)) << name;
 }
 
 TEST_F(FrontEnd, AHatOverTheHairIsFoundAndWhatItCoversCountsAsUnseenHair) {

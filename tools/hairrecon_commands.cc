@@ -254,6 +254,10 @@ int RunRun(int argc, char** argv) {
                  "Where the hull's silhouettes cover less of the person masks and the triangulated head lay off them, COLMAP's mapper runs again with a stricter filter and the better cameras are kept (0: never; 1: always)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  app.add_option("--wide-retry-below", options.wide_retry_below,
+                 "Where COLMAP registers fewer than this fraction of the frames, it runs again with wide-baseline features and the loop closed, and the cameras that register more are kept (0: never; 1: always)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--landmark-model", options.faces.landmark_model, "dlib's 68-point shape predictor")->capture_default_str();
   app.add_option("--mask-network", options.masks.network, "A person segmentation network (ONNX or Caffe) instead of the graph cut");
   app.add_option("--voxel", options.hull.voxel_size, "Visual hull voxel size, metres")->capture_default_str();

@@ -29,7 +29,22 @@ void ColmapOptions::Check() const {
   if (!(peak_threshold > 0 && peak_threshold < 0.1)) throw ValueError("colmap: the peak threshold must be in (0, 0.1)");
   if (!(focal_length == 0 || (focal_length > 0 && std::isfinite(focal_length)))) throw ValueError("colmap: the focal length must be positive pixels, or 0 to estimate it");
   if (init_min_inliers < 10 || !(init_min_tri_angle > 0 && init_min_tri_angle < 60)) throw ValueError("colmap: bad mapper initialisation thresholds");
+  if (abs_pose_min_inliers != 0 && (abs_pose_min_inliers < 6 || abs_pose_min_inliers > 1000))
+    throw ValueError("colmap: abs_pose_min_inliers must be 0 (COLMAP's own) or in [6, 1000]");
+  if (!(abs_pose_min_inlier_ratio == 0 || (abs_pose_min_inlier_ratio > 0 && abs_pose_min_inlier_ratio < 1)))
+    throw ValueError("colmap: abs_pose_min_inlier_ratio must be 0 (COLMAP's own) or in (0, 1)");
+  if (loop_overlap < 0 || loop_overlap > 100) throw ValueError("colmap: the loop overlap must be in [0, 100] frames");
   focal_refit.Check();
+}
+
+ColmapOptions WideBaselineColmapOptions(const ColmapOptions& base) {
+  ColmapOptions wide = base;
+  wide.wide_baseline_features = true;
+  wide.peak_threshold = std::min(base.peak_threshold, 0.002);
+  wide.abs_pose_min_inliers = 15;
+  wide.abs_pose_min_inlier_ratio = 0.15;
+  wide.loop_overlap = base.sequential_overlap;
+  return wide;
 }
 
 namespace {
@@ -194,7 +209,9 @@ ColmapResult MapMatches(const std::vector<std::string>& names, const fs::path& i
                                     (options.focal_length > 0 ? " --Mapper.ba_refine_focal_length 0" : "") +
                                     " --Mapper.init_min_num_inliers " + std::to_string(options.init_min_inliers) +
                                     " --Mapper.init_min_tri_angle " + std::to_string(options.init_min_tri_angle) +
-                                    (options.filter_max_reproj_error > 0 ? " --Mapper.filter_max_reproj_error " + std::to_string(options.filter_max_reproj_error) : ""),
+                                    (options.filter_max_reproj_error > 0 ? " --Mapper.filter_max_reproj_error " + std::to_string(options.filter_max_reproj_error) : "") +
+                                    (options.abs_pose_min_inliers > 0 ? " --Mapper.abs_pose_min_num_inliers " + std::to_string(options.abs_pose_min_inliers) : "") +
+                                    (options.abs_pose_min_inlier_ratio > 0 ? " --Mapper.abs_pose_min_inlier_ratio " + std::to_string(options.abs_pose_min_inlier_ratio) : ""),
                                 work / "mapping.log");
   // The largest model (the mapper numbers them 0, 1, ...).
   fs::path best;
@@ -262,6 +279,7 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
                         " --SiftExtraction.max_image_size " + std::to_string(options.max_image_size) +
                         " --SiftExtraction.peak_threshold " + std::to_string(options.peak_threshold);
   if (options.use_masks && !masks.empty()) extract += " --ImageReader.mask_path " + Quoted(mask_folder.string());
+  if (options.wide_baseline_features) extract += " --SiftExtraction.domain_size_pooling 1 --SiftExtraction.estimate_affine_shape 1";
   if (options.focal_length > 0) {
     // SIMPLE_PINHOLE's f, cx, cy with COLMAP's pixel-centre convention (the image centre).
     const cv::Mat first = cv::imread(images.front().string(), cv::IMREAD_UNCHANGED);
@@ -277,9 +295,13 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
     // COLMAP's own matcher is not reproducible (recon/feature_matching.h): the features it
     // extracted are matched exactly here, in the pairs its sequential matcher forms, and COLMAP
     // verifies them geometrically.
+    std::vector<std::pair<int, int>> pairs = SequentialPairs(int(names.size()), options.sequential_overlap);
+    for (const auto& pair : LoopClosingPairs(int(names.size()), options.loop_overlap)) pairs.push_back(pair);
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
     const std::vector<SiftFeatures> features = ReadColmapFeatures(work / "database.db", names);
     const fs::path match_list = work / "matches.txt";
-    WriteMatchList(names, features, SequentialPairs(int(names.size()), options.sequential_overlap), FeatureMatchOptions(), match_list);
+    WriteMatchList(names, features, pairs, FeatureMatchOptions(), match_list);
     Step(options.binary, "matches_importer", "--database_path " + database + " --match_list_path " + Quoted(match_list.string()) + " --match_type raw" + matching_options,
          work / "matching.log");
   } else {
@@ -287,6 +309,19 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
          "--database_path " + database + matching_options + " --SequentialMatching.overlap " + std::to_string(options.sequential_overlap) +
              " --SequentialMatching.loop_detection 0",
          work / "matching.log");
+    // The loop's pairs, which the sequential matcher does not form, matched here.
+    const std::vector<std::pair<int, int>> loop = LoopClosingPairs(int(names.size()), options.loop_overlap);
+    std::vector<std::pair<int, int>> new_pairs;
+    const std::vector<std::pair<int, int>> sequential = SequentialPairs(int(names.size()), options.sequential_overlap);
+    for (const auto& pair : loop) {
+      if (std::find(sequential.begin(), sequential.end(), pair) == sequential.end()) new_pairs.push_back(pair);
+    }
+    if (!new_pairs.empty()) {
+      const fs::path match_list = work / "loop_matches.txt";
+      WriteMatchList(names, ReadColmapFeatures(work / "database.db", names), new_pairs, FeatureMatchOptions(), match_list);
+      Step(options.binary, "matches_importer", "--database_path " + database + " --match_list_path " + Quoted(match_list.string()) + " --match_type raw" + matching_options,
+           work / "loop_matching.log");
+    }
   }
   result.seconds_matching = matching_start.Seconds();
   if (progress && !progress(2, 3)) throw IoError("colmap: stopped");

@@ -57,6 +57,18 @@ struct ColmapOptions {
   /// filter stops a chain of weakly textured frames from folding away (benchmarks/RESULTS.md,
   /// "Cameras that fold").
   double filter_max_reproj_error = 0;
+  /// Features that survive wider baselines: COLMAP's domain-size pooling (DSP-SIFT) and affine
+  /// shape estimation. About 1.6 times the extraction time; the run's retry for clips whose
+  /// frames lie far apart (HeadShapeOptions::wide_retry_below).
+  bool wide_baseline_features = false;
+  /// A new frame is registered with at least this many inlier points and this inlier ratio
+  /// (COLMAP's Mapper.abs_pose_min_num_inliers and abs_pose_min_inlier_ratio, 30 and 0.25);
+  /// 0: COLMAP's own.
+  int abs_pose_min_inliers = 0;
+  double abs_pose_min_inlier_ratio = 0;
+  /// Each of the first this many frames is matched with each of the last as well, so that a clip
+  /// that turns all the way round closes its loop (feature_matching.h, LoopClosingPairs); 0: not.
+  int loop_overlap = 0;
 
   void Check() const;
 };
@@ -71,6 +83,16 @@ struct ColmapResult {
   std::vector<std::array<double, 3>> points;  // The sparse points (model frame).
   FocalRefitReport focal_refit;  // What the refit did (not refitted where the focal length was given).
 };
+
+/// `base` made for frames far apart (the run's retry where too few frames were registered):
+/// wide-baseline features, a peak threshold of at most 0.002, new frames registered from 15
+/// inliers at a ratio of 0.15, and the loop closed over `sequential_overlap` frames. Two 40-frame
+/// clips that turn all the way round (9 degrees between frames) registered 16 and 15 of their
+/// frames with `base`, 40 and 30 with these. Wide-baseline features, the lower threshold or the
+/// looser registration alone registered 18 to 20 of the first; any two with the features, 40.
+/// The second's dark face side matches not even its neighbours: without the loop's pairs, 18
+/// (benchmarks/RESULTS.md, "Frames far apart").
+ColmapOptions WideBaselineColmapOptions(const ColmapOptions& base);
 
 /// Runs COLMAP in `work_folder` on `images` (paths) with `masks` (same count, or empty): feature
 /// extraction, sequential matching, mapping; the largest model's focal length refitted (the

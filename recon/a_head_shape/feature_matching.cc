@@ -161,6 +161,14 @@ std::vector<std::pair<int, int>> SequentialPairs(int count, int overlap) {
   return pairs;
 }
 
+std::vector<std::pair<int, int>> LoopClosingPairs(int count, int overlap) {
+  std::vector<std::pair<int, int>> pairs;
+  for (int i = 0; i < std::min(overlap, count); ++i) {
+    for (int j = std::max(count - overlap, i + overlap); j < count; ++j) pairs.emplace_back(i, j);
+  }
+  return pairs;
+}
+
 std::size_t WriteMatchList(const std::vector<std::string>& image_names, const std::vector<SiftFeatures>& features, const std::vector<std::pair<int, int>>& pairs,
                            const FeatureMatchOptions& options, const fs::path& match_list, const ProgressCallback& progress) {
   options.Check();

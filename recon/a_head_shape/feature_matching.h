@@ -52,6 +52,12 @@ std::vector<std::pair<int, int>> MatchSiftDescriptors(const cv::Mat& a, const cv
 /// with the next `overlap - 1` and, "quadratic overlap", with those 2^k after it for k < overlap.
 std::vector<std::pair<int, int>> SequentialPairs(int count, int overlap);
 
+/// The pairs that close a loop: each of the first `overlap` frames with each of the last
+/// `overlap`, at least `overlap` frames apart (a clip that turns all the way round comes back to
+/// where it began, and the sequential pairs do not reach that far). Pairs (i, j), i < j; some of
+/// them may be sequential pairs as well (the quadratic overlap's longest reach).
+std::vector<std::pair<int, int>> LoopClosingPairs(int count, int overlap);
+
 /// Matches every pair of `pairs` (in parallel, each pair's result in its own place) and writes
 /// them as COLMAP's raw match list (`matches_importer --match_type raw`): per pair a line with the
 /// two image names, one line per match, an empty line. Returns the number of matches written.

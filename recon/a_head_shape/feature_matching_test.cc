@@ -101,6 +101,20 @@ TEST(FeatureMatching, SequentialPairsAreThoseOfColmapsSequentialMatcher) {
   EXPECT_EQ(SequentialPairs(3, 2).size(), 3u);  // (0,1) (0,2) (1,2).
 }
 
+TEST(FeatureMatching, LoopClosingPairsJoinTheClipsEnds) {
+  // 40 frames of a whole turn, 6 at each end: every one of the first 6 with every one of the last 6.
+  const auto pairs = LoopClosingPairs(40, 6);
+  EXPECT_EQ(pairs.size(), 36u);
+  for (const auto& [i, j] : pairs) {
+    EXPECT_LT(i, 6);
+    EXPECT_GE(j, 34);
+  }
+  // Ends that near each other: only pairs at least `overlap` apart (the sequential ones are closer).
+  EXPECT_EQ(LoopClosingPairs(8, 6), (std::vector<std::pair<int, int>>{{0, 6}, {0, 7}, {1, 7}}));
+  EXPECT_TRUE(LoopClosingPairs(40, 0).empty());
+  EXPECT_TRUE(LoopClosingPairs(3, 6).empty());
+}
+
 class ColmapDatabase : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
@@ -41,6 +42,7 @@ void HeadShapeOptions::Check() const {
   if (!(min_registered_fraction >= 0 && min_registered_fraction <= 1)) throw ValueError("run: min_registered_fraction must be in [0, 1]");
   if (!(min_coverage >= 0 && warn_coverage >= min_coverage && warn_coverage <= 360)) throw ValueError("run: bad coverage limits");
   if (!(min_hull_coverage >= 0 && min_hull_coverage <= 1)) throw ValueError("run: min_hull_coverage must be in [0, 1]");
+  if (!(wide_retry_below >= 0 && wide_retry_below <= 1)) throw ValueError("run: wide_retry_below must be in [0, 1]");
   if (!(retry_filter_max_reproj_error >= 0.5 && retry_filter_max_reproj_error <= 20)) throw ValueError("run: retry_filter_max_reproj_error must be in [0.5, 20] pixels");
   if (!(retry_min_gain >= 0 && retry_min_gain <= 1)) throw ValueError("run: retry_min_gain must be in [0, 1]");
 }
@@ -133,6 +135,11 @@ json OptionsJson(const HeadShapeOptions& o) {
   if (o.min_hull_coverage != HeadShapeOptions().min_hull_coverage) j["min_hull_coverage"] = o.min_hull_coverage;
   if (o.colmap.filter_max_reproj_error > 0) j["colmap"]["filter_max_reproj_error"] = o.colmap.filter_max_reproj_error;
   j["colmap_retry"] = {{"filter_max_reproj_error", o.retry_filter_max_reproj_error}};
+  if (o.wide_retry_below != HeadShapeOptions().wide_retry_below) j["wide_retry_below"] = o.wide_retry_below;
+  const ColmapOptions wide = WideBaselineColmapOptions(o.colmap);
+  j["colmap_wide"] = {{"wide_baseline_features", wide.wide_baseline_features}, {"peak_threshold", wide.peak_threshold},
+                      {"abs_pose_min_inliers", wide.abs_pose_min_inliers}, {"abs_pose_min_inlier_ratio", wide.abs_pose_min_inlier_ratio},
+                      {"loop_overlap", wide.loop_overlap}};
   if (o.alignment.source) j["alignment"]["source"] = HeadFrameSourceName(*o.alignment.source);
   if (!o.alignment.replace_loose_fit) j["alignment"]["replace_loose_fit"] = false;
   return j;
@@ -302,36 +309,28 @@ class HeadShapeStages {
   }
 
   // 3. Camera poses by COLMAP from features on the head (colmap_sfm.h, feature_matching.h).
-  Stage CamerasByColmap() {
-    const fs::path colmap = output_ / "colmap";
-    return {"cameras", {parameters_["colmap"], parameters_["feature_margin"]}, {"colmap", "feature_masks"},
-            [this, colmap] {
-              std::vector<fs::path> image_files;
-              for (const FrameRecord* f : kept_) image_files.push_back(output_ / "frames" / f->file);
-              const std::vector<fs::path> mask_files = WriteFeatureMasks(r_, options_.feature_margin, output_ / "feature_masks");
-              r_.sfm = RunColmap(image_files, mask_files, options_.colmap, colmap, progress_);
-              WriteJsonFile(colmap / "timings.json",
-                            json{{"features", r_.sfm.seconds_features}, {"matching", r_.sfm.seconds_matching}, {"mapping", r_.sfm.seconds_mapping}, {"version", r_.sfm.version}}, 1);
-            },
-            [this, colmap] {
-              std::vector<std::string> names;
-              for (const FrameRecord* f : kept_) names.push_back(f->file);
-              r_.sfm = ReadColmapTextModel(colmap / "model", names);
-              const json timings = ReadJsonFile(colmap / "timings.json");
-              r_.sfm.seconds_features = timings.value("features", 0.0), r_.sfm.seconds_matching = timings.value("matching", 0.0);
-              r_.sfm.seconds_mapping = timings.value("mapping", 0.0), r_.sfm.version = timings.value("version", std::string());
-            }};
+  Stage CamerasByColmap() { return ColmapStage("cameras", "colmap", options_.colmap, {parameters_["colmap"], parameters_["feature_margin"]}, true); }
+
+  // 3a. COLMAP again from the features on, with features that survive wider baselines and the
+  // loop closed: where too few frames were registered (HeadShapeOptions::wide_retry_below).
+  Stage CamerasWideBaseline() {
+    return ColmapStage("cameras, wide-baseline features", "colmap_wide", WideBaselineColmapOptions(options_.colmap),
+                       {parameters_["colmap"], parameters_["feature_margin"], parameters_["colmap_wide"]}, false);
   }
+  // Where the cameras in use came from (colmap/ or colmap_wide/): the stricter mapping reads its matches.
+  void UseColmapFolder(const std::string& folder) { colmap_folder_ = folder; }
 
   // 3b. The mapper again on the same matches with a stricter filter (colmap_sfm.h): where the
   // first cameras do not explain the person's outline (HeadShapeOptions::min_hull_coverage).
   Stage CamerasRemapped() {
     const fs::path colmap = output_ / "colmap_strict";
-    return {"cameras, stricter", {parameters_["colmap"], parameters_["feature_margin"], parameters_["colmap_retry"]}, {"colmap_strict"},
+    json key = {parameters_["colmap"], parameters_["feature_margin"], parameters_["colmap_retry"]};
+    if (colmap_folder_ != "colmap") key.push_back(parameters_["colmap_wide"]);  // Mapped from the wide-baseline matches.
+    return {"cameras, stricter", key, {"colmap_strict"},
             [this, colmap] {
               ColmapOptions strict = options_.colmap;
               strict.filter_max_reproj_error = options_.retry_filter_max_reproj_error;
-              r_.sfm = RemapColmap(KeptNames(), output_ / "colmap", strict, colmap);
+              r_.sfm = RemapColmap(KeptNames(), output_ / colmap_folder_, strict, colmap);
               WriteJsonFile(colmap / "timings.json", json{{"mapping", r_.sfm.seconds_mapping}, {"version", r_.sfm.version}}, 1);
             },
             [this, colmap] {
@@ -406,6 +405,34 @@ class HeadShapeStages {
   }
 
  private:
+  // COLMAP from the frames in `folder` with `colmap`; the feature masks written where
+  // `write_feature_masks`, else those of the first run read.
+  Stage ColmapStage(const std::string& name, const std::string& folder, const ColmapOptions& colmap, const json& key, bool write_feature_masks) {
+    const fs::path work = output_ / folder;
+    std::vector<std::string> outputs = {folder};
+    if (write_feature_masks) outputs.push_back("feature_masks");
+    return {name, key, outputs,
+            [this, work, colmap, write_feature_masks] {
+              std::vector<fs::path> image_files;
+              for (const FrameRecord* f : kept_) image_files.push_back(output_ / "frames" / f->file);
+              std::vector<fs::path> mask_files;
+              if (write_feature_masks) {
+                mask_files = WriteFeatureMasks(r_, options_.feature_margin, output_ / "feature_masks");
+              } else {
+                for (std::size_t i = 0; i < kept_.size(); ++i) mask_files.push_back(output_ / "feature_masks" / NumberedName("mask", i));
+              }
+              r_.sfm = RunColmap(image_files, mask_files, colmap, work, progress_);
+              WriteJsonFile(work / "timings.json",
+                            json{{"features", r_.sfm.seconds_features}, {"matching", r_.sfm.seconds_matching}, {"mapping", r_.sfm.seconds_mapping}, {"version", r_.sfm.version}}, 1);
+            },
+            [this, work] {
+              r_.sfm = ReadColmapTextModel(work / "model", KeptNames());
+              const json timings = ReadJsonFile(work / "timings.json");
+              r_.sfm.seconds_features = timings.value("features", 0.0), r_.sfm.seconds_matching = timings.value("matching", 0.0);
+              r_.sfm.seconds_mapping = timings.value("mapping", 0.0), r_.sfm.version = timings.value("version", std::string());
+            }};
+  }
+
   void ReadKeptFrames() {
     kept_ = r_.frame_table.Kept();
     for (const FrameRecord* f : kept_) r_.images.push_back(ReadImage(output_ / "frames" / f->file, cv::IMREAD_COLOR));
@@ -423,6 +450,7 @@ class HeadShapeStages {
   const ProgressCallback progress_;
   HeadShapeResult& r_;
   std::vector<const FrameRecord*> kept_;
+  std::string colmap_folder_ = "colmap";
 };
 
 }  // namespace
@@ -481,10 +509,48 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
       if (r.coverage_degrees < options.warn_coverage) runner.Warn(span_of() + ", less than 90: the unseen sides and back come from the database");
     };
 
-    runner.Run(stages.CamerasByColmap());
-    report_cameras("colmap");
+    // A first mapping that made no model is retried too; if the retry makes none either, its error stands.
+    std::exception_ptr first_failure;
+    try {
+      runner.Run(stages.CamerasByColmap());
+      report_cameras("colmap");
+    } catch (const std::runtime_error&) {
+      if (options.wide_retry_below <= 0) throw;
+      first_failure = std::current_exception();
+    }
+    // Frames too far apart for neighbours alone to chain them: COLMAP again from the features on.
+    const int first_registered = first_failure ? 0 : int(r.sfm.rig.frames.size());
+    std::string colmap_folder = "colmap";
+    if (first_failure || (options.wide_retry_below > 0 && (first_registered < options.wide_retry_below * double(kept) || options.wide_retry_below >= 1))) {
+      const ColmapResult first = r.sfm;
+      std::string outcome;
+      try {
+        runner.Run(stages.CamerasWideBaseline());
+      } catch (const std::runtime_error& e) {  // No model, a failed step: the first cameras stand.
+        if (first_failure) std::rethrow_exception(first_failure);
+        outcome = e.what();
+        r.sfm = first;
+      }
+      const int retried = outcome.empty() ? int(r.sfm.rig.frames.size()) : -1;
+      const bool better = retried > first_registered;
+      std::string warning = first_failure ? "COLMAP made no model of the " + std::to_string(kept) + " frames"
+                                          : "COLMAP registered " + std::to_string(first_registered) + " of " + std::to_string(kept) + " frames";
+      warning += "; again with wide-baseline features and the loop closed: ";
+      warning += retried >= 0 ? std::to_string(retried) + " registered, " + (better ? "these cameras kept" : "the first cameras kept")
+                              : "nothing (" + outcome + "), the first cameras kept";
+      runner.Warn(warning);
+      run["colmap_wide_retry"] = {{"registered_before", first_registered}, {"registered_after", retried}, {"kept", better}};
+      if (first_failure) run["colmap_wide_retry"]["first_mapping_failed"] = true;
+      if (better) {
+        colmap_folder = "colmap_wide";
+        stages.UseColmapFolder(colmap_folder);
+        report_cameras(colmap_folder);
+      } else {
+        r.sfm = first;
+      }
+    }
     if (const auto few = too_few_registered()) {
-      throw ValueError("run: " + *few + "; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / "colmap" / "mapping.log").string() + ")");
+      throw ValueError("run: " + *few + "; the person needs texture and the video a slow, steady turn (see " + (runner.folder() / colmap_folder / "mapping.log").string() + ")");
     }
     runner.Run(stages.HeadFrame());
     if (r.coverage_degrees < options.min_coverage) {

@@ -64,6 +64,13 @@ struct HeadShapeOptions {
   /// paper needs 90 degrees; below it the database fills in what is unseen).
   double min_coverage = 15;
   double warn_coverage = 90;
+  /// Where COLMAP registered fewer than this fraction of the kept frames, it runs again from the
+  /// features on with WideBaselineColmapOptions (frames far apart: a 40-frame clip that turns all
+  /// the way round has 9 degrees between frames, and only neighbours matched), and those cameras
+  /// are kept, with a warning, where they register more frames. The check for too few
+  /// registrations (`min_registered_fraction`) comes after it. 0: no retry; 1: a retry always.
+  /// The benchmark's and the other sets' 80-frame clips register 0.86 to 1 of their frames.
+  double wide_retry_below = 0.75;
   /// Where the hull's silhouettes cover less than this of the person masks (HullSilhouetteCoverage)
   /// and the head frame's own check against them failed too (the triangulated landmarks put the
   /// cranium off the person masks, HeadAlignmentOptions::min_cranium_on_person), the cameras do

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <numbers>
 #include <thread>
 
@@ -23,6 +24,7 @@
 #include "recon/a_head_shape/depth_maps.h"
 #include "recon/a_head_shape/face_landmarks.h"
 #include "recon/a_head_shape/head_alignment.h"
+#include "recon/a_head_shape/head_shape.h"
 #include "recon/a_head_shape/person_mask.h"
 #include "recon/a_head_shape/segmentation_network.h"
 #include "recon/a_head_shape/video_frames.h"
@@ -239,6 +241,34 @@ TEST(Colmap, ReadsATextModelAndNamesTheLineOfAnError) {
   EXPECT_THROW(ReadColmapTextModel(dir, {"frame-00000.png"}), FormatError);
   EXPECT_THROW(RunColmap({dir / "x.png"}, {}, [] { ColmapOptions o; o.binary = "/nonexistent/colmap"; return o; }(), dir / "work"), IoError);
   fs::remove_all(dir);
+}
+
+TEST(Colmap, TheWideBaselineRetryChangesOnlyWhatFramesFarApartNeed) {
+  ColmapOptions base;
+  base.max_features = 3000;
+  const ColmapOptions wide = WideBaselineColmapOptions(base);
+  EXPECT_NO_THROW(wide.Check());
+  EXPECT_TRUE(wide.wide_baseline_features);
+  EXPECT_LE(wide.peak_threshold, 0.002);
+  EXPECT_GT(wide.abs_pose_min_inliers, 0);
+  EXPECT_LT(wide.abs_pose_min_inliers, 30);  // Below COLMAP's own 30.
+  EXPECT_EQ(wide.loop_overlap, base.sequential_overlap);
+  EXPECT_EQ(wide.max_features, 3000);
+  EXPECT_EQ(wide.reproducible, base.reproducible);
+  // The defaults leave COLMAP's own settings and pair no loop.
+  EXPECT_FALSE(base.wide_baseline_features);
+  EXPECT_EQ(base.abs_pose_min_inliers, 0);
+  EXPECT_EQ(base.loop_overlap, 0);
+  for (auto spoil : std::vector<std::function<void(ColmapOptions&)>>{[](ColmapOptions& o) { o.abs_pose_min_inliers = 3; },
+                                                                      [](ColmapOptions& o) { o.abs_pose_min_inlier_ratio = 1.2; },
+                                                                      [](ColmapOptions& o) { o.loop_overlap = -1; }}) {
+    ColmapOptions bad;
+    spoil(bad);
+    EXPECT_THROW(bad.Check(), ValueError);
+  }
+  HeadShapeOptions run;
+  run.wide_retry_below = 1.5;
+  EXPECT_THROW(run.Check(), ValueError);
 }
 
 TEST(Colmap, MutatedModelsGiveFormatErrorsNotCrashes) {
