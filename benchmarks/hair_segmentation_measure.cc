@@ -3,7 +3,8 @@
 // hand-labelled masks; or one split folder (images/ and masks/, e.g. the validation splits of
 // hair_seg_train) with --split; and the time per 640 x 480 frame with --timing.
 //   hair_segmentation_measure [DATA_DIR] [--split DIR [--every N]] [--graph-cut] [--network M]
-//                             [--head-crop R] [--no-mirror] [--no-refine] [--pictures OUT] [--timing]
+//                             [--head-crop R] [--input PX] [--also-input PX ...] [--no-mirror] [--no-refine]
+//                             [--pictures OUT] [--timing]
 //                             [--scene SCENE ... [--every N]]
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -100,6 +101,7 @@ int main(int argc, char** argv) {
     else if (a == "--graph-cut") options.network.clear();
     else if (a == "--head-crop" && i + 1 < argc) options.head_crop = std::atof(argv[++i]);
     else if (a == "--input" && i + 1 < argc) options.network_input = std::atoi(argv[++i]);
+    else if (a == "--also-input" && i + 1 < argc) options.extra_inputs.push_back(std::atoi(argv[++i]));
     else if (a == "--no-mirror") options.mirror_average = false;
     else if (a == "--no-refine") options.refine_by_cut = false;
     else if (a == "--timing") timing = true;

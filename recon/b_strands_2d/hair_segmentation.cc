@@ -19,6 +19,9 @@ void HairSegmentationOptions::Check() const {
   if (!(face_shrink >= 0 && face_shrink < 0.9)) throw ValueError("hair masks: the face shrink must be in [0, 0.9)");
   if (!(edge_softness >= 0 && edge_softness < 50)) throw ValueError("hair masks: the edge softness must be in [0, 50) pixels");
   if (network_input < 16 || network_input > 4096) throw ValueError("hair masks: the network input must be in [16, 4096] pixels");
+  for (int input : extra_inputs) {
+    if (input < 16 || input > 4096) throw ValueError("hair masks: every extra network input must be in [16, 4096] pixels");
+  }
   if (!(head_crop >= 0 && head_crop <= 20)) throw ValueError("hair masks: the head crop must be in [0, 20] head radii (0: the whole image)");
   if (!(std::abs(head_crop_below) <= 10)) throw ValueError("hair masks: the head crop's shift must be in [-10, 10] head radii");
   if (!(crop_at_most > 0 && crop_at_most <= 10)) throw ValueError("hair masks: crop_at_most must be in (0, 10]");
@@ -360,8 +363,15 @@ cv::Mat SegmentHair(const cv::Mat& image, const HairCues& cues, const HairSegmen
     static thread_local cv::dnn::Net net;
     if (loaded != options.network) net = ReadSegmentationNetwork(options.network), loaded = options.network;
     const cv::Rect2d crop = HeadCrop(image.size(), cues, options);
-    const cv::Mat p = crop.empty() ? NetworkClassProbabilityMirrored(net, image, options.network_input, options.hair_class, options.network, options.mirror_average)
-                                    : NetworkClassProbabilityOnCrop(net, image, crop, options.network_input, options.hair_class, options.network, options.mirror_average);
+    const auto at_input = [&](int input) {
+      return crop.empty() ? NetworkClassProbabilityMirrored(net, image, input, options.hair_class, options.network, options.mirror_average)
+                          : NetworkClassProbabilityOnCrop(net, image, crop, input, options.hair_class, options.network, options.mirror_average);
+    };
+    cv::Mat p = at_input(options.network_input);
+    if (!options.extra_inputs.empty()) {
+      for (int input : options.extra_inputs) p += at_input(input);
+      p /= double(1 + options.extra_inputs.size());
+    }
     cv::Mat hair = options.refine_by_cut ? RefineByCut(image, p, options) : p;
     if (!cues.person.empty() && cues.person_is_sure && options.person_margin >= 0) CutToPerson(image, cues.person, options, hair);
     return hair;

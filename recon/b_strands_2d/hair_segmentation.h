@@ -60,6 +60,9 @@ struct HairSegmentationOptions {
   /// The network also sees the image mirrored and the two probabilities are averaged (its
   /// training mirrored photos as well).
   bool mirror_average = true;
+  /// The network also sees the image (or crop) at these input sizes, and the probabilities of
+  /// every size are averaged (test-time scales); empty: `network_input` alone.
+  std::vector<int> extra_inputs;
   /// GrabCut, seeded by the network's probability (sure where it is sure, probable elsewhere),
   /// redraws the edge at work_width: on the validation photos 0.872 -> 0.892 (Figaro-1k) and
   /// 0.824 -> 0.821 (CelebAMask-HQ), on the renderer's benchmark frames 0.707 -> 0.761, for

@@ -302,7 +302,9 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
   std::filesystem::remove_all(root);
   testing::RenderTestScene(testing::TestSceneOptions(), root);  // A bob, 5 views from -120 to 120 degrees.
   const CameraRig rig = ReadCamerasJson(root / "cameras.json");
-  double iou = 0;
+  double iou = 0, iou_two_scales = 0;
+  HairSegmentationOptions two_scales;
+  two_scales.extra_inputs = {160};
   for (std::size_t f = 0; f < rig.frames.size(); ++f) {
     const cv::Mat image = cv::imread((root / rig.frames[f].file).string(), cv::IMREAD_COLOR);
     const cv::Mat truth = cv::imread((root / "truth" / NumberedPngName("hair", long(f))).string(), cv::IMREAD_GRAYSCALE);
@@ -313,9 +315,16 @@ TEST(HairNetwork, FindsTheHairOfADrawnHead) {
     const double frame_iou = ScoreHairMask(SegmentHair(image, cues, HairSegmentationOptions()), truth).iou;
     std::printf("view %zu: hair IoU %.3f\n", f, frame_iou);
     iou += frame_iou / double(rig.frames.size());
+    // Test-time scales: the 160-pixel input's probability averaged in.
+    iou_two_scales += ScoreHairMask(SegmentHair(image, cues, two_scales), truth).iou / double(rig.frames.size());
   }
   std::filesystem::remove_all(root);
   EXPECT_GT(iou, 0.65);  // Measured 0.808 (views 0.56 to 0.94; the frontal view is the worst).
+  std::printf("with a 160-pixel input averaged in: %.3f\n", iou_two_scales);
+  EXPECT_GT(iou_two_scales, 0.65);
+  EXPECT_NE(iou_two_scales, iou);
+  two_scales.extra_inputs = {8};
+  EXPECT_THROW(two_scales.Check(), ValueError);
 }
 
 // One view of a rendered test scene: the frame, its true hair and person masks, and the cranium
