@@ -28,6 +28,13 @@ class IoError : public std::runtime_error {
   explicit IoError(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// Work stopped because its progress callback asked it to (ProgressCallback returned false).
+/// An IoError to the CLI's exit codes; callers that retry on failure must let it through.
+class StoppedError : public IoError {
+ public:
+  explicit StoppedError(const std::string& message) : IoError(message) {}
+};
+
 /// Untrusted input does not follow its format. The message names the file, the byte offset (or
 /// line) and what was expected, e.g.
 /// "strands.hair: byte 412: strand 37 has 0 segments; at least 1 is expected".

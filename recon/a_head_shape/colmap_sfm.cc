@@ -288,7 +288,7 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
   }
   extract += seed;
   result.seconds_features = Step(options.binary, "feature_extractor", extract, work / "features.log");
-  if (progress && !progress(1, 3)) throw IoError("colmap: stopped");
+  if (progress && !progress(1, 3)) throw StoppedError("colmap: stopped");
   const std::string matching_options = " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + threads + seed;
   const Stopwatch matching_start;
   if (options.reproducible) {
@@ -324,7 +324,7 @@ ColmapResult RunColmap(const std::vector<fs::path>& images, const std::vector<fs
     }
   }
   result.seconds_matching = matching_start.Seconds();
-  if (progress && !progress(2, 3)) throw IoError("colmap: stopped");
+  if (progress && !progress(2, 3)) throw StoppedError("colmap: stopped");
   ColmapResult model = MapMatches(names, image_folder, options, work);
   if (progress) progress(3, 3);
   model.seconds_features = result.seconds_features, model.seconds_matching = result.seconds_matching;

@@ -284,28 +284,35 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   double angle_axis[3], translation[3] = {translation0[0], translation0[1], translation0[2]}, log_scale = std::log(scale0);
   const Eigen::AngleAxisd aa(rotation0);
   for (int i = 0; i < 3; ++i) angle_axis[i] = aa.angle() * aa.axis()[i];
-  ceres::Problem problem;
+  // One pose fitted to the views' landmarks at once; false where Ceres finds none.
   std::size_t observations = 0;
-  for (const View& v : views) {
-    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
-    for (std::size_t i = 0; i < object.size(); ++i) {
-      const Vec3 head{object[i].x, object[i].y, object[i].z};
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LandmarkReprojection, 2, 3, 3, 1>(new LandmarkReprojection(rig.frames[v.camera], k, head, v.image[i])),
-                               new ceres::HuberLoss(3.0), angle_axis, translation, &log_scale);
-      ++observations;
+  const auto fit = [&](const std::vector<View>& fitted) {
+    ceres::Problem problem;
+    observations = 0;
+    for (const View& v : fitted) {
+      const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
+      for (std::size_t i = 0; i < object.size(); ++i) {
+        const Vec3 head{object[i].x, object[i].y, object[i].z};
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<LandmarkReprojection, 2, 3, 3, 1>(new LandmarkReprojection(rig.frames[v.camera], k, head, v.image[i])),
+            new ceres::HuberLoss(3.0), angle_axis, translation, &log_scale);
+        ++observations;
+      }
     }
-  }
-  if (has_prior) {
-    // As sure as every observation put together being off by a pixel at a 10% scale error.
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LogScalePrior, 1, 1>(new LogScalePrior{std::log(prior_scale), std::sqrt(double(observations)) / 0.1}),
-                             nullptr, &log_scale);
-  }
-  ceres::Solver::Options solver;
-  solver.max_num_iterations = 100;
-  solver.num_threads = 1;  // Reproducible.
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
-  if (!summary.IsSolutionUsable()) return std::nullopt;
+    if (has_prior) {
+      // As sure as every observation put together being off by a pixel at a 10% scale error.
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<LogScalePrior, 1, 1>(new LogScalePrior{std::log(prior_scale), std::sqrt(double(observations)) / 0.1}), nullptr,
+          &log_scale);
+    }
+    ceres::Solver::Options solver;
+    solver.max_num_iterations = 100;
+    solver.num_threads = 1;  // Reproducible.
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    return summary.IsSolutionUsable();
+  };
+  if (!fit(views)) return std::nullopt;
   double sum = 0;
   for (const View& v : views) {
     const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[v.camera]);
@@ -639,6 +646,7 @@ void HeadAlignmentOptions::Check() const {
   if (min_landmarks < 3) throw ValueError("head frame: at least 3 landmarks are needed");
   if (!(far_side_yaw >= 0 && far_side_yaw < 90)) throw ValueError("head frame: far_side_yaw must be in [0, 90) degrees");
   if (!(max_landmark_yaw > 0 && max_landmark_yaw <= 90)) throw ValueError("head frame: max_landmark_yaw must be in (0, 90] degrees");
+  if (!(isolated_face_gap >= 0 && isolated_face_gap < 180)) throw ValueError("head frame: isolated_face_gap must be in [0, 180) degrees");
   if (!(warn_landmark_rms > 0)) throw ValueError("head frame: warn_landmark_rms must be positive");
   if (min_triangulation_frames < 1) throw ValueError("head frame: min_triangulation_frames must be at least 1");
   if (!(max_aim_offset > 0)) throw ValueError("head frame: max_aim_offset must be positive (metres)");
@@ -746,6 +754,60 @@ Similarity FitSimilarity(const std::vector<std::array<double, 3>>& from, const s
 
 double HeadAzimuth(const std::array<double, 3>& p) { return std::atan2(p[0] - kHeadCentre[0], p[2] - kHeadCentre[2]); }
 
+std::vector<std::optional<FaceDetection>> DropIsolatedFaces(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, double gap_degrees,
+                                                            int* dropped) {
+  if (dropped) *dropped = 0;
+  if (faces.size() != rig.frames.size()) throw ValueError("isolated faces: one face entry per registered camera is needed");
+  std::vector<std::optional<FaceDetection>> kept = faces;
+  const std::optional<Eigen::Vector3d> aim = AimPoint(rig);
+  if (!(gap_degrees > 0) || !aim) return kept;
+  Eigen::Vector3d up;
+  if (const std::optional<Eigen::Vector3d> normal = NormalToCameraAxes(rig, Eigen::Matrix3d::Identity())) {
+    up = *normal;
+  } else {
+    up = Eigen::Vector3d::Zero();
+    for (const CameraFrame& f : rig.frames) up -= RotationOf(f).row(1).transpose();
+    if (!(up.norm() > 0)) return kept;
+    up.normalize();
+  }
+  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  std::vector<std::pair<double, std::size_t>> around;  // Azimuth (degrees), view.
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!faces[f]) continue;
+    const Eigen::Vector3d d = ToEigen(CameraCentre(rig.frames[f])) - *aim;
+    around.emplace_back(std::atan2(d.dot(e2), d.dot(e1)) * 180 / std::numbers::pi, f);
+  }
+  if (around.size() < 2) return kept;
+  std::sort(around.begin(), around.end());
+  // Groups along the circle: start after the widest gap (the one across +-180 included).
+  const std::size_t n = around.size();
+  std::size_t start = 0;
+  double widest = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double next = i + 1 < n ? around[i + 1].first : around[0].first + 360;
+    if (next - around[i].first > widest) widest = next - around[i].first, start = (i + 1) % n;
+  }
+  if (widest <= gap_degrees) return kept;
+  std::vector<std::vector<std::size_t>> groups(1);
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t i = (start + j) % n;
+    if (j > 0) {
+      const std::size_t previous = (start + j - 1) % n;
+      const double step = std::remainder(around[i].first - around[previous].first, 360.0);
+      if (std::abs(step) > gap_degrees) groups.emplace_back();
+    }
+    groups.back().push_back(around[i].second);
+  }
+  if (groups.size() < 2) return kept;
+  std::sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  if (groups[0].size() == groups[1].size()) return kept;  // No arc stands out.
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    for (std::size_t f : groups[g]) kept[f].reset();
+    if (dropped) *dropped += int(groups[g].size());
+  }
+  return kept;
+}
+
 FaceDirection FaceDirectionFromSkin(const CameraRig& cameras, const std::vector<cv::Mat>& masks, const std::vector<cv::Mat>& images,
                                     const std::vector<cv::Mat>& hair) {
   const std::size_t n = cameras.frames.size();
@@ -775,10 +837,12 @@ double ViewConfidence(const std::array<double, 4>& ranges, double gamma) {
   return std::exp(-nearest * nearest / (2 * sigma * sigma));
 }
 
-HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Landmark>& generic,
+HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& detected, const std::vector<Landmark>& generic,
                           const HeadAlignmentOptions& options, const HeadFrameEvidence& evidence) {
   options.Check();
-  if (faces.size() != rig.frames.size()) throw ValueError("head frame: one face entry per registered camera is needed");
+  if (detected.size() != rig.frames.size()) throw ValueError("head frame: one face entry per registered camera is needed");
+  int isolated = 0;
+  const std::vector<std::optional<FaceDetection>> faces = DropIsolatedFaces(rig, detected, options.isolated_face_gap, &isolated);
   std::vector<Eigen::Matrix<double, 3, 4>> projections;
   std::vector<Vec3> centres;
   for (std::size_t f = 0; f < rig.frames.size(); ++f) {
@@ -1058,6 +1122,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
   }
   const double half_pi = std::numbers::pi / 2;
   out.confident_ranges = {out.azimuth_min - half_pi, out.azimuth_max - half_pi, out.azimuth_min + half_pi, out.azimuth_max + half_pi};
+  out.isolated_faces_dropped = isolated;
   return out;
 }
 

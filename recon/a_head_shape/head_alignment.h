@@ -54,6 +54,11 @@ struct HeadAlignmentOptions {
   /// degrees and 0.13 to 0.35 beyond (benchmarks/RESULTS.md, "From which yaw dlib's landmarks can
   /// be trusted"). 90: every frame counts.
   double max_landmark_yaw = 45;
+  /// Faces in views this many degrees of camera azimuth round from every other view with a face,
+  /// in a smaller group, are left out before any fit (DropIsolatedFaces; 0: none): dlib's frontal
+  /// model placed on a near profile, 35 degrees beyond the other detections on the wear set's
+  /// bob, lay 0.55 face-box widths off and put the few-frames fit 64 mm from the cameras' aim.
+  double isolated_face_gap = 20;
   /// A warning when the triangulated landmarks fit the generic head worse than this, metres RMS:
   /// 7 to 14 mm on the 12 benchmark scenes; 16.7 mm where dlib's landmarks, misled by a bob and
   /// glasses, put the head frame 35 degrees off (the `wear` scenes; benchmarks/RESULTS.md, "Hats
@@ -157,6 +162,7 @@ struct HeadAlignment {
   /// from skin.
   bool face_direction_from_landmarks = false;
   double reprojection_rms = 0;          // kReprojected: the generic head's landmarks against the detections, pixels.
+  int isolated_faces_dropped = 0;       // Faces left out as isolated views (isolated_face_gap).
   Similarity model_to_head;             // Structure-from-motion frame to head frame.
   CameraRig cameras;                    // In the head frame.
   std::vector<int> landmark_ids;        // dlib numbers of the landmarks used.
@@ -191,6 +197,16 @@ double ViewConfidence(const std::array<double, 4>& confident_ranges, double gamm
 
 /// Azimuth about the head centre, radians: 0 in front (+z), positive towards +x.
 double HeadAzimuth(const std::array<double, 3>& p);
+
+/// The faces of `faces` (one entry per camera of `rig`) with those of isolated views left out:
+/// the registered views with a face, ordered by their azimuth about where the cameras aim (about
+/// the normal to the cameras' x axes, or their mean up), split where consecutive ones lie more
+/// than `gap_degrees` apart; only the group with the most faces is kept (all where two tie).
+/// A frontal detector finds a face over one arc of views about the front, so a few views far
+/// round from that arc hold something else (HeadAlignmentOptions::isolated_face_gap).
+/// `dropped`: how many were left out. Nothing is left out when the cameras' aim is undefined.
+std::vector<std::optional<FaceDetection>> DropIsolatedFaces(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, double gap_degrees,
+                                                            int* dropped = nullptr);
 
 /// Where the face points when no face was found, from where skin is seen about the head centre
 /// (the no-face head frame's rule), in the head frame of `cameras`: `azimuth` as HeadAzimuth

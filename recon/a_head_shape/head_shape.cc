@@ -122,7 +122,7 @@ json OptionsJson(const HeadShapeOptions& o) {
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"min_triangulation_frames", o.alignment.min_triangulation_frames}, {"far_side_yaw", o.alignment.far_side_yaw}, {"max_landmark_yaw", o.alignment.max_landmark_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
-                         {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"max_aim_offset", o.alignment.max_aim_offset},
+                         {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"isolated_face_gap", o.alignment.isolated_face_gap}, {"max_aim_offset", o.alignment.max_aim_offset},
                          {"silhouette_head_top", o.alignment.silhouette_head_top}, {"min_cranium_on_person", o.alignment.min_cranium_on_person}}},
           {"tracking", {{"trusted_yaw", o.tracking.trusted_yaw}, {"min_facing", o.tracking.min_facing}, {"max_yaw", o.tracking.max_yaw}}},
           {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
@@ -366,7 +366,9 @@ class HeadShapeStages {
               }
               r_.coverage_degrees = (r_.alignment.azimuth_max - r_.alignment.azimuth_min) * 180 / std::numbers::pi;
               // The face in every registered frame, by the head frame (face_tracking.h).
-              r_.tracked_faces = TrackFaces(r_.alignment.cameras, camera_faces, HeadShape(), options_.tracking);
+              // The isolated detections that the head frame left out are not trusted here either.
+              r_.tracked_faces = TrackFaces(r_.alignment.cameras, DropIsolatedFaces(r_.sfm.rig, camera_faces, options_.alignment.isolated_face_gap),
+                                            HeadShape(), options_.tracking);
             },
             kAlwaysCompute};
   }
@@ -514,6 +516,8 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     try {
       runner.Run(stages.CamerasByColmap());
       report_cameras("colmap");
+    } catch (const StoppedError&) {
+      throw;  // Asked to stop: no retry.
     } catch (const std::runtime_error&) {
       if (options.wide_retry_below <= 0) throw;
       first_failure = std::current_exception();
@@ -526,10 +530,11 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
       std::string outcome;
       try {
         runner.Run(stages.CamerasWideBaseline());
+      } catch (const StoppedError&) {
+        throw;
       } catch (const std::runtime_error& e) {  // No model, a failed step: the first cameras stand.
         if (first_failure) std::rethrow_exception(first_failure);
-        outcome = e.what();
-        r.sfm = first;
+        outcome = e.what();  // The first cameras are put back below.
       }
       const int retried = outcome.empty() ? int(r.sfm.rig.frames.size()) : -1;
       const bool better = retried > first_registered;
@@ -620,6 +625,8 @@ HeadShapeResult RunRoughHeadShape(const fs::path& video, const HeadShapeOptions&
     run["landmarks_used"] = r.alignment.landmarks.size();
     run["landmark_rms_m"] = r.alignment.landmark_rms;
     if (r.alignment.replaced_landmark_rms > 0) run["replaced_landmark_rms_m"] = r.alignment.replaced_landmark_rms;
+    if (r.alignment.source == HeadFrameSource::kReprojected) run["reprojection_rms_px"] = r.alignment.reprojection_rms;
+    run["isolated_faces_dropped"] = r.alignment.isolated_faces_dropped;
     if (r.alignment.cranium_on_person >= 0) run["cranium_on_person_masks"] = r.alignment.cranium_on_person;
     if (r.alignment.replaced_cranium_on_person >= 0) run["replaced_cranium_on_person_masks"] = r.alignment.replaced_cranium_on_person;
     run["levelling_degrees"] = r.alignment.levelling_degrees;

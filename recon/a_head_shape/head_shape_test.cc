@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +30,7 @@
 #include "recon/a_head_shape/segmentation_network.h"
 #include "recon/a_head_shape/video_frames.h"
 #include "recon/a_head_shape/visual_hull.h"
+#include "recon/stage_runner.h"
 #include "scenes/camera_path.h"
 #include "scenes/render.h"
 #include "scenes/test_scene.h"
@@ -269,6 +271,38 @@ TEST(Colmap, TheWideBaselineRetryChangesOnlyWhatFramesFarApartNeed) {
   HeadShapeOptions run;
   run.wide_retry_below = 1.5;
   EXPECT_THROW(run.Check(), ValueError);
+}
+
+// A stop asked for by the progress callback while COLMAP runs is a stop: the failure it throws is
+// not taken for a mapping that failed and retried with wide-baseline features.
+TEST(Colmap, AStopDuringTheCamerasIsNotRetried) {
+  const fs::path dir = TestFolder("colmap_stop"), root = dir / "scene";
+  testing::TestSceneOptions scene;
+  scene.frames = 10, scene.azimuth_min = -30, scene.azimuth_max = 30, scene.paint_face = true;
+  testing::RenderTestScene(scene, root);
+  const CameraRig rig = ReadCamerasJson(root / "cameras.json");
+  const fs::path video = dir / "clip.avi";
+  {
+    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(320, 240));
+    ASSERT_TRUE(writer.isOpened());
+    for (const CameraFrame& f : rig.frames) writer.write(ReadImageFile(root / f.file, cv::IMREAD_COLOR));
+  }
+  std::vector<std::string> begun;
+  bool stop = false;
+  StageCallbacks callbacks;
+  callbacks.stage = [&](const std::string& name) {
+    begun.push_back(name);
+    stop = stop || name == "cameras";
+  };
+  callbacks.progress = [&](std::size_t, std::size_t) { return !stop; };
+  StageRunner runner(dir / "run", callbacks);
+  HeadShapeOptions options;
+  EXPECT_THROW(RunRoughHeadShape(video, options, runner), StoppedError);
+  EXPECT_NE(std::find(begun.begin(), begun.end(), "cameras"), begun.end());
+  EXPECT_EQ(std::find(begun.begin(), begun.end(), "cameras, wide-baseline features"), begun.end());
+  EXPECT_FALSE(fs::exists(dir / "run" / "colmap_wide"));
+  EXPECT_FALSE(fs::exists(dir / "run" / "cameras.json"));
+  fs::remove_all(dir);
 }
 
 TEST(Colmap, MutatedModelsGiveFormatErrorsNotCrashes) {
@@ -875,6 +909,55 @@ TEST(HeadFrame, FromAFewFramesLandmarksWhenTooFewTriangulate) {
   // As before issue 21 when asked.
   options.few_faces = false;
   EXPECT_THROW(AlignToHead(s.rig, s.faces, s.generic, options, evidence), ValueError);
+}
+
+// dlib's frontal model placed on a near profile far round from every other detection (the wear
+// set's bob: three frames at 55 degrees, 35 beyond the rest) fits a face on its own; here the two
+// far views carry the frontal view's landmarks. They are left out before the fit.
+TEST(HeadFrame, FacesFoundFarRoundFromTheOthersAreLeftOut) {
+  const std::vector<double> azimuths = {-20, -10, 0, 10, 20, 30, 40, 50, 55, 60};
+  const std::vector<bool> with_face = {true, true, true, true, true, false, false, false, true, true};
+  FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  s.faces[8] = s.faces[2], s.faces[9] = s.faces[2];
+  int dropped = -1;
+  const std::vector<std::optional<FaceDetection>> kept = DropIsolatedFaces(s.rig, s.faces, 20, &dropped);
+  EXPECT_EQ(dropped, 2);
+  for (std::size_t f = 0; f < kept.size(); ++f) {
+    EXPECT_EQ(kept[f].has_value(), f < 5) << f;
+  }
+  // A gap wider than the views' spacing leaves them all; so does a split into equal groups.
+  EXPECT_EQ(DropIsolatedFaces(s.rig, s.faces, 40, &dropped).size(), s.faces.size());
+  EXPECT_EQ(dropped, 0);
+  FewFacesScene pair = s;
+  pair.faces[0].reset(), pair.faces[1].reset(), pair.faces[3].reset();  // Two at 0 and 20, two at 55 and 60.
+  DropIsolatedFaces(pair.rig, pair.faces, 20, &dropped);
+  EXPECT_EQ(dropped, 0);
+  // A whole turn: the faces at its start and its end are one group across +-180.
+  std::vector<double> turn;
+  std::vector<bool> turn_faces;
+  for (int a = 0; a < 360; a += 15) turn.push_back(a), turn_faces.push_back(a <= 30 || a >= 330 || a == 180);
+  FewFacesScene round = MakeFewFacesScene(turn, turn_faces);
+  DropIsolatedFaces(round.rig, round.faces, 20, &dropped);
+  EXPECT_EQ(dropped, 1);  // The one at 180 only.
+  // The head frame from the landmarks of few frames, with and without the rule.
+  HeadAlignmentOptions options;
+  options.level_with_camera_arc = false;
+  options.source = HeadFrameSource::kReprojected;
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  const HeadAlignment h = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(h.isolated_faces_dropped, 2);
+  EXPECT_EQ(h.frames_with_landmarks, 5);
+  const FrameError e = CompareHeadFrames(h.model_to_head, s.model_to_head);
+  EXPECT_LT(e.degrees, 1.0);
+  EXPECT_LT(e.centre_mm, 3.0);
+  options.isolated_face_gap = 0;
+  options.max_aim_offset = 1;  // Measured, not refused.
+  const HeadAlignment all = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(all.isolated_faces_dropped, 0);
+  const FrameError misled = CompareHeadFrames(all.model_to_head, s.model_to_head);
+  std::printf("with the far views: %.2f deg %.1f mm; without: %.2f deg %.1f mm\n", misled.degrees, misled.centre_mm, e.degrees, e.centre_mm);
+  EXPECT_GT(misled.degrees, 3 * e.degrees + 1.0);
 }
 
 TEST(HeadFrame, WithoutAFaceFromTheCamerasAimAndTheSilhouette) {
