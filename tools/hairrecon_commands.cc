@@ -273,6 +273,8 @@ int RunRun(int argc, char** argv) {
   bool keep_loose_fit = false;
   app.add_flag("--keep-loose-landmarks", keep_loose_fit,
                "Keep the triangulated landmarks' head frame even where they fit the generic head loosely (default: found another way, with a warning)");
+  app.add_flag("--refine-head-frame", options.alignment.refine_by_reprojection,
+               "Refit the triangulated head frame by reprojection of the generic head's landmarks onto the detections it kept (measured, not the default)");
   app.add_flag("--faces-required", frontal_faces,
                "Stop with an error when the face is seen too little to triangulate its landmarks (default: a head frame from a few frames' landmarks, "
                "or from the cameras and the silhouette, with a warning)");

@@ -369,6 +369,53 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   return head_to_model.Inverse();
 }
 
+// The triangulation's similarity refitted by reprojection (HeadAlignmentOptions::
+// refine_by_reprojection): the generic head's landmarks against the detections the triangulation
+// kept (within max_reprojection_error of the triangulated points, under the yaw rules), in pixels,
+// so that depth, which rays a few degrees apart fix poorly, weighs as little as it is known.
+// `model_to_head` is the triangulation's; the result keeps its scale as a prior (10%).
+Similarity RefinedByReprojection(const CameraRig& rig, const std::vector<std::optional<FaceDetection>>& faces, const std::vector<Vec3>& generic_points,
+                                 const std::vector<int>& ids, const std::vector<Vec3>& model_points, const std::vector<Eigen::Matrix<double, 3, 4>>& projections,
+                                 const Similarity& model_to_head, const HeadAlignmentOptions& options) {
+  const Similarity start = model_to_head.Inverse();
+  const Eigen::Matrix3d rotation0 = RotationOf(start);
+  const Eigen::AngleAxisd aa(rotation0);
+  double angle_axis[3], translation[3] = {start.translation[0], start.translation[1], start.translation[2]}, log_scale = std::log(start.scale);
+  for (int i = 0; i < 3; ++i) angle_axis[i] = aa.angle() * aa.axis()[i];
+  const double limit = options.far_side_yaw > 0 ? options.far_side_yaw * std::numbers::pi / 180 : 1e9;
+  const double most = options.max_landmark_yaw * std::numbers::pi / 180;
+  ceres::Problem problem;
+  std::size_t observations = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!faces[f]) continue;
+    const double yaw = HeadAzimuth(model_to_head.Apply(CameraCentre(rig.frames[f])));
+    if (std::abs(yaw) > most) continue;
+    const CameraIntrinsics& k = rig.IntrinsicsOf(rig.frames[f]);
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const Vec3& g = generic_points[i];
+      if (std::abs(yaw) > limit && !((yaw > 0 ? g[0] : -g[0]) > -0.01)) continue;  // The far side.
+      const cv::Point2f& observed = faces[f]->landmarks[std::size_t(ids[i])];
+      if (ReprojectionError(projections[f], model_points[i], observed) > options.max_reprojection_error) continue;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LandmarkReprojection, 2, 3, 3, 1>(new LandmarkReprojection(rig.frames[f], k, g, observed)),
+                               new ceres::HuberLoss(3.0), angle_axis, translation, &log_scale);
+      ++observations;
+    }
+  }
+  if (observations < 12) return model_to_head;
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LogScalePrior, 1, 1>(new LogScalePrior{std::log(start.scale), std::sqrt(double(observations)) / 0.1}),
+                           nullptr, &log_scale);
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 100;
+  solver.num_threads = 1;  // Reproducible.
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return model_to_head;
+  const double angle = std::sqrt(angle_axis[0] * angle_axis[0] + angle_axis[1] * angle_axis[1] + angle_axis[2] * angle_axis[2]);
+  const Eigen::Matrix3d rotation =
+      angle > 0 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(angle_axis[0], angle_axis[1], angle_axis[2]) / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  return SimilarityOf(std::exp(log_scale), rotation, Eigen::Vector3d(translation[0], translation[1], translation[2])).Inverse();
+}
+
 // Skin in BGR pixels: the classic YCrCb box (Chai and Ngan 1999).
 bool IsSkin(const cv::Vec3b& bgr) {
   const double b = bgr[0], g = bgr[1], r = bgr[2];
@@ -771,11 +818,21 @@ std::vector<std::optional<FaceDetection>> DropIsolatedFaces(const CameraRig& rig
     up.normalize();
   }
   const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  const auto azimuth_of = [&](std::size_t f) {
+    const Eigen::Vector3d d = ToEigen(CameraCentre(rig.frames[f])) - *aim;
+    return std::atan2(d.dot(e2), d.dot(e1)) * 180 / std::numbers::pi;
+  };
+  // Frames far apart (a whole turn in 40 frames: 9 degrees) miss a face in a frame or two within
+  // the arc: the gap is at least three of the views' median steps.
+  std::vector<double> all;
+  for (std::size_t f = 0; f < rig.frames.size(); ++f) all.push_back(azimuth_of(f));
+  std::sort(all.begin(), all.end());
+  std::vector<double> steps;
+  for (std::size_t i = 1; i < all.size(); ++i) steps.push_back(all[i] - all[i - 1]);
+  if (!steps.empty()) gap_degrees = std::max(gap_degrees, 3 * Median(steps));
   std::vector<std::pair<double, std::size_t>> around;  // Azimuth (degrees), view.
   for (std::size_t f = 0; f < faces.size(); ++f) {
-    if (!faces[f]) continue;
-    const Eigen::Vector3d d = ToEigen(CameraCentre(rig.frames[f])) - *aim;
-    around.emplace_back(std::atan2(d.dot(e2), d.dot(e1)) * 180 / std::numbers::pi, f);
+    if (faces[f]) around.emplace_back(azimuth_of(f), f);
   }
   if (around.size() < 2) return kept;
   std::sort(around.begin(), around.end());
@@ -987,6 +1044,7 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
         model_points = all_points, generic_points = all_generic, ids = all_ids;
       }
     }
+    if (options.refine_by_reprojection) s = RefinedByReprojection(rig, faces, generic_points, ids, model_points, projections, s, options);
     double levelling = 0;
     if (options.level_with_camera_arc) {
       if (const auto level = ArcLevelling(rig, s, options)) {

@@ -59,6 +59,10 @@ struct HeadAlignmentOptions {
   /// model placed on a near profile, 35 degrees beyond the other detections on the wear set's
   /// bob, lay 0.55 face-box widths off and put the few-frames fit 64 mm from the cameras' aim.
   double isolated_face_gap = 20;
+  /// The triangulation's head frame refitted by reprojection: the generic head's landmarks
+  /// against the detections the triangulation kept, in pixels (off: the similarity between the
+  /// triangulated and the generic landmarks, in metres, as measured on the benchmark).
+  bool refine_by_reprojection = false;
   /// A warning when the triangulated landmarks fit the generic head worse than this, metres RMS:
   /// 7 to 14 mm on the 12 benchmark scenes; 16.7 mm where dlib's landmarks, misled by a bob and
   /// glasses, put the head frame 35 degrees off (the `wear` scenes; benchmarks/RESULTS.md, "Hats
@@ -201,7 +205,8 @@ double HeadAzimuth(const std::array<double, 3>& p);
 /// The faces of `faces` (one entry per camera of `rig`) with those of isolated views left out:
 /// the registered views with a face, ordered by their azimuth about where the cameras aim (about
 /// the normal to the cameras' x axes, or their mean up), split where consecutive ones lie more
-/// than `gap_degrees` apart; only the group with the most faces is kept (all where two tie).
+/// than `gap_degrees` (or three times the median step between the registered views' azimuths,
+/// where that is more) apart; only the group with the most faces is kept (all where two tie).
 /// A frontal detector finds a face over one arc of views about the front, so a few views far
 /// round from that arc hold something else (HeadAlignmentOptions::isolated_face_gap).
 /// `dropped`: how many were left out. Nothing is left out when the cameras' aim is undefined.

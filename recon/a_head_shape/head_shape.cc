@@ -122,7 +122,7 @@ json OptionsJson(const HeadShapeOptions& o) {
           {"alignment", {{"min_views", o.alignment.min_views}, {"min_ray_angle", o.alignment.min_ray_angle},
                          {"max_reprojection_error", o.alignment.max_reprojection_error}, {"min_landmarks", o.alignment.min_landmarks}, {"min_triangulation_frames", o.alignment.min_triangulation_frames}, {"far_side_yaw", o.alignment.far_side_yaw}, {"max_landmark_yaw", o.alignment.max_landmark_yaw},
                          {"level_with_camera_arc", o.alignment.level_with_camera_arc}, {"level_min_span", o.alignment.level_min_span},
-                         {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"isolated_face_gap", o.alignment.isolated_face_gap}, {"max_aim_offset", o.alignment.max_aim_offset},
+                         {"level_max_tilt", o.alignment.level_max_tilt}, {"level_by_camera_axes", o.alignment.level_by_camera_axes}, {"few_faces", o.alignment.few_faces}, {"max_pnp_error", o.alignment.max_pnp_error}, {"isolated_face_gap", o.alignment.isolated_face_gap}, {"refine_by_reprojection", o.alignment.refine_by_reprojection}, {"max_aim_offset", o.alignment.max_aim_offset},
                          {"silhouette_head_top", o.alignment.silhouette_head_top}, {"min_cranium_on_person", o.alignment.min_cranium_on_person}}},
           {"tracking", {{"trusted_yaw", o.tracking.trusted_yaw}, {"min_facing", o.tracking.min_facing}, {"max_yaw", o.tracking.max_yaw}}},
           {"hull", {{"box_min", o.hull.box_min}, {"box_max", o.hull.box_max}, {"voxel_size", o.hull.voxel_size}, {"tolerance", o.hull.tolerance}, {"min_views", o.hull.min_views},
