@@ -187,6 +187,14 @@ struct LandmarkReprojection {
   double pose_[12];
 };
 
+// The head-to-model similarity of a landmark fit's parameters (LandmarkReprojection's).
+Similarity HeadToModelOf(const double angle_axis[3], const double translation[3], double log_scale) {
+  const double angle = std::sqrt(angle_axis[0] * angle_axis[0] + angle_axis[1] * angle_axis[1] + angle_axis[2] * angle_axis[2]);
+  const Eigen::Matrix3d rotation =
+      angle > 0 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(angle_axis[0], angle_axis[1], angle_axis[2]) / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  return SimilarityOf(std::exp(log_scale), rotation, Eigen::Vector3d(translation[0], translation[1], translation[2]));
+}
+
 struct LogScalePrior {
   double target, weight;
   template <typename T>
@@ -325,10 +333,7 @@ std::optional<Similarity> ReprojectedHeadFrame(const CameraRig& rig, const std::
   }
   out.reprojection_rms = std::sqrt(sum / double(observations));
   out.frames_with_landmarks = int(views.size());
-  const double angle = std::sqrt(angle_axis[0] * angle_axis[0] + angle_axis[1] * angle_axis[1] + angle_axis[2] * angle_axis[2]);
-  const Eigen::Matrix3d rotation =
-      angle > 0 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(angle_axis[0], angle_axis[1], angle_axis[2]) / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-  const Similarity head_to_model = SimilarityOf(std::exp(log_scale), rotation, Eigen::Vector3d(translation[0], translation[1], translation[2]));
+  const Similarity head_to_model = HeadToModelOf(angle_axis, translation, log_scale);
   // A few frames' landmarks are trusted only where the head they place lies where the cameras
   // aim: a frontal landmark model thrown by a turned or hidden face places it elsewhere.
   if (const std::optional<Eigen::Vector3d> aim = AimPoint(rig)) {
@@ -410,10 +415,7 @@ Similarity RefinedByReprojection(const CameraRig& rig, const std::vector<std::op
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   if (!summary.IsSolutionUsable()) return model_to_head;
-  const double angle = std::sqrt(angle_axis[0] * angle_axis[0] + angle_axis[1] * angle_axis[1] + angle_axis[2] * angle_axis[2]);
-  const Eigen::Matrix3d rotation =
-      angle > 0 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(angle_axis[0], angle_axis[1], angle_axis[2]) / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-  return SimilarityOf(std::exp(log_scale), rotation, Eigen::Vector3d(translation[0], translation[1], translation[2])).Inverse();
+  return HeadToModelOf(angle_axis, translation, log_scale).Inverse();
 }
 
 // Skin in BGR pixels: the classic YCrCb box (Chai and Ngan 1999).
