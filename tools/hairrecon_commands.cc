@@ -273,8 +273,10 @@ int RunRun(int argc, char** argv) {
   bool keep_loose_fit = false;
   app.add_flag("--keep-loose-landmarks", keep_loose_fit,
                "Keep the triangulated landmarks' head frame even where they fit the generic head loosely (default: found another way, with a warning)");
-  app.add_flag("--refine-head-frame", options.alignment.refine_by_reprojection,
-               "Refit the triangulated head frame by reprojection of the generic head's landmarks onto the detections it kept (measured, not the default)");
+  bool no_refine_head_frame = false;
+  app.add_flag("--no-refine-head-frame", no_refine_head_frame,
+               "Keep the triangulated landmarks' similarity as the head frame (default: refitted by the reprojection of the generic head's landmarks onto the "
+               "detections the triangulation kept)");
   app.add_flag("--faces-required", frontal_faces,
                "Stop with an error when the face is seen too little to triangulate its landmarks (default: a head frame from a few frames' landmarks, "
                "or from the cameras and the silhouette, with a warning)");
@@ -385,6 +387,7 @@ int RunRun(int argc, char** argv) {
   options.alignment.few_faces = !frontal_faces;
   if (!head_frame_source.empty()) options.alignment.source = ParseHeadFrameSource(head_frame_source);
   options.alignment.replace_loose_fit = !keep_loose_fit;
+  if (no_refine_head_frame) options.alignment.refine_by_reprojection = false;
   options.frames.spread_by_motion = !frames_by_time;
   if (level_by_plane) options.alignment.level_by_camera_axes = false;
   options.masks.seed_without_face = !frontal_faces;

@@ -1046,37 +1046,62 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
         model_points = all_points, generic_points = all_generic, ids = all_ids;
       }
     }
-    if (options.refine_by_reprojection) s = RefinedByReprojection(rig, faces, generic_points, ids, model_points, projections, s, options);
-    double levelling = 0;
-    if (options.level_with_camera_arc) {
-      if (const auto level = ArcLevelling(rig, s, options)) {
-        // The levelling applied after the fit, about the origin; then scale and translation
-        // refitted with the rotation fixed.
-        const Eigen::Matrix3d rotation = level->first * RotationOf(s);
-        Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
-        for (std::size_t i = 0; i < model_points.size(); ++i) {
-          mean_from += Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]);
-          mean_to += Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]);
-        }
-        mean_from /= double(model_points.size()), mean_to /= double(model_points.size());
-        double numerator = 0, denominator = 0;
-        for (std::size_t i = 0; i < model_points.size(); ++i) {
-          const Eigen::Vector3d a = rotation * (Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]) - mean_from);
-          const Eigen::Vector3d b = Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]) - mean_to;
-          numerator += a.dot(b), denominator += a.dot(a);
-        }
-        s = SimilarityOf(numerator / denominator, rotation, mean_to - numerator / denominator * rotation * mean_from);
-        levelling = level->second;
+    // The levelling applied after the fit, about the origin; then scale and translation refitted
+    // to the 3D landmarks with the rotation fixed.
+    const auto level_fit = [&](const Similarity& fit, double* degrees) {
+      *degrees = 0;
+      const auto level = options.level_with_camera_arc ? ArcLevelling(rig, fit, options) : std::nullopt;
+      if (!level) return fit;
+      const Eigen::Matrix3d rotation = level->first * RotationOf(fit);
+      Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < model_points.size(); ++i) {
+        mean_from += Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]);
+        mean_to += Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]);
       }
+      mean_from /= double(model_points.size()), mean_to /= double(model_points.size());
+      double numerator = 0, denominator = 0;
+      for (std::size_t i = 0; i < model_points.size(); ++i) {
+        const Eigen::Vector3d a = rotation * (Eigen::Vector3d(model_points[i][0], model_points[i][1], model_points[i][2]) - mean_from);
+        const Eigen::Vector3d b = Eigen::Vector3d(generic_points[i][0], generic_points[i][1], generic_points[i][2]) - mean_to;
+        numerator += a.dot(b), denominator += a.dot(a);
+      }
+      *degrees = level->second;
+      return SimilarityOf(numerator / denominator, rotation, mean_to - numerator / denominator * rotation * mean_from);
+    };
+    double levelling = 0;
+    // The triangulation's own frame: what the loose-fit and outline checks below judge the
+    // landmarks by.
+    const Similarity landmarks_fit = level_fit(s, &levelling);
+    if (options.refine_by_reprojection) {
+      // The refit is kept only where the cameras' arc levels it: the levelling then sets its tilt
+      // and roll and refits scale and position to the 3D landmarks, so what it adds is its turn
+      // about the vertical, which the 28 scenes it was measured on gained from. On a short arc
+      // nothing levels it, and its tilt would rest on the generic face's proportions alone (the
+      // real webcam video: 16 degrees from the triangulation's, and part C's skin pulled it half
+      // way back); the triangulation's frame stays there.
+      const Similarity refit = RefinedByReprojection(rig, faces, generic_points, ids, model_points, projections, s, options);
+      double refit_levelling = 0;
+      const Similarity levelled_refit = level_fit(refit, &refit_levelling);
+      if (refit_levelling > 0) {
+        s = levelled_refit;
+        levelling = refit_levelling;
+      } else {
+        s = landmarks_fit;
+      }
+    } else {
+      s = landmarks_fit;
     }
     out.levelling_degrees = levelling;
     out.model_to_head = s;
     out.cameras = s.Apply(rig);
     out.landmark_ids = ids;
+    // The residual is the triangulation's own (its least-squares similarity, levelled): how well
+    // the triangulated landmarks agree with the generic head's shape, which the refit, fitting
+    // them in pixels, leaves as it was (it fits them looser in metres by design).
     double sum = 0;
     for (std::size_t i = 0; i < model_points.size(); ++i) {
-      const Vec3 q = s.Apply(model_points[i]);
-      out.landmarks.push_back(q);
+      out.landmarks.push_back(s.Apply(model_points[i]));
+      const Vec3 q = landmarks_fit.Apply(model_points[i]);
       sum += std::pow(q[0] - generic_points[i][0], 2) + std::pow(q[1] - generic_points[i][1], 2) + std::pow(q[2] - generic_points[i][2], 2);
     }
     out.landmark_rms = std::sqrt(sum / double(model_points.size()));
@@ -1092,9 +1117,12 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     // The cranium this frame places must lie within the person's outline, which hair and
     // shoulders only widen: landmarks misled alike in every frame can fit the generic head well
     // and still put the frame far off (the wear set's bob with glasses: 12 mm RMS, 39 degrees).
+    // Like the residual, it judges the triangulation's own frame: the refit can pull a misled
+    // triangulation inside the outline without mending it (that bob: 87% -> above 90%, the frame
+    // then 60 mm and 42% in scale off).
     bool off_person = false;
     if (options.min_cranium_on_person > 0 && evidence.masks) {
-      if (const std::optional<double> on = CraniumOnPersonMasks(out.cameras, *evidence.masks)) {
+      if (const std::optional<double> on = CraniumOnPersonMasks(landmarks_fit.Apply(rig), *evidence.masks)) {
         out.cranium_on_person = *on;
         if (*on < options.min_cranium_on_person) {
           off_person = true;

@@ -61,8 +61,11 @@ struct HeadAlignmentOptions {
   double isolated_face_gap = 20;
   /// The triangulation's head frame refitted by reprojection: the generic head's landmarks
   /// against the detections the triangulation kept, in pixels (off: the similarity between the
-  /// triangulated and the generic landmarks, in metres, as measured on the benchmark).
-  bool refine_by_reprojection = false;
+  /// triangulated and the generic landmarks, in metres). Rays a few degrees apart fix depth
+  /// poorly; the stage A head frame's mean error on the 12 benchmark scenes 2.39 -> 1.50 degrees,
+  /// the wear set's bob 16.5 -> 5.6 (benchmarks/RESULTS.md, "The triangulation refitted"). Kept
+  /// only where the cameras' arc levels it (level_with_camera_arc), which sets its tilt.
+  bool refine_by_reprojection = true;
   /// A warning when the triangulated landmarks fit the generic head worse than this, metres RMS:
   /// 7 to 14 mm on the 12 benchmark scenes; 16.7 mm where dlib's landmarks, misled by a bob and
   /// glasses, put the head frame 35 degrees off (the `wear` scenes; benchmarks/RESULTS.md, "Hats

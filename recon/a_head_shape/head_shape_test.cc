@@ -860,6 +860,7 @@ TEST(HeadFrame, FromFewFramesByReprojectionEvenWhereTheirLandmarksWouldTriangula
   EXPECT_EQ(reprojected.source, HeadFrameSource::kReprojected);
   EXPECT_NE(reprojected.warning.find("4 registered frames, too few to triangulate (6 or more)"), std::string::npos) << reprojected.warning;
   options.min_triangulation_frames = 4;
+  options.refine_by_reprojection = false;  // The triangulation's own similarity (the refit: the next test).
   const HeadAlignment triangulated = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
   EXPECT_EQ(triangulated.source, HeadFrameSource::kTriangulated);
   const FrameError by_reprojection = CompareHeadFrames(reprojected.model_to_head, s.model_to_head);
@@ -869,6 +870,54 @@ TEST(HeadFrame, FromFewFramesByReprojectionEvenWhereTheirLandmarksWouldTriangula
   EXPECT_LT(by_reprojection.degrees, 0.5);  // 0.07 measured, against 0.69 triangulated.
   EXPECT_LT(by_reprojection.centre_mm, 2.0);
   EXPECT_LT(by_reprojection.degrees, by_triangulation.degrees);
+}
+
+TEST(HeadFrame, TheTriangulationIsRefittedByReprojection) {
+  // A face in six frames 2 degrees apart (20 to 30 degrees of yaw) of a level arc from 20 to 130:
+  // enough to triangulate, from rays so close that the detector's wobble of a pixel moves a
+  // triangulated landmark centimetres in depth, and the similarity between 3D points weighs that
+  // depth as much as the well-seen directions. The refit (the default) weighs it by reprojection;
+  // the arc's levelling then sets the tilt, so the refit's turn about the vertical is what stays.
+  std::vector<double> azimuths;
+  std::vector<bool> with_face;
+  for (int a = 20; a <= 130; a += 2) azimuths.push_back(a), with_face.push_back(a <= 30);
+  const FewFacesScene s = MakeFewFacesScene(azimuths, with_face);
+  HeadAlignmentOptions options;
+  HeadFrameEvidence evidence;
+  evidence.sparse_points = &s.sparse_points;
+  ASSERT_TRUE(options.refine_by_reprojection);
+  const HeadAlignment refitted = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  options.refine_by_reprojection = false;
+  const HeadAlignment similarity = AlignToHead(s.rig, s.faces, s.generic, options, evidence);
+  EXPECT_EQ(refitted.source, HeadFrameSource::kTriangulated);
+  EXPECT_EQ(similarity.source, HeadFrameSource::kTriangulated);
+  EXPECT_GT(refitted.levelling_degrees, 0);
+  const FrameError by_refit = CompareHeadFrames(refitted.model_to_head, s.model_to_head);
+  const FrameError by_similarity = CompareHeadFrames(similarity.model_to_head, s.model_to_head);
+  std::printf("six frames 2 degrees apart: refitted %.2f deg %.1f mm scale %.3f, similarity %.2f deg %.1f mm scale %.3f\n", by_refit.degrees,
+              by_refit.centre_mm, by_refit.scale, by_similarity.degrees, by_similarity.centre_mm, by_similarity.scale);
+  EXPECT_LT(by_refit.degrees, 0.2);  // 0.00 measured, against 0.45 by the similarity.
+  EXPECT_LT(by_refit.centre_mm, 1.0);  // 0.3, against 0.7.
+  EXPECT_NEAR(by_refit.scale, 1.0, 0.03);
+  EXPECT_LT(by_refit.degrees, 0.5 * by_similarity.degrees);
+  // The same triangulated landmarks either way, and the loose-fit check judges them by the
+  // triangulation's own fit: the refit, looser in metres by design, does not replace them.
+  EXPECT_EQ(refitted.landmarks.size(), similarity.landmarks.size());
+  EXPECT_EQ(refitted.landmark_rms, similarity.landmark_rms);
+  HeadAlignmentOptions strict;
+  strict.warn_landmark_rms = 1.01 * similarity.landmark_rms;
+  const HeadAlignment tight = AlignToHead(s.rig, s.faces, s.generic, strict, evidence);
+  EXPECT_EQ(tight.source, HeadFrameSource::kTriangulated) << tight.warning;
+  EXPECT_TRUE(tight.warning.empty()) << tight.warning;
+  // Without an arc to level it (here: no levelling at all), the refit's tilt would rest on the
+  // generic face's proportions alone: the triangulation's frame stays.
+  HeadAlignmentOptions unlevelled;
+  unlevelled.level_with_camera_arc = false;
+  const HeadAlignment short_arc = AlignToHead(s.rig, s.faces, s.generic, unlevelled, evidence);
+  unlevelled.refine_by_reprojection = false;
+  const HeadAlignment short_arc_similarity = AlignToHead(s.rig, s.faces, s.generic, unlevelled, evidence);
+  EXPECT_EQ(short_arc.model_to_head.rotation, short_arc_similarity.model_to_head.rotation);
+  EXPECT_EQ(short_arc.model_to_head.scale, short_arc_similarity.model_to_head.scale);
 }
 
 TEST(HeadFrame, FromAFewFramesLandmarksWhenTooFewTriangulate) {
