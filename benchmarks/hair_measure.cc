@@ -22,7 +22,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: hair_measure SCENE RUN [--style ID] [--aligned-query OUT.ply] [--overlays DIR]\n");
     return 2;
   }
-  const std::filesystem::path scene = argv[1], run = argv[2];
+  // "SET/NAME/" as a shell's completion gives it: without the slash, so that NAME and its set are found.
+  std::filesystem::path scene = std::filesystem::path(argv[1]).lexically_normal();
+  if (scene.filename().empty()) scene = scene.parent_path();
+  const std::filesystem::path run = argv[2];
   std::optional<std::uint64_t> style;
   hair::OrientationOptions orientation;
   std::string aligned_query, overlays;
