@@ -1072,25 +1072,20 @@ HeadAlignment AlignToHead(const CameraRig& rig, const std::vector<std::optional<
     // The triangulation's own frame: what the loose-fit and outline checks below judge the
     // landmarks by.
     const Similarity landmarks_fit = level_fit(s, &levelling);
-    if (options.refine_by_reprojection) {
+    Similarity kept = landmarks_fit;
+    if (options.refine_by_reprojection && options.level_with_camera_arc) {
       // The refit is kept only where the cameras' arc levels it: the levelling then sets its tilt
       // and roll and refits scale and position to the 3D landmarks, so what it adds is its turn
       // about the vertical, which the 28 scenes it was measured on gained from. On a short arc
       // nothing levels it, and its tilt would rest on the generic face's proportions alone (the
       // real webcam video: 16 degrees from the triangulation's, and part C's skin pulled it half
       // way back); the triangulation's frame stays there.
-      const Similarity refit = RefinedByReprojection(rig, faces, generic_points, ids, model_points, projections, s, options);
       double refit_levelling = 0;
-      const Similarity levelled_refit = level_fit(refit, &refit_levelling);
-      if (refit_levelling > 0) {
-        s = levelled_refit;
-        levelling = refit_levelling;
-      } else {
-        s = landmarks_fit;
-      }
-    } else {
-      s = landmarks_fit;
+      const Similarity levelled_refit =
+          level_fit(RefinedByReprojection(rig, faces, generic_points, ids, model_points, projections, s, options), &refit_levelling);
+      if (refit_levelling > 0) kept = levelled_refit, levelling = refit_levelling;  // ArcLevelling applies only at a tilt above 0.
     }
+    s = kept;
     out.levelling_degrees = levelling;
     out.model_to_head = s;
     out.cameras = s.Apply(rig);
