@@ -368,6 +368,10 @@ int RunRun(int argc, char** argv) {
                  "Part C: where the face's direction is unsure (few frames' landmarks, or none), fit the head from turns within this many degrees and keep the one closest to the skin (0: one start)")
       ->check(CLI::Range(0.0, 90.0))
       ->capture_default_str();
+  bool no_skin_fit = false, skin_keeps_rotation = false, skin_refits_tilt = false;
+  app.add_flag("--skin-refits-tilt", skin_refits_tilt, "Part C: the skin refits the head's tilt and roll too where stage A levelled them with the cameras' arc");
+  app.add_flag("--no-skin-fit", no_skin_fit, "Part C: fit the head to the landmarks alone, not to the skin the depth maps see as well");
+  app.add_flag("--skin-keeps-rotation", skin_keeps_rotation, "Part C: the skin refits the head's scale, position and face, not its rotation");
   bool stage_a_frame = false;
   app.add_flag("--stage-a-frame", stage_a_frame, "Part D in stage A's head frame, not the one the fitted head refines");
   bool no_report = false, no_index = false;
@@ -383,6 +387,9 @@ int RunRun(int argc, char** argv) {
   run_options.default_index = !no_index;
   run_options.face.enabled = !no_head_fit;
   run_options.face.refine_head_frame = !stage_a_frame;
+  if (no_skin_fit) run_options.face.fit.skin.enabled = false;
+  if (skin_keeps_rotation) run_options.face.fit.skin.refit_rotation = false;
+  if (skin_refits_tilt) run_options.face.keep_levelled_up = false;
   options.depth_maps = !no_depth;
   options.alignment.few_faces = !frontal_faces;
   if (!head_frame_source.empty()) options.alignment.source = ParseHeadFrameSource(head_frame_source);

@@ -31,8 +31,14 @@ void FaceModelOptions::Check() const {
 json FaceModelOptions::ToJson() const {
   return {{"enabled", enabled}, {"refine_head_frame", refine_head_frame}, {"fit_reprojected_frame", fit_reprojected_frame},
           {"fit_silhouette_frame", fit_silhouette_frame}, {"min_face_turn", min_face_turn}, {"yaw_search_degrees", yaw_search_degrees},
-          {"yaw_search_step_degrees", yaw_search_step_degrees}, {"fit", fit.ToJson()},
+          {"yaw_search_step_degrees", yaw_search_step_degrees}, {"keep_levelled_up", keep_levelled_up}, {"fit", fit.ToJson()},
           {"texture", texture.ToJson()}};
+}
+
+HeadFitOptions HeadFitOptionsFor(const FaceModelOptions& options, const HeadAlignment& alignment) {
+  HeadFitOptions fit = options.fit;
+  if (options.keep_levelled_up && alignment.levelling_degrees > 0) fit.skin.refit_tilt = false;
+  return fit;
 }
 
 FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult& strands_2d, const FaceModelOptions& options, StageRunner& runner) {
@@ -112,14 +118,15 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
   // a frame turned with it (the face there at +z) and moved back (FitHeadTurned). A face's
   // direction from a few frames or none is searched for (FitHeadOverTurns).
   const bool search_yaw = start_from_generic && options.yaw_search_degrees > 0 && !head.depths.empty() && options.fit.skin.enabled;
-  json fit_inputs = {options.fit.ToJson(), ids, start_landmarks, turn};
+  const HeadFitOptions fit_options = HeadFitOptionsFor(options, alignment);
+  json fit_inputs = {fit_options.ToJson(), ids, start_landmarks, turn};
   if (search_yaw) fit_inputs.push_back({{"yaw_search_deg", options.yaw_search_degrees}, {"step_deg", options.yaw_search_step_degrees}});
   runner.Run({"head fit", fit_inputs, {"head_fit.json"}, [&] {
                 const SkinObservations skin{&rig, &head.depths, &strands_2d.hair, &person, &head.hull.mesh};
                 try {
                   if (search_yaw) {
                     constexpr double kRadiansPerDegree = std::numbers::pi / 180;
-                    TurnedHeadFit searched = FitHeadOverTurns(ids, start_landmarks, options.fit, skin, turn, options.yaw_search_degrees * kRadiansPerDegree,
+                    TurnedHeadFit searched = FitHeadOverTurns(ids, start_landmarks, fit_options, skin, turn, options.yaw_search_degrees * kRadiansPerDegree,
                                                               options.yaw_search_step_degrees * kRadiansPerDegree);
                     json tried = json::array();
                     for (const auto& [by, score] : searched.tried) tried.push_back({{"turn_deg", by / kRadiansPerDegree}, {"score_m", score}});
@@ -133,7 +140,7 @@ FaceModelResult RunFaceModel(const HeadShapeResult& head, const Strands2dResult&
                     }
                     r.fit = std::move(searched.fit);
                   } else {
-                    r.fit = FitHeadTurned(ids, start_landmarks, options.fit, head.depths.empty() ? nullptr : &skin, turn);
+                    r.fit = FitHeadTurned(ids, start_landmarks, fit_options, head.depths.empty() ? nullptr : &skin, turn);
                   }
                 } catch (const ValueError& e) {
                   runner.Warn(std::string(e.what()) + ": the generic head stands in for the person's");

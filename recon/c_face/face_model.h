@@ -59,6 +59,11 @@ struct FaceModelOptions {
   /// within 4 cm of the generic head, capped at 1 cm) goes on. 0: the one start.
   double yaw_search_degrees = 30;
   double yaw_search_step_degrees = 7.5;
+  /// Where stage A levelled its head frame with the cameras' arc (HeadAlignment::levelling_degrees
+  /// above 0), the skin refits the head's turn about the vertical but not its tilt or roll
+  /// (SkinFitOptions::refit_tilt false): the arc's up is surer than the skin of depth maps made
+  /// by cameras a few degrees off. false: the skin refits the whole rotation.
+  bool keep_levelled_up = true;
   HeadFitOptions fit;
   HeadTextureOptions texture;
 
@@ -72,6 +77,10 @@ struct FaceModelResult {
 };
 
 extern const std::vector<std::string> kFaceModelResults;
+
+/// The head fit's options for a run whose stage A aligned the head as `alignment`: `options.fit`,
+/// with the skin's refit of the tilt off where keep_levelled_up holds and stage A levelled.
+HeadFitOptions HeadFitOptionsFor(const FaceModelOptions& options, const HeadAlignment& alignment);
 
 /// Runs part C with `runner` (current section). A fit that cannot be made (too few landmarks)
 /// is a warning and no result, never an error: the generic head then stands in.

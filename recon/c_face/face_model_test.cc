@@ -9,6 +9,7 @@
 #include "base/errors.h"
 #include "formats/camera_geometry.h"
 #include "recon/a_head_shape/depth_maps.h"
+#include "recon/c_face/face_model.h"
 #include "recon/c_face/head_fit.h"
 #include "recon/c_face/head_texture.h"
 
@@ -330,8 +331,33 @@ TEST(HeadFit, TheSkinRefitsTheRotationTheLandmarksKeep) {
   // Measured 0.43 degrees; the face 1.3 mm from the truth, against 6.5 mm.
   EXPECT_LT(angle(fit.pose), 1.5);
   EXPECT_LT(FaceError(fit, s), 0.5 * FaceError(landmarks_only, s));
+  // With the up held (refit_tilt off, as part C does where stage A levelled its frame), the skin
+  // turns the head about the vertical alone: it finds the 4 degrees of turn and leaves the
+  // 3 of tilt it may not touch.
+  options.skin.refit_tilt = false;
+  const HeadFit turned = FitHead(s.ids, s.landmarks, options, &skin);
+  EXPECT_NEAR(turned.pose.rotation[1], 0.0, 1e-9);
+  EXPECT_NEAR(turned.pose.rotation[4], 1.0, 1e-9);
+  EXPECT_NEAR(turned.pose.rotation[7], 0.0, 1e-9);
+  const double yaw = std::atan2(turned.pose.rotation[2], turned.pose.rotation[0]) * 180 / std::numbers::pi;
+  EXPECT_NEAR(yaw, 4.0, 1.0);
+  EXPECT_NEAR(angle(turned.pose), 3.0, 0.5);
   options.skin.refit_rotation = false;
   EXPECT_NEAR(angle(FitHead(s.ids, s.landmarks, options, &skin).pose), 5.0, 0.2);
+}
+
+// Part C holds stage A's up where the cameras' arc levelled it, and only there.
+TEST(FaceModel, TheSkinKeepsTheUpThatTheCamerasArcLevelled) {
+  FaceModelOptions options;
+  HeadAlignment levelled, unlevelled;
+  levelled.levelling_degrees = 2.5;
+  EXPECT_FALSE(HeadFitOptionsFor(options, levelled).skin.refit_tilt);
+  EXPECT_TRUE(HeadFitOptionsFor(options, unlevelled).skin.refit_tilt);
+  EXPECT_TRUE(HeadFitOptionsFor(options, levelled).skin.refit_rotation);
+  options.keep_levelled_up = false;
+  EXPECT_TRUE(HeadFitOptionsFor(options, levelled).skin.refit_tilt);
+  // The choice is among the fit's inputs, so a rerun with the other choice fits again.
+  EXPECT_NE(HeadFitOptionsFor(FaceModelOptions(), levelled).ToJson(), HeadFitOptionsFor(options, levelled).ToJson());
 }
 
 double DegreesBetween(const Similarity& a, const Similarity& b) {

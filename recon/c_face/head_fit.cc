@@ -54,7 +54,7 @@ void SkinFitOptions::Check() const {
 nlohmann::json SkinFitOptions::ToJson() const {
   return {{"enabled", enabled}, {"frame_step", frame_step}, {"pixel_step", pixel_step}, {"max_hair_probability", max_hair_probability},
           {"max_distance_m", max_distance}, {"min_facing", min_facing}, {"cell_m", cell}, {"min_points", min_points},
-          {"point_sigma_m", point_sigma}, {"robust_scale_m", robust_scale}, {"refit_overall_shape", refit_overall_shape}, {"refit_scale", refit_scale}, {"refit_rotation", refit_rotation},
+          {"point_sigma_m", point_sigma}, {"robust_scale_m", robust_scale}, {"refit_overall_shape", refit_overall_shape}, {"refit_scale", refit_scale}, {"refit_rotation", refit_rotation}, {"refit_tilt", refit_tilt},
           {"effective_points", effective_points}, {"hull_tolerance_m", hull_tolerance}, {"non_rigid", non_rigid}, {"rbf_spacing_m", rbf_spacing},
           {"rbf_radius_m", rbf_radius}, {"displacement_sigma_m", displacement_sigma}, {"max_displacement_m", max_displacement}};
 }
@@ -173,7 +173,7 @@ double Rms(const std::vector<Point>& a, const std::vector<Point>& b) {
 // Huber weights by iteratively reweighted least squares: the cost function sees every residual at
 // once (one placement of the 66 landmarks per evaluation, not one per landmark).
 int SolveParametric(FitResiduals& functor, double* pose, double* shape, const HeadFitOptions& options, bool hold_overall_shape = false,
-                    bool hold_scale = false, bool free_rotation = false) {
+                    bool hold_scale = false, bool free_rotation = false, bool free_tilt = true) {
   const double point_scale = kLandmarkSigma / options.skin.point_sigma *
                              std::sqrt(std::min(1.0, options.skin.effective_points / double(std::max<std::size_t>(1, functor.points.size()))));
   functor.weight.assign(functor.observed.size(), 1.0);
@@ -191,6 +191,8 @@ int SolveParametric(FitResiduals& functor, double* pose, double* shape, const He
     std::vector<int> held;  // Pose coordinates held: the angle-axis (0 to 2), the log scale (6).
     if (!options.fit_rotation && !free_rotation)
       for (int k = 0; k < 3; ++k) held.push_back(k);
+    else if (!free_tilt)
+      held.push_back(0), held.push_back(2);  // The angle-axis about y alone: a turn about the vertical.
     if (hold_scale) held.push_back(6);
     if (!held.empty()) problem.SetManifold(pose, new ceres::SubsetManifold(7, held));
     problem.SetParameterLowerBound(pose, 6, -std::log(options.max_scale));
@@ -648,7 +650,7 @@ HeadFit FitHeadSteps(const std::vector<int>& ids, const std::vector<std::array<d
       functor.points = std::move(points);
       fit.skin_points = functor.points.size();
       fit.iterations += SolveParametric(functor, pose, shape, options, !options.skin.refit_overall_shape, !options.skin.refit_scale,
-                                      options.skin.refit_rotation);
+                                      options.skin.refit_rotation, options.skin.refit_tilt);
     }
   }
   fit.shape = shape_now();

@@ -63,6 +63,10 @@ struct SkinFitOptions {
   /// rotation where 40 to 49 biased landmarks tilt it (measured, benchmarks/RESULTS.md: the head
   /// frame's rotation error 3.9 -> 1.9 degrees on the benchmark, 2.4 -> 1.2 on the heads set).
   bool refit_rotation = true;
+  /// With refit_rotation, the rotation's tilt and roll are refitted as well as its turn about the
+  /// head frame's vertical. false: the turn alone, the up kept from the start (part C does so
+  /// where stage A levelled its frame with the cameras' arc: FaceModelOptions::keep_levelled_up).
+  bool refit_tilt = true;
   /// The points' errors are correlated over the skin (a depth map's bias is smooth), so together
   /// they count as at most this many independent points: each point's weight is scaled by
   /// sqrt(effective_points / points) when there are more.
