@@ -62,7 +62,9 @@ struct FaceModelOptions {
   /// Where stage A levelled its head frame with the cameras' arc (HeadAlignment::levelling_degrees
   /// above 0), the skin refits the head's turn about the vertical but not its tilt or roll
   /// (SkinFitOptions::refit_tilt false): the arc's up is surer than the skin of depth maps made
-  /// by cameras a few degrees off. false: the skin refits the whole rotation.
+  /// by cameras a few degrees off (benchmarks/RESULTS.md, "Part C keeps the up": the head frame
+  /// after part C 2.08 -> 1.56 degrees over 32 rendered scenes, 7.5 -> 4.4 on a short interview).
+  /// false: the skin refits the whole rotation.
   bool keep_levelled_up = true;
   HeadFitOptions fit;
   HeadTextureOptions texture;
