@@ -14,6 +14,7 @@
 #include "retrieval/query_maker.h"
 #include "retrieval/retrieve_2d.h"
 #include "retrieval/strand_distance.h"
+#include "retrieval/video_retrieval.h"
 #include "synth/synth.h"
 
 namespace hair {
@@ -213,6 +214,87 @@ TEST_F(Retrieval, AHullCutOffBelowBoundsTheHeightOnlyFromBelow) {
   // Measured: 0 and 15 of 16 (the one left out is also narrower than its cut X_h's bounds allow).
   EXPECT_LE(kept_plain, 2);
   EXPECT_GE(kept_cut, 14);
+}
+
+// Query strands lifted to a wrong depth lie centimetres off the hair. Each such point adds the
+// cap to every style but the fullest, which has hair within reach of more of them: with a cap of
+// a few centimetres those points decide the ranking, with a tighter one the points on the hair do.
+TEST_F(Retrieval, ATighterPointCapKeepsQueryPointsOffTheHairFromChoosingTheStyle) {
+  const HairIndex index(root_ / "index");
+  RetrievalOptions options;
+  options.prune = false;
+  options.top_k = 16;
+  const std::array<double, 3> centre{0.0, 1.72, 0.0};
+  int first_loose = 0, first_tight = 0, rank_loose = 0, rank_tight = 0;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    MadeQuery made = QueryFromStyle(index, i, 700 + i);
+    HairModel& fragments = made.fragments;
+    // Every third fragment 2 to 4 cm out from the head centre (its depth wrong).
+    for (std::size_t f = 0; f < fragments.num_strands(); f += 3) {
+      const double out = 0.02 + 0.02 * double(f % 7) / 6;
+      for (std::uint32_t p = fragments.strand_offsets[f]; p < fragments.strand_offsets[f + 1]; ++p) {
+        double d[3], norm = 0;
+        for (int k = 0; k < 3; ++k) {
+          d[k] = fragments.points[3 * p + std::size_t(k)] - centre[std::size_t(k)];
+          norm += d[k] * d[k];
+        }
+        norm = std::sqrt(norm);
+        for (int k = 0; k < 3; ++k) fragments.points[3 * p + std::size_t(k)] += float(out * d[k] / norm);
+      }
+    }
+    made.query.strands = SampleStrandsByArcLength(fragments, index.sample_spacing());
+    const auto rank_of = [&](double cap) {
+      options.point_cap = cap;
+      const RetrievalResult result = Retrieve(index, made.query, options);
+      return int(std::find_if(result.ranked.begin(), result.ranked.end(), [&](const RankedStyle& r) { return r.index == i; }) - result.ranked.begin()) + 1;
+    };
+    const int loose = rank_of(0.05), tight = rank_of(0.02);
+    first_loose += loose == 1;
+    first_tight += tight == 1;
+    rank_loose += loose;
+    rank_tight += tight;
+  }
+  std::printf("true style first: %d of 16 with a 5 cm cap, %d with 2 cm; mean rank %.2f and %.2f\n", first_loose, first_tight, rank_loose / 16.0,
+              rank_tight / 16.0);
+  EXPECT_GT(first_tight, first_loose);
+  EXPECT_LT(rank_tight, rank_loose);
+}
+
+// X_h 1.3 times too large, as where the head frame's scale is that far off (COLMAP's focal length
+// on a short video, benchmarks/RESULTS.md): the paper's pruning, widened as far as the video policy
+// widens it, drops the true style, and ranking every style does not.
+TEST_F(Retrieval, TheVideoPolicyRanksEveryStyleWhereXhIsOffTheHairsSize) {
+  const HairIndex index(root_ / "index");
+  VideoRetrievalOptions unpruned;
+  unpruned.retrieval.top_k = 5;
+  unpruned.retrieval.prune = false;
+  VideoRetrievalOptions pruned = unpruned;
+  pruned.retrieval.prune = true;
+  int kept_pruned = 0, kept_unpruned = 0;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    MadeQuery made = QueryFromStyle(index, i, 900 + i);
+    TriangleMesh large = *made.query.hull;
+    const std::array<float, 6> box = MeshBounds(large);
+    for (std::size_t v = 0; v < large.num_vertices(); ++v)
+      for (int k = 0; k < 3; ++k) {
+        const float middle = 0.5f * (box[k] + box[3 + k]);
+        large.vertices[3 * v + k] = middle + 1.3f * (large.vertices[3 * v + k] - middle);
+      }
+    const auto in_top = [&](const VideoRetrievalOptions& options) {
+      const VideoRetrievalResult result = RetrieveForVideo(index, made.fragments, large, false, options);
+      EXPECT_EQ(result.pruned, options.retrieval.prune);
+      if (!options.retrieval.prune) {
+        EXPECT_EQ(result.retrieval.candidates, index.size());
+      }
+      return std::any_of(result.retrieval.ranked.begin(), result.retrieval.ranked.end(), [&](const RankedStyle& r) { return r.index == i; });
+    };
+    kept_pruned += in_top(pruned);
+    kept_unpruned += in_top(unpruned);
+  }
+  // Measured: 9 and 15 of 16.
+  std::printf("true style in the top 5 with X_h 1.3 times too large: %d of 16 pruned, %d unpruned\n", kept_pruned, kept_unpruned);
+  EXPECT_GE(kept_unpruned, 15);
+  EXPECT_LT(kept_pruned, kept_unpruned);
 }
 
 TEST_F(Retrieval, RankingIsExactAndTheSameOnOneThreadOrMany) {

@@ -88,7 +88,8 @@ VideoRetrievalResult RetrieveForVideo(const HairIndex& index, HairModel query_st
   } else if (out.widened > 1) {
     out.warnings.push_back("X_h's pruning bounds were widened " + std::to_string(int(std::lround(100 * (out.widened - 1)))) + "% to keep " + std::to_string(out.kept) + " styles");
   }
-  out.pruned_by_hull = query.hull.has_value();
+  out.pruned = base.prune;
+  out.pruned_by_hull = base.prune && query.hull.has_value();
   const auto retrieve = [&] {
     out.retrieval = Retrieve(index, query, retrieval_options, progress);
     if (out.retrieval.ranked.empty()) throw ValueError("hair: no style of " + index.path().string() + " passed the shape pruning");

@@ -53,7 +53,8 @@ struct VideoRetrievalOptions {
 struct VideoRetrievalResult {
   RetrievalResult retrieval;     // Of the final round; ranked is never empty.
   HairModel query;               // The query strands, with the strands the votes flipped reversed.
-  bool pruned_by_hull = false;   // X_h pruned (else the query strands' width did).
+  bool pruned = true;            // Shape pruning ran (RetrievalOptions::prune).
+  bool pruned_by_hull = false;   // X_h pruned (else the query strands' width did, where pruned).
   double widened = 1;            // The factor X_h's bounds were widened by.
   std::size_t kept = 0;          // Styles within the (widened) bounds.
   std::size_t flipped_by_votes = 0;

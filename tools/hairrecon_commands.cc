@@ -300,6 +300,9 @@ int RunRun(int argc, char** argv) {
   app.add_option("--hair-class", images_options.segmentation.hair_class, "The network's hair channel")->capture_default_str();
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
+  bool no_prune = false;
+  app.add_flag("--no-prune", no_prune, "Retrieval: rank every style of the index (no pruning by X_h's or the query strands' size)");
+  app.add_option("--point-cap", hair_options.retrieval.retrieval.point_cap, "Retrieval: the most one query point counts in Eq. 1, metres")->capture_default_str();
   app.add_option("--align-rounds", hair_options.retrieval.retrieval.align_rounds, "Retrieval: move the query onto each candidate first (rounds; 0: trust the head frame)")->capture_default_str();
   app.add_option("--direction-votes", hair_options.retrieval.direction_votes, "Best styles that vote on the query strands' directions (0: none)")->capture_default_str();
   bool no_deform = false;
@@ -407,6 +410,7 @@ int RunRun(int argc, char** argv) {
   if (plain_person_cut) images_options.segmentation.keep_hair_coloured_outside_person = false;
   images_options.crown_cover.enabled = !no_hat_check;
   options.colmap.reproducible = !fast;
+  if (no_prune) hair_options.retrieval.retrieval.prune = false;
   hair_options.deformation.enabled = !no_deform;
   hair_options.deformation.keep_undeformed = !paper_reranking;
   hair_options.deformation.choose_by_hair_masks = !deform_by_distance;

@@ -54,7 +54,16 @@ void HairStrandsOptions::Check() const {
 
 json HairStrandsOptions::ToJson() const {
   return {{"query", {{"target_strands", query.target_strands}, {"peak_distance", query.peak_distance}}},
-          {"retrieval", {{"top_k", retrieval.retrieval.top_k}, {"exact_candidates", retrieval.retrieval.exact_candidates}}},
+          {"retrieval",
+           {{"top_k", retrieval.retrieval.top_k},
+            {"prune", retrieval.retrieval.prune},
+            {"exact_candidates", retrieval.retrieval.exact_candidates},
+            {"exact_ratio", retrieval.retrieval.exact_ratio},
+            {"point_cap_m", retrieval.retrieval.point_cap},
+            {"align_rounds", retrieval.retrieval.align_rounds},
+            {"direction_votes", retrieval.direction_votes},
+            {"direction_vote_rounds", retrieval.direction_vote_rounds},
+            {"vote_distance_m", retrieval.vote_distance}}},
           {"deformation", deformation.ToJson()},
           {"regrowth", regrow ? json{{"field", field.ToJson()}, {"strands", regrowth.ToJson()}, {"trim", trim.ToJson()}} : json(false)},
           {"colour", colour ? json{{"visibility_tolerance_m", colouring.visibility_tolerance}, {"min_hair_probability", colouring.min_hair_probability}} : json(false)}};
@@ -69,7 +78,7 @@ json RetrievalJson(const VideoRetrievalResult& v, const fs::path& index_path, bo
   }
   // Its timing is in run.json: this file depends on the inputs only.
   return {{"index", index_path.string()}, {"styles", v.retrieval.styles}, {"candidates", v.retrieval.candidates}, {"exact", v.retrieval.exact},
-          {"query_points", v.retrieval.query_points}, {"pruned_by", v.pruned_by_hull ? "X_h" : "query strands"}, {"pruning_widened", v.widened},
+          {"query_points", v.retrieval.query_points}, {"pruned_by", !v.pruned ? "nothing" : v.pruned_by_hull ? "X_h" : "query strands"}, {"pruning_widened", v.widened},
           {"pruning_kept", v.kept}, {"hull_cut_below", hull_cut_below}, {"ranked", ranked}};
 }
 
@@ -166,7 +175,8 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
   std::optional<HairIndex> index;
   fs::path database;
   if (!index_path.empty()) {
-    runner.Run({"retrieval", {index_path.string(), options.database}, {"retrieval.json"}, [&] {
+    // The options are in the key: the deformation after it is reused only for the same ranking.
+    runner.Run({"retrieval", {index_path.string(), options.database, options.ToJson()["retrieval"]}, {"retrieval.json"}, [&] {
                   index.emplace(index_path);
                   r.retrieval = RetrieveForVideo(*index, r.query, r.hair_hull.num_faces() > 0 ? std::optional<TriangleMesh>(r.hair_hull) : std::nullopt,
                                                  r.hull_cut_below, options.retrieval, runner.callbacks().progress);
