@@ -263,13 +263,12 @@ TEST_F(Retrieval, ATighterPointCapKeepsQueryPointsOffTheHairFromChoosingTheStyle
 // X_h 1.3 times too large, as where the head frame's scale is that far off (COLMAP's focal length
 // on a short video, benchmarks/RESULTS.md): the paper's pruning, widened as far as the video policy
 // widens it, drops the true style, and ranking every style does not.
-TEST_F(Retrieval, TheVideoPolicyRanksEveryStyleWhereXhIsOffTheHairsSize) {
+TEST_F(Retrieval, RankingEveryStyleKeepsTheTrueStyleWhereXhIsOffTheHairsSize) {
   const HairIndex index(root_ / "index");
-  VideoRetrievalOptions unpruned;
-  unpruned.retrieval.top_k = 5;
-  unpruned.retrieval.prune = false;
-  VideoRetrievalOptions pruned = unpruned;
-  pruned.retrieval.prune = true;
+  VideoRetrievalOptions pruned;  // The defaults: pruned, as the paper.
+  pruned.retrieval.top_k = 5;
+  VideoRetrievalOptions unpruned = pruned;
+  unpruned.rank_every_style_up_to = 1000;
   int kept_pruned = 0, kept_unpruned = 0;
   for (std::size_t i = 0; i < index.size(); ++i) {
     MadeQuery made = QueryFromStyle(index, i, 900 + i);
@@ -282,8 +281,9 @@ TEST_F(Retrieval, TheVideoPolicyRanksEveryStyleWhereXhIsOffTheHairsSize) {
       }
     const auto in_top = [&](const VideoRetrievalOptions& options) {
       const VideoRetrievalResult result = RetrieveForVideo(index, made.fragments, large, false, options);
-      EXPECT_EQ(result.pruned, options.retrieval.prune);
-      if (!options.retrieval.prune) {
+      const bool prunes = options.rank_every_style_up_to < index.size();
+      EXPECT_EQ(result.pruned, prunes);
+      if (!prunes) {
         EXPECT_EQ(result.retrieval.candidates, index.size());
       }
       return std::any_of(result.retrieval.ranked.begin(), result.retrieval.ranked.end(), [&](const RankedStyle& r) { return r.index == i; });
@@ -291,7 +291,7 @@ TEST_F(Retrieval, TheVideoPolicyRanksEveryStyleWhereXhIsOffTheHairsSize) {
     kept_pruned += in_top(pruned);
     kept_unpruned += in_top(unpruned);
   }
-  // Measured: 9 and 15 of 16.
+  // Measured: 9 and 16 of 16 (15 with a 5 cm cap).
   std::printf("true style in the top 5 with X_h 1.3 times too large: %d of 16 pruned, %d unpruned\n", kept_pruned, kept_unpruned);
   EXPECT_GE(kept_unpruned, 15);
   EXPECT_LT(kept_pruned, kept_unpruned);

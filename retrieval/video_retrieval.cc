@@ -68,11 +68,12 @@ VideoRetrievalResult RetrieveForVideo(const HairIndex& index, HairModel query_st
   if (hull && hull->num_faces() > 0) query.hull = *hull;
   query.hull_cut_below = hull_cut_below;
   // Widen X_h's bounds while they leave fewer than K styles; past the last step, prune by the strands.
-  const RetrievalOptions& base = options.retrieval;
+  RetrievalOptions base = options.retrieval;
+  if (index.size() <= options.rank_every_style_up_to) base.prune = false;
   RetrievalOptions retrieval_options = base;
   const std::size_t enough = std::min(std::size_t(std::max(1, base.top_k)), index.size());
   out.kept = PruneByShape(index, query, retrieval_options).size();
-  for (int step = 0; step < options.widening_steps && query.hull && out.kept < enough; ++step) {
+  for (int step = 0; step < options.widening_steps && base.prune && query.hull && out.kept < enough; ++step) {
     out.widened *= options.widening_step;
     retrieval_options.range_min = base.range_min / out.widened;
     retrieval_options.range_max = base.range_max * out.widened;
@@ -80,7 +81,7 @@ VideoRetrievalResult RetrieveForVideo(const HairIndex& index, HairModel query_st
     retrieval_options.area_max = base.area_max * out.widened;
     out.kept = PruneByShape(index, query, retrieval_options).size();
   }
-  if (query.hull && out.kept < enough) {
+  if (base.prune && query.hull && out.kept < enough) {
     out.warnings.push_back("only " + std::to_string(out.kept) + " styles' rough meshes are within the widened pruning bounds of X_h; pruned by the query strands instead");
     query.hull.reset();
     retrieval_options = base;

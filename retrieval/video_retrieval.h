@@ -24,12 +24,30 @@ struct VideoRetrievalOptions {
   /// style's rough-mesh area, against the paper's upper bound of 1.5), and whether the upper bound
   /// pruned the true style turned on whether X_h touched the frame's bottom edge in just over or
   /// just under half of the frames (benchmarks/RESULTS.md, "Reproducible runs").
+  ///
+  /// Each query point counts at most 2 cm (the library's default is 5 cm): on the rendered scenes
+  /// half of a video's query points are more than 5 mm or 30 degrees off the true hair (0.48
+  /// within, mean of 25 scenes), and with 5 cm those points weigh most in the ranking, favouring
+  /// the fullest styles, near the most of them; with 2 cm the true style rose in the ranking on 9 of the 13 benchmark,
+  /// profile and wear scenes that hold it and fell on none (benchmarks/RESULTS.md, "Every style
+  /// ranked").
   RetrievalOptions retrieval = [] {
     RetrievalOptions o;
     o.align_rounds = 6;
     o.area_max = std::numeric_limits<double>::infinity();
+    o.point_cap = 0.02;
     return o;
   }();
+  /// An index of at most this many styles is ranked whole, without the pruning by X_h's size
+  /// (`retrieval.prune` false: never pruned, whatever the size); 0, the default: always pruned,
+  /// as the paper. X_h's size is the hair masks' and the head frame's scale's: on 5 of the 7
+  /// glasses scenes the pruning kept 24 to 64 styles and not the true one, and ranking every style
+  /// put it in the top 20 on 4 of those 5, the lines behind the head +0.031. But on the real
+  /// webcam video the pruning is what keeps the shoulder-length styles out: ranked whole, the
+  /// masks chose a bob hanging over his face, for his short hair (benchmarks/RESULTS.md, "Every
+  /// style ranked"). Time: the default index's 1,000 styles rank whole in 1.1 to 1.5 s a round on
+  /// 2 cores, 5,000 in 5.7 to 6.9 s (3 to 10 times the pruned).
+  std::size_t rank_every_style_up_to = 0;
   /// X_h is as large as the head frame's scale says, and that scale is a few percent off (up to
   /// 15% on short videos: COLMAP's focal length). The paper's bounds prune to speed the ranking
   /// up, not to cut the answer short: while they leave fewer than K styles, they are widened by

@@ -301,7 +301,10 @@ int RunRun(int argc, char** argv) {
   app.add_option("--query-strands", hair_options.query.target_strands, "About this many 3D query strands")->capture_default_str();
   app.add_option("-k,--top-k", hair_options.retrieval.retrieval.top_k, "Styles ranked")->capture_default_str();
   bool no_prune = false;
-  app.add_flag("--no-prune", no_prune, "Retrieval: rank every style of the index (no pruning by X_h's or the query strands' size)");
+  app.add_flag("--no-prune", no_prune, "Retrieval: rank every style of the index, however large (no pruning by X_h's or the query strands' size)");
+  app.add_option("--rank-every-style-up-to", hair_options.retrieval.rank_every_style_up_to,
+                 "Retrieval: an index of at most this many styles is ranked whole, a larger one pruned by X_h's size (0: always pruned, the paper)")
+      ->capture_default_str();
   app.add_option("--point-cap", hair_options.retrieval.retrieval.point_cap, "Retrieval: the most one query point counts in Eq. 1, metres")->capture_default_str();
   app.add_option("--align-rounds", hair_options.retrieval.retrieval.align_rounds, "Retrieval: move the query onto each candidate first (rounds; 0: trust the head frame)")->capture_default_str();
   app.add_option("--direction-votes", hair_options.retrieval.direction_votes, "Best styles that vote on the query strands' directions (0: none)")->capture_default_str();

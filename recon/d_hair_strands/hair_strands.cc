@@ -57,6 +57,7 @@ json HairStrandsOptions::ToJson() const {
           {"retrieval",
            {{"top_k", retrieval.retrieval.top_k},
             {"prune", retrieval.retrieval.prune},
+            {"rank_every_style_up_to", retrieval.rank_every_style_up_to},
             {"exact_candidates", retrieval.retrieval.exact_candidates},
             {"exact_ratio", retrieval.retrieval.exact_ratio},
             {"point_cap_m", retrieval.retrieval.point_cap},

@@ -360,8 +360,10 @@ RunReportResult WriteRunReportOrThrow(const fs::path& run, const RunReportOption
     const fs::path index_json = fs::path(retrieval->value("index", "")) / "index.json";
     if (fs::exists(index_json)) database = ReadJsonFile(index_json).value("database", "");
     if (database.empty()) result.notes.push_back("the index " + retrieval->value("index", std::string("?")) + " is not here: the styles are listed without thumbnails");
-    styles_html << "<p>" << Escape(std::to_string(retrieval->value("styles", 0)) + " styles in the index, " + std::to_string(retrieval->value("candidates", 0)) +
-                                   " after pruning by " + retrieval->value("pruned_by", std::string("?")))
+    const std::string pruned_by = retrieval->value("pruned_by", std::string("?"));
+    styles_html << "<p>" << Escape(std::to_string(retrieval->value("styles", 0)) + " styles in the index, " +
+                                   (pruned_by == "nothing" ? std::string("every one ranked (no pruning)")
+                                                           : std::to_string(retrieval->value("candidates", 0)) + " after pruning by " + pruned_by))
                 << ". Mean distance: Eq. 1 per query point, millimetres; after deformation where the deformation ran.</p><div class=\"row\">";
     std::size_t rank = 0;
     for (const json& r : (*retrieval)["ranked"]) {
