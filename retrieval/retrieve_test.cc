@@ -224,7 +224,7 @@ TEST_F(Retrieval, ATighterPointCapKeepsQueryPointsOffTheHairFromChoosingTheStyle
   RetrievalOptions options;
   options.prune = false;
   options.top_k = 16;
-  const std::array<double, 3> centre{0.0, 1.72, 0.0};
+  const std::array<double, 3> centre = QueryMakerOptions().centre;  // The head centre the queries are made around.
   int first_loose = 0, first_tight = 0, rank_loose = 0, rank_tight = 0;
   for (std::size_t i = 0; i < index.size(); ++i) {
     MadeQuery made = QueryFromStyle(index, i, 700 + i);
