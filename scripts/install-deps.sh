@@ -26,8 +26,8 @@ web_packages=(three@0.149.0)
 tests=0
 for option in "$@"; do
   case "$option" in
-    --training) packages+=(python3-torch python3-numpy python3-opencv) ;;
-    --tests) tests=1; packages+=(python3-torch python3-numpy python3-opencv blender chromium); web_packages+=(playwright-core@1.64.1) ;;
+    --training) packages+=(python3-torch python3-numpy python3-opencv python3-onnx) ;;
+    --tests) tests=1; packages+=(python3-torch python3-numpy python3-opencv python3-onnx blender chromium); web_packages+=(playwright-core@1.64.1) ;;
     *) echo "install-deps: unknown option $option (usage: scripts/install-deps.sh [--training] [--tests])" >&2; exit 2 ;;
   esac
 done

@@ -57,10 +57,16 @@ def parse_args():
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--limit", type=int, default=0, help="use only the first N photos of each split (a smoke test)")
     p.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint instead of resuming")
+    p.add_argument("--init", help="start from this exported hair_unet.onnx (same --width; needs python3-onnx): a "
+                   "fine-tune. Its batch norms were folded into the convolutions at export, so they stay frozen")
     a = p.parse_args()
     for name in ("epochs", "size", "batch", "width", "threads"):
         if getattr(a, name) < 1:
             sys.exit(f"train-hair-network: --{name} must be at least 1")
+    if not a.learning_rate > 0:
+        sys.exit("train-hair-network: --learning-rate must be above 0")
+    if a.init and not os.path.isfile(a.init):
+        sys.exit(f"train-hair-network: --init {a.init}: no such file (expected a hair_unet.onnx this program exported)")
     if a.size % 16:
         sys.exit("train-hair-network: --size must be a multiple of 16 (four halvings)")
     return a
@@ -217,6 +223,70 @@ class HairUNet(nn.Module):
     def forward(self, x):
         return torch.sigmoid(self.logits(x))
 
+    def convolutions(self):
+        """(convolution, its batch norm or None) in the order of the exported graph's nodes."""
+        pairs = []
+        for b in list(self.down) + [self.bottom]:
+            pairs += [(b[0], b[1]), (b[3], b[4])]
+        for up, merge in zip(self.up, self.merge):
+            pairs += [(up, None), (merge[0], merge[1]), (merge[3], merge[4])]
+        return pairs + [(self.head, None)]
+
+
+def load_exported(model, path):
+    """Loads the weights of an ONNX file that export() wrote from a HairUNet of the same width.
+    The export folded each block's batch norm into its convolution (weight and bias), so the
+    batch norms become the identity with the folded bias as their shift; the input's batch norm
+    stays a node of its own. Returns the batch norms, which the fine-tune keeps frozen (batch
+    statistics would undo the folding)."""
+    try:
+        import onnx
+        import onnx.numpy_helper
+    except ImportError:
+        sys.exit("train-hair-network: --init needs python3-onnx (scripts/install-deps.sh --training)")
+    try:
+        graph = onnx.load(path).graph
+    except Exception as e:  # onnx raises DecodeError, OSError and others for a bad file
+        sys.exit(f"train-hair-network: {path}: not an ONNX model ({e})")
+    if not graph.node:
+        sys.exit(f"train-hair-network: {path}: not an ONNX model (no nodes)")
+    weights = {i.name: torch.from_numpy(onnx.numpy_helper.to_array(i).copy()) for i in graph.initializer}
+    convs = [n for n in graph.node if n.op_type in ("Conv", "ConvTranspose")]
+    norms = [n for n in graph.node if n.op_type == "BatchNormalization"]
+    pairs = model.convolutions()
+    if len(convs) != len(pairs) or len(norms) != 1:
+        sys.exit(f"train-hair-network: {path}: expected {len(pairs)} convolutions and 1 batch norm "
+                 f"(a HairUNet exported by this program), found {len(convs)} and {len(norms)}")
+    frozen = [model.normalise]
+    with torch.no_grad():
+        for k, (node, (conv, norm)) in enumerate(zip(convs, pairs)):
+            w = weights.get(node.input[1])
+            b = weights.get(node.input[2]) if len(node.input) > 2 else None
+            if w is None or b is None or tuple(w.shape) != tuple(conv.weight.shape):
+                sys.exit(f"train-hair-network: {path}: convolution {k + 1} ({node.name}) has no weights of shape "
+                         f"{tuple(conv.weight.shape)} (another --width?)")
+            conv.weight.copy_(w)
+            if norm is None:
+                conv.bias.copy_(b)
+                continue
+            norm.weight.fill_(1.0)
+            norm.bias.copy_(b)
+            norm.running_mean.zero_()
+            norm.running_var.fill_(1.0 - norm.eps)
+            frozen.append(norm)
+        scale, shift, mean, var = (weights[name] for name in norms[0].input[1:5])
+        model.normalise.weight.copy_(scale)
+        model.normalise.bias.copy_(shift)
+        model.normalise.running_mean.copy_(mean)
+        model.normalise.running_var.copy_(var)
+    return frozen
+
+
+def set_training(model, frozen):
+    model.train()
+    for norm in frozen:
+        norm.eval()
+
 
 def loss_of(logits, target):
     bce = F.binary_cross_entropy_with_logits(logits, target)
@@ -225,7 +295,7 @@ def loss_of(logits, target):
     return bce + dice.mean()
 
 
-def evaluate(model, images, masks, batch):
+def evaluate(model, images, masks, batch, frozen):
     """IoU over the split's pixels (the probability at 0.5 against the mask at 0.5) and the mean
     per-photo IoU, at the network's input size."""
     model.eval()
@@ -240,7 +310,7 @@ def evaluate(model, images, masks, batch):
             inter += a.sum().item()
             union += b.sum().item()
             per_photo += [1.0 if u == 0 else x / u for x, u in zip(a.tolist(), b.tolist())]
-    model.train()
+    set_training(model, frozen)
     return inter / max(union, 1), float(np.mean(per_photo)) if per_photo else 0.0
 
 
@@ -253,13 +323,13 @@ def progress(epoch, epochs, done, total, started, loss):
     sys.stderr.flush()
 
 
-def export(model, path, size):
+def export(model, path, size, frozen):
     model.eval()
     tmp = path + ".tmp"
     torch.onnx.export(model, torch.zeros(1, 3, size, size), tmp, input_names=["rgb"], output_names=["hair"],
                       opset_version=11, do_constant_folding=True)
     os.replace(tmp, path)
-    model.train()
+    set_training(model, frozen)
 
 
 def main():
@@ -280,6 +350,8 @@ def main():
           f"read in {time.time() - t0:.0f} s", flush=True)
 
     model = HairUNet(args.width)
+    frozen = load_exported(model, args.init) if args.init else []
+    set_training(model, frozen)
     parameters = sum(p.numel() for p in model.parameters())
     optimiser = torch.optim.AdamW(model.parameters(), lr=args.learning_rate, weight_decay=1e-4)
     steps_per_epoch = math.ceil(len(train) / args.batch)
@@ -292,6 +364,7 @@ def main():
         if state["args"] != {k: v for k, v in vars(args).items() if k not in ("fresh", "threads", "output")}:
             sys.exit(f"train-hair-network: {checkpoint} was made with other options; use --fresh or another -o")
         model.load_state_dict(state["model"])
+        set_training(model, frozen)
         optimiser.load_state_dict(state["optimiser"])
         schedule.load_state_dict(state["schedule"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"] + 1
@@ -316,7 +389,7 @@ def main():
             progress(epoch, args.epochs, min((step + 1) * args.batch, len(train)), len(train), started,
                      total_loss / (step + 1))
         sys.stderr.write("\n")
-        scores = {s: evaluate(model, *v, args.batch) for s, v in val.items()}
+        scores = {s: evaluate(model, *v, args.batch, frozen) for s, v in val.items()}
         mean_iou = float(np.mean([s[0] for s in scores.values()]))
         row = {"epoch": epoch + 1, "loss": total_loss / steps_per_epoch, "seconds": time.time() - started,
                "learning_rate": schedule.get_last_lr()[0], "mean_iou": mean_iou,
@@ -326,7 +399,7 @@ def main():
         print(f"epoch {epoch + 1}: loss {row['loss']:.4f}, {line}, {row['seconds']:.0f} s", flush=True)
         if mean_iou > best:
             best = mean_iou
-            export(model, os.path.join(args.output, "hair_unet.onnx"), args.size)
+            export(model, os.path.join(args.output, "hair_unet.onnx"), args.size, frozen)
             torch.save(model.state_dict(), os.path.join(args.output, "best.pt"))
         tmp = checkpoint + ".tmp"
         torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(),

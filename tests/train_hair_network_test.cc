@@ -97,6 +97,48 @@ TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
   fs::remove_all(root);
 }
 
+// A fine-tune (--init) starts from the exported model's weights: with a learning rate too small to
+// move them, the model it exports gives the same probability as the one it started from, at
+// another input size too. A file that is not a model of this program, or of another width, is
+// refused with a message that names it.
+TEST(TrainHairNetwork, AFineTuneStartsFromTheExportedModelsWeights) {
+  if (TorchMissing()) GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
+  if (RunShell("/usr/bin/python3 -c 'import onnx'").exit_code != 0) GTEST_SKIP() << "python3-onnx is not installed (scripts/install-deps.sh --training)";
+  const fs::path root = fs::temp_directory_path() / ("hair_train_init_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
+  WriteSplit(root / "data" / "celebamask_hq" / "train", "celeba", 10, 2);
+  WriteSplit(root / "data" / "celebamask_hq" / "val", "celeba", 20, 1);
+  const std::string train = std::string(HAIR_TRAIN_SCRIPT) + " --data " + (root / "data").string() + " --batch 4 --threads 1 --epochs 1";
+  const ShellResult first = RunShell(train + " --size 32 --width 4 -o " + (root / "first").string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const std::string init = " --init " + (root / "first" / "hair_unet.onnx").string();
+  const ShellResult tuned = RunShell(train + init + " --size 48 --width 4 --learning-rate 1e-12 -o " + (root / "tuned").string());
+  ASSERT_EQ(tuned.exit_code, 0) << tuned.output;
+
+  cv::dnn::Net before = ReadSegmentationNetwork((root / "first" / "hair_unet.onnx").string());
+  cv::dnn::Net after = ReadSegmentationNetwork((root / "tuned" / "hair_unet.onnx").string());
+  cv::Mat image, mask;
+  DrawPhoto(77, image, mask);
+  const cv::Mat p = NetworkClassProbability(before, image, 48, 0, "first");
+  const cv::Mat q = NetworkClassProbability(after, image, 48, 0, "tuned");
+  EXPECT_LT(cv::norm(p, q, cv::NORM_INF), 1e-4);
+  // The one-epoch model is not constant, so equal outputs say the weights came across.
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(p, &lo, &hi);
+  EXPECT_GT(hi - lo, 1e-3);
+
+  const ShellResult wider = RunShell(train + init + " --size 32 --width 8 -o " + (root / "wider").string());
+  EXPECT_NE(wider.exit_code, 0);
+  EXPECT_NE(wider.output.find("another --width"), std::string::npos) << wider.output;
+  std::ofstream(root / "junk.onnx") << "not a model";
+  const ShellResult junk = RunShell(train + " --init " + (root / "junk.onnx").string() + " --size 32 --width 4 -o " + (root / "junk").string());
+  EXPECT_NE(junk.exit_code, 0);
+  EXPECT_NE(junk.output.find("junk.onnx: not an ONNX model"), std::string::npos) << junk.output;
+  EXPECT_FALSE(fs::exists(root / "junk" / "hair_unet.onnx"));
+  fs::remove_all(root);
+}
+
 // Rendered crops (hairrecon render-set train --crops) train beside the photos; every 5th scene
 // by name validates on its own line.
 TEST(TrainHairNetwork, RenderedCropsTrainBesideThePhotosAndEveryFifthSceneValidates) {
