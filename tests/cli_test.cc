@@ -268,10 +268,12 @@ TEST_F(Cli, RenderWritesASceneWithItsTruthAndRefusesBadInput) {
   EXPECT_FALSE(fs::exists(dir_ / "x.partial"));
   EXPECT_EQ(Hairrecon("render-set nope -o " + Path("x")).exit_code, kExitValueError);
   // The run's options are checked before any work: a negative focal length, a fraction of points
-  // above 1 to refit it on, a margin beyond the face, a seed that is not a number.
+  // above 1 to refit it on, a SIFT peak threshold of 0, a margin beyond the face, a seed that is
+  // not a number.
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --focal -5 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --feature-margin 2 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --focal-refit 1.5 -o " + Path("x")).exit_code, kExitValueError);
+  EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --peak-threshold 0 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-styles 0 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --deform-smoothness 5,-1 -o " + Path("x")).exit_code, kExitValueError);
   EXPECT_EQ(Hairrecon("run " + Path("m.hair") + " --head-clearance 0.1 -o " + Path("x")).exit_code, kExitValueError);

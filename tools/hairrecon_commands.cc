@@ -240,6 +240,8 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--frames-by-time", frames_by_time, "Spread the frames over the video's time, still stretches included (default: over its motion)");
   app.add_option("--max-width", options.frames.max_width, "Frames wider than this are scaled down to it, pixels (0: full size)")->capture_default_str();
   app.add_option("--features", options.colmap.max_features, "SIFT features per frame for COLMAP")->capture_default_str();
+  app.add_option("--peak-threshold", options.colmap.peak_threshold, "SIFT's peak threshold for COLMAP (lower: more, weaker features; COLMAP's own 0.0067)")
+      ->capture_default_str();
   app.add_option("--overlap", options.colmap.sequential_overlap, "COLMAP sequential matching: frames matched after each")->capture_default_str();
   app.add_option("--colmap", options.colmap.binary, "The colmap binary")->capture_default_str();
   app.add_option("--feature-margin", options.feature_margin, "COLMAP's features at least this many face heights inside the person's outline")->capture_default_str();
