@@ -23,7 +23,9 @@ head filling a third of a video frame is seen), aspect, rotation, translation, m
 saturation, brightness and contrast, blur and JPEG re-encoding. Every random draw comes from a
 generator seeded by (seed, epoch), so a run resumed from its checkpoint trains as if it had not
 stopped. Writes OUT/checkpoint.pt after every epoch, OUT/hair_unet.onnx from the epoch with the
-best mean validation IoU, and OUT/training.json with the per-epoch numbers.
+best mean validation IoU, and OUT/training.json with the per-epoch numbers. With --init
+MODEL.onnx the run is a fine-tune of a model this program exported (its folded batch norms kept
+frozen); the model card's "Fine-tuned further" measures two.
 """
 
 import argparse
