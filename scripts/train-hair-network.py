@@ -366,7 +366,6 @@ def main():
         if state["args"] != {k: v for k, v in vars(args).items() if k not in ("fresh", "threads", "output")}:
             sys.exit(f"train-hair-network: {checkpoint} was made with other options; use --fresh or another -o")
         model.load_state_dict(state["model"])
-        set_training(model, frozen)
         optimiser.load_state_dict(state["optimiser"])
         schedule.load_state_dict(state["schedule"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"] + 1
