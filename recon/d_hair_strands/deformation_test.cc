@@ -420,10 +420,14 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   options.orientation_lead = 0;
   const HairFinisher keep = [](const HairModel& hair, const HairModel&, const Vec3&) { return hair; };
   const Vec3 first_aim = mean_point(retrieved);
-  const HairOrientationJudge runs_like_the_first = [&](const HairModel& m) {
-    const Vec3 d = mean_point(m) - first_aim;
-    return std::vector<double>(4, -std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+  // Strands scored by how near the hair lies to the first style, `weight` times the masks' scale.
+  const auto strands_like_the_first = [&](double weight) {
+    return HairOrientationJudge([&, weight](const HairModel& m) {
+      const Vec3 d = mean_point(m) - first_aim;
+      return std::vector<double>(4, -weight * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+    });
   };
+  const HairOrientationJudge runs_like_the_first = strands_like_the_first(2);
   const HairDeformationResult checked = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
                                                               runs_like_the_first);
   EXPECT_EQ(checked.styles[0].retrieval_rank, 1u);
@@ -431,6 +435,15 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
   EXPECT_GT(checked.finished_orientation_first, checked.finished_orientation_preferred);
   EXPECT_TRUE(checked.kept_by_orientation);
   EXPECT_EQ(checked.finished_agreement_preferred, 0.0);  // The masks still preferred the third.
+  // Where the masks' lead outweighs the strands' (the two agreements summed favour the third),
+  // the third goes on although the first's strands run significantly better.
+  const HairDeformationResult outweighed = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third,
+                                                                 keep, strands_like_the_first(0.5));
+  EXPECT_EQ(outweighed.styles[0].retrieval_rank, 3u);
+  EXPECT_FALSE(outweighed.kept_by_orientation);
+  EXPECT_GT(outweighed.finished_orientation_first, outweighed.finished_orientation_preferred);
+  EXPECT_GT(outweighed.finished_agreement_preferred + outweighed.finished_orientation_preferred,
+            outweighed.finished_agreement_first + outweighed.finished_orientation_first);
   const HairDeformationResult alike = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third, keep,
                                                             [](const HairModel&) { return std::vector<double>(4, 0.5); });
   EXPECT_EQ(alike.styles[0].retrieval_rank, 3u);
@@ -473,7 +486,48 @@ TEST(HairDeformation, TheHairMasksChooseAmongTheJudgedStyles) {
                                                                  masks_like_the_first, keep, strands_like_the_third(0.6, 0.2));
   EXPECT_EQ(small_lead.styles[0].retrieval_rank, 1u);
   EXPECT_FALSE(small_lead.chosen_by_strands);
-  options.orientation_lead = 0;
+  // Finished, the strands' lead carries the masks' choice that the masks no longer confirm: a
+  // finisher that moves every hair to one place leaves the masks nothing to tell apart, and
+  // strands scored by their spread about their mean point (which the move keeps) as near the
+  // third's put the third on; checked by the masks alone, the first stays.
+  auto spread = [&](const HairModel& m) {
+    const Vec3 c = mean_point(m);
+    double sum = 0;
+    for (std::size_t v = 0; v < m.num_points(); ++v)
+      for (std::size_t k = 0; k < 3; ++k) sum += (m.points[3 * v + k] - c[k]) * (m.points[3 * v + k] - c[k]);
+    return std::sqrt(sum / double(std::max<std::size_t>(1, m.num_points())));
+  };
+  const double target_spread = spread(target), spread_scale = std::max(1e-6, std::abs(spread(retrieved) - target_spread));
+  const HairFinisher to_one_place = [&](const HairModel& hair, const HairModel&, const Vec3&) {
+    HairModel out = hair;
+    const Vec3 c = mean_point(hair);
+    for (std::size_t v = 0; v < out.num_points(); ++v)
+      for (std::size_t k = 0; k < 3; ++k) out.points[3 * v + k] += float(first_aim[k] - c[k]);
+    return out;
+  };
+  const HairOrientationJudge spread_like_the_third = [&](const HairModel& m) {
+    return std::vector<double>(4, 0.9 - 0.8 * std::min(1.0, std::abs(spread(m) - target_spread) / spread_scale));
+  };
+  // The masks to a tenth of a millimetre, so that the move's rounding does not tell them apart.
+  const HairMaskJudge near_the_third_rounded = [&](const HairModel& m) {
+    std::vector<double> frames = near_the_third(m);
+    for (double& f : frames) f = std::round(f * 1e4) / 1e4;
+    return frames;
+  };
+  const HairDeformationResult carried = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
+                                                              near_the_third_rounded, to_one_place, spread_like_the_third);
+  EXPECT_EQ(carried.preferred_rank, 3u);
+  EXPECT_EQ(carried.finished_agreement_preferred, carried.finished_agreement_first);  // The masks no longer tell them apart.
+  EXPECT_GE(carried.finished_orientation_preferred, carried.finished_orientation_first + 0.2);
+  EXPECT_EQ(carried.styles[0].retrieval_rank, 3u);
+  EXPECT_TRUE(carried.chosen_by_strands);
+  options.orientation_lead = 0, options.check_orientation = false;
+  EXPECT_EQ(DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {}, near_the_third_rounded, to_one_place,
+                                  spread_like_the_third)
+                .styles[0]
+                .retrieval_rank,
+            1u);
+  options.check_orientation = true;
   const HairDeformationResult masks_alone = DeformRetrievedStyles(index, root / "db", retrieval, hull, everywhere, retrieved, retrieved, options, nullptr, {},
                                                                   masks_like_the_first, keep, strands_like_the_third(0.9, 0.8));
   EXPECT_EQ(masks_alone.styles[0].retrieval_rank, 1u);

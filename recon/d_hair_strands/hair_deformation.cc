@@ -347,12 +347,24 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       });
       finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
       if (checking) out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
-      if (chosen_by_strands) {
-        if (!leads(followed[1], followed[0])) chosen = 0;
+      // Finished, the other style goes on where its strands lead the first's by the lead, as in
+      // the first round, whichever chose it: the masks of two finished styles of one kind often
+      // differ by less than their margin while the strands tell them apart (bench-3, g1). Else,
+      // where the masks chose it, where the masks still prefer it by the margin and the first's
+      // strands do not run better by more than that: the first stays where its strands follow
+      // the maps significantly better and the two agreements summed favour it (as the first
+      // round weighs several leaders), not where the masks' lead outweighs the strands' (bench-4).
+      const bool strands_lead = checking && leading && leads(followed[1], followed[0]);
+      if (strands_lead) {
+        chosen_by_strands = true;
+      } else if (chosen_by_strands) {
+        chosen = 0;
       } else {
         if (!(finished_preferred > finished_first && BeatsBy(finished[1], finished[0], options.switch_standard_errors))) chosen = 0;
         // The strands inside the outline: the other style's must not run worse than the first's.
-        if (checking && chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors)) chosen = 0, kept_by_orientation = true;
+        if (checking && chosen != 0 && BeatsBy(followed[0], followed[1], options.switch_standard_errors) &&
+            finished_first + out_orientation_first >= finished_preferred + out_orientation_preferred)
+          chosen = 0, kept_by_orientation = true;
       }
     }
     if (chosen == 0) chosen_by_strands = false;

@@ -95,11 +95,16 @@ struct HairDeformationOptions {
   double switch_standard_errors = 2;
   /// With an orientation judge given to DeformRetrievedStyles: the style the masks prefer goes on
   /// only where, finished, its strands do not follow the frames' orientation maps worse than the
-  /// first's by more than switch_standard_errors. The masks see the outline, not the strands
-  /// inside it, and once deformed a style whose strands run elsewhere fills the outline as well:
-  /// on wear-4 the masks chose retrieval's 6th over the true style (the first), and the output's
-  /// F1 at (3 mm, 30 deg) fell 0.565 -> 0.147 (benchmarks/RESULTS.md, "The strands' direction
-  /// checks the masks' choice"). false: the masks alone.
+  /// first's by more than switch_standard_errors, unless the masks' lead outweighs the strands'
+  /// (the two agreements summed favour it). The masks see the outline, not the strands inside
+  /// it, and once deformed a style whose strands run elsewhere fills the outline as well: on
+  /// wear-4 the masks chose retrieval's 6th over the true style (the first), and the output's F1
+  /// at (3 mm, 30 deg) fell 0.565 -> 0.147 (benchmarks/RESULTS.md, "The strands' direction checks
+  /// the masks' choice"); on bench-4 the first's strands ran better by 0.027 and the masks
+  /// preferred the true style by 0.051 ("The finished round weighs the strands as the first
+  /// does"). With orientation_lead, the preferred style also goes on where the finished masks no
+  /// longer prefer it by the margin but its strands lead the first's by the lead. false: the
+  /// masks alone.
   bool check_orientation = true;
   /// The orientation maps' pixels the check looks at: those at least this confident (as
   /// hair_measure's "confident" orientation error).
@@ -108,7 +113,10 @@ struct HairDeformationOptions {
   /// judged by the orientation maps too (HairOrientationAgreements), and a style whose strands
   /// follow them better than the masks' choice's by at least this (and by the margin) goes on
   /// instead, of several the one whose masks' and strands' agreements sum highest; once finished,
-  /// its strands must still lead the first's so. The masks see the outline, which on a buzz cut
+  /// its strands must still lead the first's so. A style the masks chose goes on, finished, where
+  /// its strands lead the first's so even if the finished masks no longer prefer it by the margin
+  /// (on bench-3 and g1 the true style's strands led by 0.26 and 0.45, the masks' by 0.003 and
+  /// -0.002). The masks see the outline, which on a buzz cut
   /// or a crop many styles fill: on bench-0 they ranked the true style 9th of the 20 and its
   /// strands 1st (0.765 against the first's 0.100). Among styles of one kind the strands differ
   /// by a few hundredths, less than what tells them apart (on bench-4 the 6th led the true style
@@ -213,9 +221,10 @@ using HairFinisher = std::function<HairModel(const HairModel& deformed, const Ha
 /// the masks prefer another style to the first, both are finished and judged again, and the other
 /// goes on only where it still wins by the margin (what the masks see of the deformed strands is
 /// not what the regrowth makes of them). `orientation` (may be empty): with
-/// options.orientation_lead, a style whose strands run much more like the frames' goes on; with
-/// options.check_orientation, the finished preferred style stays out where its strands follow the
-/// frames significantly worse than the first's. Deterministic.
+/// options.orientation_lead, a style whose strands run much more like the frames' goes on (chosen
+/// by the masks or not, once finished); with options.check_orientation, the finished preferred
+/// style stays out where its strands follow the frames significantly worse than the first's and
+/// the masks' lead does not outweigh that. Deterministic.
 /// Throws IoError / FormatError (a style file), ValueError (options).
 HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const std::filesystem::path& database, const VideoRetrievalResult& retrieval,
                                             const TriangleMesh& hair_hull, const std::array<double, 4>& confident_ranges, const HairModel& query,
