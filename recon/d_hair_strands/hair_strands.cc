@@ -38,6 +38,10 @@ const std::vector<std::string> kHairStrandsResults{"hair_hull.ply",     "query_s
 namespace {
 // The deformation's whole result in the head frame (WriteDeformationCache), for reruns.
 constexpr const char* kDeformationCache = "deformation_cache";
+// In the deformation stage's key: the version of the rules that choose among the judged styles,
+// raised when they change, so that a rerun with the new code chooses again instead of loading
+// the old choice. 2: the finished round weighs the strands as the first round does.
+constexpr int kStyleChoiceRules = 2;
 }  // namespace
 
 void HairStrandsOptions::Check() const {
@@ -300,7 +304,7 @@ HairStrandsResult RunHairStrands(const HeadShapeResult& head, const Strands2dRes
       // the index and database the styles come from (a rebuilt index changes index.json's checksums).
       // The regrowth's options too: the choice between styles finishes them.
       json inputs = {options.deformation.ToJson(), options.ToJson()["regrowth"], ChecksumHex(Checksum64(ReadFileBytes(index_path / "index.json"))),
-                     database.string()};
+                     database.string(), {{"style_choice_rules", kStyleChoiceRules}}};
       if (strands_2d.head_covered) inputs.push_back({{"covered_frames", strands_2d.covered_frames}});
       if (options.deformation.check_orientation || options.deformation.orientation_lead > 0)
         inputs.push_back({{"orientation", options.orientation.ToJson()}});
