@@ -347,13 +347,12 @@ HairDeformationResult DeformRetrievedStyles(const HairIndex& index, const fs::pa
       });
       finished_first = Mean(finished[0]), finished_preferred = Mean(finished[1]);
       if (checking) out_orientation_first = Mean(followed[0]), out_orientation_preferred = Mean(followed[1]);
-      // Finished, the other style goes on where its strands lead the first's by the lead, as in
-      // the first round, whichever chose it: the masks of two finished styles of one kind often
-      // differ by less than their margin while the strands tell them apart (bench-3, g1). Else,
-      // where the masks chose it, where the masks still prefer it by the margin and the first's
-      // strands do not run better by more than that: the first stays where its strands follow
-      // the maps significantly better and the two agreements summed favour it (as the first
-      // round weighs several leaders), not where the masks' lead outweighs the strands' (bench-4).
+      // Finished, the other style goes on where its strands lead the first's by the lead (and the
+      // margin), whichever round chose it: regrown styles of one kind fill the masks alike while
+      // the strands tell them apart (bench-3, g1). Otherwise a style the strands chose stays out;
+      // one the masks chose goes on where they still prefer it by the margin, unless the first's
+      // strands run significantly better and the two agreements summed favour the first (on
+      // bench-4 the masks' lead outweighed the strands').
       const bool strands_lead = checking && leading && leads(followed[1], followed[0]);
       if (strands_lead) {
         chosen_by_strands = true;
