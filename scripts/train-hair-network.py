@@ -11,7 +11,8 @@ DIR: the square around the head, or the whole frame where the head fills it), ev
 held out for validation. The 12 photos of ../shared/data/hair_masks are the
 test set and are never read here.
 
-The network: a U-Net with 4 levels of 16, 32, 64 and 128 channels (1.29 M parameters), RGB in
+The network: a U-Net with 4 levels of 16, 32, 64 and 128 channels (1.29 M parameters; --width,
+--levels and --max-channels give others: the model card measures 5 levels capped at 128), RGB in
 [0, 1] at 128 x 128 (the whole photo stretched to a square, as OpenCV's blobFromImage does at
 inference), one sigmoid output, the hair probability. 128 pixels and batches of 8 because a
 training step costs 0.042 s per image on two cores there, 0.097 s at 160 and 0.38 s at 192
@@ -55,11 +56,13 @@ def parse_args():
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--learning-rate", type=float, default=2e-3, help="peak of the one-cycle schedule")
     p.add_argument("--width", type=int, default=16, help="channels of the first level (doubling per level)")
+    p.add_argument("--levels", type=int, default=4, help="poolings of the U-Net (the input's side a multiple of 2^levels)")
+    p.add_argument("--max-channels", type=int, default=0, help="the most channels of a level (0: no cap)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     p.add_argument("--limit", type=int, default=0, help="use only the first N photos of each split (a smoke test)")
     p.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint instead of resuming")
-    p.add_argument("--init", help="start from this exported hair_unet.onnx (same --width; needs python3-onnx): a "
+    p.add_argument("--init", help="start from this exported hair_unet.onnx (same --width, --levels and --max-channels; needs python3-onnx): a "
                    "fine-tune. Its batch norms were folded into the convolutions at export, so they stay frozen")
     a = p.parse_args()
     for name in ("epochs", "size", "batch", "width", "threads"):
@@ -69,8 +72,12 @@ def parse_args():
         sys.exit("train-hair-network: --learning-rate must be above 0")
     if a.init and not os.path.isfile(a.init):
         sys.exit(f"train-hair-network: --init {a.init}: no such file (expected a hair_unet.onnx this program exported)")
-    if a.size % 16:
-        sys.exit("train-hair-network: --size must be a multiple of 16 (four halvings)")
+    if not 1 <= a.levels <= 6:
+        sys.exit("train-hair-network: --levels must be 1 to 6")
+    if a.max_channels < 0:
+        sys.exit("train-hair-network: --max-channels must not be negative")
+    if a.size % 2 ** a.levels:
+        sys.exit(f"train-hair-network: --size must be a multiple of {2 ** a.levels} ({a.levels} halvings)")
     return a
 
 
@@ -197,17 +204,23 @@ def block(cin, cout):
 
 class HairUNet(nn.Module):
     """RGB in [0, 1] -> hair probability. The input's normalisation is learnt (a batch norm on
-    the three channels), so the exported model needs no mean or scale from its user."""
+    the three channels), so the exported model needs no mean or scale from its user. `levels`
+    poolings (the input's side a multiple of 2^levels), channels doubling from `width` per level up
+    to `max_channels` (0: no cap)."""
 
-    def __init__(self, width=16):
+    def __init__(self, width=16, levels=4, max_channels=0):
         super().__init__()
-        c = [width, width * 2, width * 4, width * 8]
+        c = [width * 2 ** k if not max_channels else min(width * 2 ** k, max_channels) for k in range(levels)]
         self.normalise = nn.BatchNorm2d(3)
-        self.down = nn.ModuleList([block(3, c[0]), block(c[0], c[1]), block(c[1], c[2]), block(c[2], c[3])])
-        self.bottom = block(c[3], c[3])
-        self.up = nn.ModuleList([nn.ConvTranspose2d(c[3], c[3], 2, stride=2), nn.ConvTranspose2d(c[3], c[2], 2, stride=2),
-                                 nn.ConvTranspose2d(c[2], c[1], 2, stride=2), nn.ConvTranspose2d(c[1], c[0], 2, stride=2)])
-        self.merge = nn.ModuleList([block(2 * c[3], c[3]), block(2 * c[2], c[2]), block(2 * c[1], c[1]), block(2 * c[0], c[0])])
+        self.down = nn.ModuleList([block(cin, cout) for cin, cout in zip([3] + c[:-1], c)])
+        self.bottom = block(c[-1], c[-1])
+        ups, merges, below = [], [], c[-1]
+        for channels in reversed(c):
+            ups.append(nn.ConvTranspose2d(below, channels, 2, stride=2))
+            merges.append(block(2 * channels, channels))
+            below = channels
+        self.up = nn.ModuleList(ups)
+        self.merge = nn.ModuleList(merges)
         self.head = nn.Conv2d(c[0], 1, 1)
 
     def logits(self, x):
@@ -351,7 +364,7 @@ def main():
     print(f"data: {len(train)} training photos, validation {', '.join(f'{k} {len(v[0])}' for k, v in val.items())}; "
           f"read in {time.time() - t0:.0f} s", flush=True)
 
-    model = HairUNet(args.width)
+    model = HairUNet(args.width, args.levels, args.max_channels)
     frozen = load_exported(model, args.init) if args.init else []
     set_training(model, frozen)
     parameters = sum(p.numel() for p in model.parameters())

@@ -177,5 +177,44 @@ TEST(TrainHairNetwork, RenderedCropsTrainBesideThePhotosAndEveryFifthSceneValida
   fs::remove_all(root);
 }
 
+// A deeper U-Net (--levels, --max-channels): the parameters the options give (counted as the
+// program prints them), a model OpenCV loads and runs at the training size, and a size the
+// poolings do not divide refused before any data is read.
+TEST(TrainHairNetwork, MoreLevelsWithCappedChannelsGiveAModelOpenCvRuns) {
+  if (TorchMissing()) GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
+  const fs::path root = fs::temp_directory_path() / ("hair_train_levels_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  WriteSplit(root / "data" / "figaro1k" / "train", "figaro", 0, 10);
+  WriteSplit(root / "data" / "celebamask_hq" / "train", "celeba", 10, 2);
+  WriteSplit(root / "data" / "celebamask_hq" / "val", "celeba", 20, 1);
+  const std::string train = std::string(HAIR_TRAIN_SCRIPT) + " --data " + (root / "data").string() + " --batch 4 --width 4 --threads 1 --epochs 1";
+  const ShellResult run = RunShell(train + " --size 64 --levels 5 --max-channels 16 -o " + (root / "out").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  // Channels 4, 8, 16, 16, 16: per block two 3 x 3 convolutions (no bias) and two batch norms;
+  // transposed 2 x 2 convolutions up; the input's batch norm and the 1 x 1 head.
+  const auto block = [](int in, int out) { return 9 * in * out + 9 * out * out + 4 * out; };
+  const int channels[5] = {4, 8, 16, 16, 16};
+  int parameters = 2 * 3 + (4 + 1) + block(3, 4) + block(channels[4], channels[4]);
+  for (int k = 1; k < 5; ++k) parameters += block(channels[k - 1], channels[k]);
+  for (int k = 4, below = channels[4]; k >= 0; below = channels[k], --k) parameters += 4 * below * channels[k] + channels[k] + block(2 * channels[k], channels[k]);
+  EXPECT_NE(run.output.find("U-Net, " + std::to_string(parameters) + " parameters, input 64 x 64"), std::string::npos) << run.output;
+
+  cv::dnn::Net net = ReadSegmentationNetwork((root / "out" / "hair_unet.onnx").string());
+  cv::Mat image, mask;
+  DrawPhoto(99, image, mask);
+  const cv::Mat p = NetworkClassProbability(net, image, 64, 0, "five levels");
+  EXPECT_EQ(p.size(), image.size());
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(p, &lo, &hi);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+
+  const ShellResult undivided = RunShell(train + " --size 48 --levels 5 -o " + (root / "out2").string());
+  EXPECT_NE(undivided.exit_code, 0);
+  EXPECT_NE(undivided.output.find("--size must be a multiple of 32"), std::string::npos) << undivided.output;
+  EXPECT_FALSE(fs::exists(root / "out2" / "hair_unet.onnx"));
+  fs::remove_all(root);
+}
+
 }  // namespace
 }  // namespace hair
