@@ -53,6 +53,19 @@ void WriteSplit(const fs::path& folder, const std::string& kind, int first, int 
 
 bool TorchMissing() { return RunShell("/usr/bin/python3 -c 'import torch, cv2, numpy'").exit_code != 0; }
 
+// The exported model loads in OpenCV's dnn and gives a probability per pixel of a drawn photo.
+void ExpectOpenCvRuns(const fs::path& model, int input, const std::string& name) {
+  cv::dnn::Net net = ReadSegmentationNetwork(model.string());
+  cv::Mat image, mask;
+  DrawPhoto(99, image, mask);
+  const cv::Mat p = NetworkClassProbability(net, image, input, 0, name);
+  EXPECT_EQ(p.size(), image.size()) << name;
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(p, &lo, &hi);
+  EXPECT_GE(lo, 0.0) << name;
+  EXPECT_LE(hi, 1.0) << name;
+}
+
 TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
   if (TorchMissing()) GTEST_SKIP() << "python3-torch is not installed (scripts/install-deps.sh --training)";
   const fs::path root = fs::temp_directory_path() / ("hair_train_" + std::to_string(::getpid()));
@@ -72,15 +85,7 @@ TEST(TrainHairNetwork, OneShortEpochGivesAModelOpenCvLoadsAndARunResumes) {
   EXPECT_EQ(report["epochs"].size(), 1u);
   EXPECT_EQ(report["input"], 32);
 
-  cv::dnn::Net net = ReadSegmentationNetwork((root / "out" / "hair_unet.onnx").string());
-  cv::Mat image, mask;
-  DrawPhoto(99, image, mask);
-  const cv::Mat p = NetworkClassProbability(net, image, 32, 0, "trained");
-  EXPECT_EQ(p.size(), image.size());
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(p, &lo, &hi);
-  EXPECT_GE(lo, 0.0);
-  EXPECT_LE(hi, 1.0);
+  ExpectOpenCvRuns(root / "out" / "hair_unet.onnx", 32, "trained");
 
   // Two epochs from the one-epoch checkpoint: the options differ (the schedule's length), so it
   // refuses; with the same options it resumes after the last finished epoch.
@@ -199,15 +204,7 @@ TEST(TrainHairNetwork, MoreLevelsWithCappedChannelsGiveAModelOpenCvRuns) {
   for (int k = 4, below = channels[4]; k >= 0; below = channels[k], --k) parameters += 4 * below * channels[k] + channels[k] + block(2 * channels[k], channels[k]);
   EXPECT_NE(run.output.find("U-Net, " + std::to_string(parameters) + " parameters, input 64 x 64"), std::string::npos) << run.output;
 
-  cv::dnn::Net net = ReadSegmentationNetwork((root / "out" / "hair_unet.onnx").string());
-  cv::Mat image, mask;
-  DrawPhoto(99, image, mask);
-  const cv::Mat p = NetworkClassProbability(net, image, 64, 0, "five levels");
-  EXPECT_EQ(p.size(), image.size());
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(p, &lo, &hi);
-  EXPECT_GE(lo, 0.0);
-  EXPECT_LE(hi, 1.0);
+  ExpectOpenCvRuns(root / "out" / "hair_unet.onnx", 64, "five levels");
 
   const ShellResult undivided = RunShell(train + " --size 48 --levels 5 -o " + (root / "out2").string());
   EXPECT_NE(undivided.exit_code, 0);
